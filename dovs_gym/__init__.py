@@ -1,0 +1,15 @@
+"""dovs-gym: a Gymnasium environment of a differential-drive robot among moving polygonal obstacles.
+
+``import dovs_gym`` registers ``dovs_gym/DynamicObstacles-v0``.
+"""
+
+from gymnasium.envs.registration import register
+
+from dovs_gym.robot import DifferentialDriveRobot
+
+__all__ = ["ENV_ID", "DifferentialDriveRobot"]
+__version__ = "0.1.0"
+
+ENV_ID = "dovs_gym/DynamicObstacles-v0"
+
+register(id=ENV_ID, entry_point="dovs_gym.env:DynamicObstaclesEnv", max_episode_steps=250)

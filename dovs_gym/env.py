@@ -1,0 +1,337 @@
+"""DynamicObstaclesEnv: a differential-drive robot driving to a goal among moving and static polygons."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from dovs_gym.observation import Observation, ObstacleObservation
+from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.scenarios import (
+    FIXED_SCENES,
+    SCENARIO_DEFAULTS,
+    SCENARIOS,
+    ScenarioConfig,
+    Scene,
+    generate_scene,
+)
+from dovs_gym.world import World
+
+__all__ = ["REWARD_PARTS", "SPEED_LIMIT", "DynamicObstaclesEnv"]
+
+SPEED_LIMIT = 5.0
+"""The fastest an obstacle may move [m/s] (bounds the observation of their velocities)."""
+
+MAX_OBSTACLE_WIDTH = 1.2
+"""The widest obstacle of every scenario [m]."""
+
+REWARD_PARTS: dict[str, float] = {"progress": 1.0, "goal": 10.0, "collision": -10.0, "time": -0.1}
+"""The reward's named parts and their default weights: progress toward the goal [per m], reaching it [once],
+touching an obstacle [once], and time [per s]."""
+
+
+class DynamicObstaclesEnv(gym.Env[Observation, NDArray[np.float32]]):
+    """
+    ## Description
+
+    A differential-drive disc robot drives from rest to a goal among convex polygonal obstacles that move at
+    constant velocity (and static ones). The world is simulated by pymunk with exact contact detection; the
+    robot tracks its velocity command as fast as its wheels' speed and acceleration limits allow, so it drives
+    exactly the clothoids, anti-clothoids, arcs and straight lines of the DOVS paper.
+
+    ## Action Space
+
+    `Box(-1, 1, (2,), float32)`: `action[0]` maps to the linear velocity command v in [0, v_max] [m/s],
+    `action[1]` to the angular velocity command w in [-w_max, w_max] [rad/s]
+    (`env.unwrapped.robot.action_to_command`). A command outside the wheel-speed diamond is scaled down along
+    its radius of curvature. A non-finite action or one of the wrong shape raises `ValueError`.
+
+    ## Observation Space
+
+    A `Dict` of float32 arrays, in the robot frame (x forward, y left), N = `max_obstacles`:
+
+    | key | shape | meaning | unit |
+    |-----|-------|---------|------|
+    | `velocity` | (2,) | the robot's current (v, w) | m/s, rad/s |
+    | `goal` | (2,) | the goal's position | m |
+    | `obstacles` | (N, 8, 2) | each obstacle polygon's vertices, counter-clockwise; unused slots repeat the last vertex | m |
+    | `obstacle_velocities` | (N, 2) | each obstacle's velocity over the ground, in the robot frame's axes | m/s |
+    | `obstacle_mask` | (N,) | 1 for a seen obstacle, 0 for an empty slot (all zeros) | - |
+
+    Obstacles are sorted nearest first; those farther than `sensor_range` are not seen. Static obstacles have
+    zero velocity.
+
+    ## Rewards
+
+    The sum of named parts, each weighted by `reward_weights` and reported in `info["rewards"]`: `progress`
+    (the decrease of the distance to the goal, weight 1 per m), `goal` (+10 on reaching it), `collision`
+    (-10 on contact) and `time` (-0.1 per s).
+
+    ## Starting State
+
+    The robot at rest at the origin, facing the goal `goal_distance` ahead; obstacles drawn by the scenario from
+    the env's generator (`dovs_gym.scenarios`): none touching the robot, none covering the goal, none overlapping.
+
+    ## Episode End
+
+    Terminates when the robot's centre comes within `goal_radius` of the goal (`info["is_success"]`) or its disc
+    touches an obstacle (`info["collision"]`). Truncated by the `TimeLimit` wrapper: 250 steps (50 s at the
+    default dt, about 4x the free-space time of the default 8 m).
+
+    ## Arguments
+
+    - `scenario`: one of `crossing`, `head_on`, `overtaking`, `random`, `static`, `mixed`, `paper_1`, `paper_2`.
+    - `n_obstacles`: moving obstacles (default: the scenario's, 6 for `crossing`).
+    - `n_static`: static obstacles (default: the scenario's, 8 for `static`, 4 for `mixed`, else 0).
+    - `obstacle_speed`: (lo, hi) range the moving obstacles' speeds are drawn from [m/s], 0 <= lo <= hi <= 5.
+    - `goal_distance`: start-goal distance [m].
+    - `dt`: control period [s]; `substeps`: physics substeps per period.
+    - `goal_radius`: [m]; `sensor_range`: [m]; `max_obstacles`: N, the obstacle slots (default: all obstacles).
+    - `robot`: a `DifferentialDriveRobot` (default: the DOVS group's robot).
+    - `reward_weights`: weights of the reward's parts, overriding the defaults by name.
+    - `render_mode`: `None`, `"human"` or `"rgb_array"`.
+
+    `info` holds `robot_pose` (x, y, theta, world frame), `is_success`, `collision`, `time` [s], `clearance`
+    (the robot's smallest gap to an obstacle [m]) and `rewards`.
+
+    ## Version History
+
+    - v0: the first version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        scenario: str = "crossing",
+        n_obstacles: int | None = None,
+        n_static: int | None = None,
+        obstacle_speed: tuple[float, float] = (0.14, 0.84),
+        goal_distance: float = 8.0,
+        dt: float = 0.2,
+        substeps: int = 4,
+        goal_radius: float = 0.3,
+        sensor_range: float = 10.0,
+        max_obstacles: int | None = None,
+        robot: DifferentialDriveRobot | None = None,
+        reward_weights: Mapping[str, float] | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if scenario not in SCENARIOS:
+            raise ValueError(f"unknown scenario {scenario!r}; known scenarios: {', '.join(SCENARIOS)}")
+        default_moving, default_static = SCENARIO_DEFAULTS[scenario]
+        n_moving = _count("n_obstacles", n_obstacles, default_moving)
+        n_fixed = _count("n_static", n_static, default_static)
+        if scenario in FIXED_SCENES and (n_moving, n_fixed) != (default_moving, default_static):
+            raise ValueError(
+                f"scenario {scenario!r} is a fixed scene of {default_moving} moving and {default_static} static "
+                f"obstacles; got n_obstacles={n_obstacles}, n_static={n_static}"
+            )
+        speed_range = _speed_range(obstacle_speed)
+        self.dt = _positive("dt", dt)
+        self.substeps = _count("substeps", substeps, 4, minimum=1)
+        self.goal_radius = _positive("goal_radius", goal_radius)
+        self.robot = robot if robot is not None else DifferentialDriveRobot()
+        if not isinstance(self.robot, DifferentialDriveRobot):
+            raise TypeError(f"robot must be a DifferentialDriveRobot, got {type(robot).__name__}")
+        self.reward_weights = _reward_weights(reward_weights)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
+
+        self.scenario = scenario
+        self.config = ScenarioConfig(
+            n_moving=n_moving,
+            n_static=n_fixed,
+            speed_range=speed_range,
+            goal_distance=_positive("goal_distance", goal_distance),
+            robot_radius=self.robot.radius,
+            robot_speed=self.robot.v_max,
+            robot_accel=self.robot.a_v,
+        )
+        n_total = n_moving + n_fixed
+        n_slots = n_total if max_obstacles is None else _count("max_obstacles", max_obstacles, n_total, minimum=1)
+        self.observer = ObstacleObservation(
+            robot=self.robot,
+            n_slots=max(n_slots, 1),
+            sensor_range=_positive("sensor_range", sensor_range),
+            max_obstacle_width=MAX_OBSTACLE_WIDTH,
+            max_obstacle_speed=SPEED_LIMIT,
+        )
+        self.observation_space = self.observer.space()
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.world: World | None = None
+        self._distance = 0.0
+        self._path: list[tuple[float, float]] = []
+        self._renderer: Any = None
+
+    # --- the Gymnasium API ------------------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        """Start a new episode drawn from the env's generator; ``options["scene"]`` may give the scene itself."""
+        super().reset(seed=seed)
+        scene = (options or {}).get("scene")
+        if scene is None:
+            scene = generate_scene(self.scenario, self.np_random, self.config)
+        elif not isinstance(scene, Scene):
+            raise TypeError(f"options['scene'] must be a dovs_gym.scenarios.Scene, got {type(scene).__name__}")
+        self.world = World(scene, self.robot, self.dt, self.substeps, self.goal_radius)
+        self._distance = self._goal_distance()
+        self._path = [scene.start[:2]] if self.render_mode is not None else []
+        observation, clearance = self.observer.observe(self.world)
+        info = self._info(clearance, dict.fromkeys(self.reward_weights, 0.0))
+        if self.render_mode == "human":
+            self.render()
+        return observation, info
+
+    def step(self, action: NDArray[np.float32]) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Apply one velocity command for one control period."""
+        if self.world is None:
+            raise RuntimeError("call reset() before step()")
+        command = self._check_action(action)
+        events = self.world.step(*self.robot.action_to_command(command))
+        distance = self._goal_distance()
+        parts = {
+            "progress": self._distance - distance,
+            "goal": float(events.reached_goal),
+            "collision": float(events.collision),
+            "time": events.elapsed,
+        }
+        self._distance = distance
+        rewards = {name: self.reward_weights[name] * value for name, value in parts.items()}
+        if self.render_mode is not None:
+            self._path.append(self.world.state[:2])
+        observation, clearance = self.observer.observe(self.world)
+        terminated = events.collision or events.reached_goal
+        if self.render_mode == "human":
+            self.render()
+        return observation, float(sum(rewards.values())), bool(terminated), False, self._info(clearance, rewards)
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """Draw the world: an (H, W, 3) uint8 frame for ``"rgb_array"``, a window for ``"human"``."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render mode: make the env with render_mode='rgb_array' or 'human'"
+            )
+            return None
+        from dovs_gym.rendering import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.render_mode, fps=self.metadata["render_fps"])
+        return self._renderer.render(self.frame())
+
+    def close(self) -> None:
+        """Close the render window, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # --- helpers ----------------------------------------------------------------------------------------------
+
+    def frame(self) -> Any:
+        """Return the `dovs_gym.rendering.Frame` of the world now (what a picture of it shows)."""
+        from dovs_gym.rendering import Frame
+
+        world = self._require_world()
+        polygons = world.obstacle_polygons()
+        vertex_counts = [len(o.vertices) for o in world.obstacles]
+        distance = self.config.goal_distance
+        return Frame(
+            time=world.time,
+            robot_pose=world.state[:3],
+            robot_radius=self.robot.radius,
+            goal=world.scene.goal,
+            goal_radius=self.goal_radius,
+            obstacles=[polygon[:k] for polygon, k in zip(polygons, vertex_counts, strict=True)],
+            obstacle_velocities=world.velocities,
+            path=np.array(self._path).reshape(-1, 2),
+            bounds=(-1.5, distance + 1.5, -0.5 * distance - 1.0, 0.5 * distance + 1.0),
+            collision=world.collided,
+        )
+
+    def _require_world(self) -> World:
+        if self.world is None:
+            raise RuntimeError("call reset() first")
+        return self.world
+
+    def _check_action(self, action: Any) -> NDArray[np.float64]:
+        try:
+            command = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"action must be an array of 2 numbers in [-1, 1], got {action!r}") from error
+        if command.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got shape {command.shape}")
+        if not np.all(np.isfinite(command)):
+            raise ValueError(f"action must be finite, got {command.tolist()}")
+        return command
+
+    def _goal_distance(self) -> float:
+        world = self._require_world()
+        x, y = world.state[:2]
+        return math.hypot(world.scene.goal[0] - x, world.scene.goal[1] - y)
+
+    def _info(self, clearance: float, rewards: dict[str, float]) -> dict[str, Any]:
+        world = self._require_world()
+        return {
+            "robot_pose": np.array(world.state[:3]),
+            "is_success": world.reached_goal,
+            "collision": world.collided,
+            "time": world.time,
+            "clearance": clearance,
+            "rewards": rewards,
+        }
+
+
+# --- argument validation ------------------------------------------------------------------------------------
+
+
+def _count(name: str, value: int | None, default: int, minimum: int = 0) -> int:
+    """Return a validated integer argument (``default`` for None)."""
+    if value is None:
+        return default
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value}")
+    return int(value)
+
+
+def _positive(name: str, value: float) -> float:
+    """Return a validated finite positive number."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise TypeError(f"{name} must be a finite number > 0, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value}")
+    return float(value)
+
+
+def _speed_range(value: tuple[float, float]) -> tuple[float, float]:
+    """Return a validated (lo, hi) obstacle speed range [m/s]."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"obstacle_speed must be a pair (lo, hi) of speeds in m/s, got {value!r}") from error
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi <= SPEED_LIMIT):
+        raise ValueError(f"obstacle_speed must satisfy 0 <= lo <= hi <= {SPEED_LIMIT} m/s, got ({lo}, {hi})")
+    return lo, hi
+
+
+def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
+    """Return the default reward weights overridden by ``weights``."""
+    merged = dict(REWARD_PARTS)
+    for name, weight in (weights or {}).items():
+        if name not in REWARD_PARTS:
+            raise ValueError(f"unknown reward part {name!r}; the parts are {', '.join(REWARD_PARTS)}")
+        if not math.isfinite(weight):
+            raise ValueError(f"reward weight {name!r} must be finite, got {weight}")
+        merged[name] = float(weight)
+    return merged

@@ -1,0 +1,137 @@
+"""Planar geometry of convex polygons and discs, shared by the simulator and the planners.
+
+Polygons are arrays of vertices ``(..., V, 2)`` in counter-clockwise order. A batch of polygons with different
+vertex counts is padded by repeating each polygon's last vertex: the padding adds edges of zero length, which
+every function here tolerates. All lengths are in metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "first_contact_fraction",
+    "pad_polygons",
+    "point_polygon_distance",
+    "polygons_overlap",
+    "to_frame",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def pad_polygons(polygons: list[FloatArray], n_vertices: int) -> FloatArray:
+    """Return the polygons stacked as one ``(N, n_vertices, 2)`` array, each padded with its last vertex."""
+    out = np.empty((len(polygons), n_vertices, 2))
+    for i, polygon in enumerate(polygons):
+        k = len(polygon)
+        if k > n_vertices:
+            raise ValueError(f"polygon {i} has {k} vertices, more than the {n_vertices} slots")
+        out[i, :k] = polygon
+        out[i, k:] = polygon[-1]
+    return out
+
+
+def point_polygon_distance(points: FloatArray, polygons: FloatArray) -> FloatArray:
+    """Return the distance [m] from each point to its convex polygon, 0 for a point inside.
+
+    Args:
+        points: ``(..., 2)`` points.
+        polygons: ``(..., V, 2)`` counter-clockwise convex polygons, broadcast against ``points``.
+    """
+    starts = polygons
+    edges = np.roll(polygons, -1, axis=-2) - starts
+    rel = points[..., None, :] - starts
+    length_sq = np.einsum("...i,...i->...", edges, edges)
+    along = np.einsum("...i,...i->...", rel, edges)
+    fraction = np.clip(np.divide(along, length_sq, out=np.zeros_like(along), where=length_sq > 0.0), 0.0, 1.0)
+    offset = rel - fraction[..., None] * edges
+    edge_distance = np.sqrt(np.min(np.einsum("...i,...i->...", offset, offset), axis=-1))
+    # Inside a counter-clockwise polygon every edge has the point on its left (cross >= 0).
+    cross = edges[..., 0] * rel[..., 1] - edges[..., 1] * rel[..., 0]
+    inside = np.all(cross >= 0.0, axis=-1)
+    return np.where(inside, 0.0, edge_distance)
+
+
+def polygons_overlap(a: FloatArray, b: FloatArray, gap: float = 0.0) -> bool:
+    """Return whether two convex polygons come closer than ``gap`` [m] (or intersect, for ``gap = 0``).
+
+    For a positive gap this tests the polygons' distance exactly: it is the smallest vertex-to-polygon
+    distance in either direction whenever they do not intersect.
+    """
+    if _separating_axis_exists(a, b) is False:
+        return True
+    if gap <= 0.0:
+        return False
+    distance = min(point_polygon_distance(a, b[None]).min(), point_polygon_distance(b, a[None]).min())
+    return bool(distance < gap)
+
+
+def _separating_axis_exists(a: FloatArray, b: FloatArray) -> bool:
+    """Return whether an edge normal of either convex polygon separates them (then they do not intersect)."""
+    for polygon in (a, b):
+        edges = np.roll(polygon, -1, axis=0) - polygon
+        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # outward for counter-clockwise order
+        proj_a = a @ normals.T
+        proj_b = b @ normals.T
+        if np.any((proj_a.max(axis=0) < proj_b.min(axis=0)) | (proj_b.max(axis=0) < proj_a.min(axis=0))):
+            return True
+    return False
+
+
+def first_contact_fraction(q0: FloatArray, q1: FloatArray, polygon: FloatArray, radius: float) -> float | None:
+    """Return the first fraction s in [0, 1] at which a disc moving from q0 to q1 touches a convex polygon.
+
+    The disc's centre moves on the segment ``q0 + s (q1 - q0)``; it touches the polygon where its centre enters
+    the polygon grown by ``radius``: the exact Minkowski sum, whose boundary is the edges offset outward by
+    ``radius`` joined by circular arcs around the vertices. Returns None if the disc stays clear.
+
+    Args:
+        q0, q1: ``(2,)`` start and end of the centre's motion, relative to the polygon [m].
+        polygon: ``(V, 2)`` counter-clockwise convex polygon (padding with repeated vertices allowed) [m].
+        radius: the disc's radius [m].
+    """
+    if point_polygon_distance(q0, polygon) <= radius:
+        return 0.0
+    d = q1 - q0
+    best = np.inf
+    # Vertex circles: |q0 + s d - p|^2 = r^2.
+    rel = q0 - polygon
+    a = float(d @ d)
+    if a == 0.0:
+        return None
+    b = rel @ d
+    c = np.einsum("ij,ij->i", rel, rel) - radius * radius
+    disc = b * b - a * c
+    ok = disc >= 0.0
+    if np.any(ok):
+        s = (-b[ok] - np.sqrt(disc[ok])) / a
+        s = s[(s >= 0.0) & (s <= 1.0)]
+        if s.size:
+            best = float(s.min())
+    # Offset edges: crossing the line n . q = n . p + r inward, within the edge's extent.
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    length = np.hypot(edges[:, 0], edges[:, 1])
+    real = length > 0.0
+    e = edges[real] / length[real, None]
+    n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals of a counter-clockwise polygon
+    p = polygon[real]
+    height0 = np.einsum("ij,ij->i", q0 - p, n)
+    rate = n @ d
+    approaching = rate < 0.0
+    s = np.divide(radius - height0, rate, out=np.full(len(p), np.inf), where=approaching)
+    foot = q0 + np.where(approaching, s, 0.0)[:, None] * d - radius * n
+    along = np.einsum("ij,ij->i", foot - p, e)
+    valid = approaching & (s >= 0.0) & (s <= 1.0) & (along >= 0.0) & (along <= length[real])
+    if np.any(valid):
+        best = min(best, float(s[valid].min()))
+    return best if best <= 1.0 else None
+
+
+def to_frame(points: FloatArray, origin: tuple[float, float], heading: float) -> FloatArray:
+    """Return points ``(..., 2)`` expressed in the frame at ``origin`` [m] rotated by ``heading`` [rad]."""
+    c, s = np.cos(heading), np.sin(heading)
+    dx = points[..., 0] - origin[0]
+    dy = points[..., 1] - origin[1]
+    return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=-1)

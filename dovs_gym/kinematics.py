@@ -1,0 +1,205 @@
+"""The exact motion of a unicycle that holds constant linear and angular accelerations.
+
+The robot's motion equations (the paper's Appendix A) are
+
+    x(t) = x0 + int_0^t v(u) cos(theta(u)) du,   y(t) = y0 + int_0^t v(u) sin(theta(u)) du,
+    theta(t) = theta0 + int_0^t w(u) du,
+
+and with constant accelerations ``dv``, ``dw`` the velocities are ``v(t) = v0 + dv t``, ``w(t) = w0 + dw t`` and
+the heading is ``theta(t) = theta0 + w0 t + q`` with ``q = dw t^2 / 2``. Writing the position as the complex
+number ``z = x + i y``, the displacement is ``z(t) - z0 = int_0^t (v0 + dv u) exp(i theta(u)) du``. Two closed
+forms cover every case of the paper's Appendix B-D, each where it is accurate:
+
+* ``|q| < 0.05`` (the anti-clothoid ACl, the uniform arc C_un, the straight line S, and clothoids Cl or arcs
+  with acceleration C_ac over short times or with small ``dw``): ``exp(i q (u/t)^2)`` is expanded in powers of
+  ``q``, which leaves the moments ``E_m(phi) = int_0^1 s^m exp(i phi s) ds`` of the arc, ``phi = w0 t``. They are
+  a power series for ``|phi| < 1`` (no division by a small ``w0``) and the recurrence
+  ``E_m = (exp(i phi) - m E_{m-1}) / (i phi)`` above it. With ``dw = 0`` only the first term is left: the
+  closed forms of ACl (``dv != 0``), C_un (``w0 != 0``) and S.
+* ``|q| >= 0.05`` (Cl and C_ac): completing the square in ``theta`` turns the integrals into Fresnel
+  integrals. They are written through the Fresnel tail ``int_xi^inf exp(i pi u^2 / 2) du``, so the phase
+  ``w0^2 / (2 dw)``, huge for small ``dw``, never appears on its own and nothing is divided by ``dw`` alone.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import fresnel
+
+__all__ = ["propagate"]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+# Below |q| = |dw| t^2 / 2 = _Q_FRESNEL the series in q converges in at most 10 terms; above it the Fresnel form
+# loses no more than ~1e-14 relative to cancellation.
+_Q_FRESNEL = 0.05
+# _Q_LIMITS[n]: the largest |q| for which the terms q^j / j! with j > n are below 1e-17.
+_Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(12)]
+_Q_POWER = np.arange(len(_Q_LIMITS))
+_Q_COEF = 1j**_Q_POWER / np.array([math.factorial(n) for n in _Q_POWER])
+
+# E_m(phi) = sum_k (i phi)^k / (k! (m + k + 1)) for |phi| < 1: 19 terms reach 1e-18.
+_PHI_SERIES = 1.0
+_PHI_POWER = np.arange(19)
+_MOMENT_COEF = np.array(
+    [[1j**k / (math.factorial(k) * (m + k + 1)) for k in _PHI_POWER] for m in range(2 * len(_Q_LIMITS))]
+)
+
+# Fresnel tails above _XI_ASYMPTOTIC come from their asymptotic series, 20 terms of which reach 1e-18.
+_XI_ASYMPTOTIC = 6.0
+_TAIL_POWER = np.arange(1, 21)
+_TAIL_COEF = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n for n in _TAIL_POWER])
+
+
+def propagate(
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike,
+    v: ArrayLike,
+    w: ArrayLike,
+    dv: ArrayLike,
+    dw: ArrayLike,
+    t: ArrayLike,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Return the state (x, y, theta, v, w) at time ``t`` of a unicycle holding constant accelerations.
+
+    The closed form of the paper's Appendix B-D, accurate to ~1e-12 m in every regime (see the module's
+    docstring). All arguments broadcast together; the results are float64 arrays of the broadcast shape.
+    ``v(t) = v + dv t`` is not clamped at 0.
+
+    Args:
+        x, y: initial position [m].
+        theta: initial heading [rad].
+        v: initial linear velocity v0 [m/s].
+        w: initial angular velocity w0 [rad/s].
+        dv: linear acceleration [m/s^2].
+        dw: angular acceleration [rad/s^2].
+        t: time since the initial state [s].
+    """
+    x, y, theta, v, w, dv, dw, t = (np.asarray(a, dtype=np.float64) for a in (x, y, theta, v, w, dv, dw, t))
+    shape = np.broadcast_shapes(x.shape, y.shape, theta.shape, v.shape, w.shape, dv.shape, dw.shape, t.shape)
+    q = 0.5 * dw * t * t
+    fresnel_form = np.abs(q) >= _Q_FRESNEL
+    motion = (theta, v, w, dv, dw, t)
+    if not fresnel_form.any():
+        dz = _series_displacement(*motion)
+    elif fresnel_form.all():
+        dz = _fresnel_displacement(*motion)
+    else:
+        dz = np.empty(np.broadcast_shapes(*(a.shape for a in motion)), dtype=np.complex128)
+        full = [np.broadcast_to(a, dz.shape) for a in motion]
+        fresnel_form = np.broadcast_to(fresnel_form, dz.shape)
+        dz[fresnel_form] = _fresnel_displacement(*(a[fresnel_form] for a in full))
+        series_form = ~fresnel_form
+        dz[series_form] = _series_displacement(*(a[series_form] for a in full))
+    state = np.empty((5, *shape))
+    state[0] = x + dz.real
+    state[1] = y + dz.imag
+    state[2] = theta + w * t + q
+    state[3] = v + dv * t
+    state[4] = w + dw * t
+    return state[0], state[1], state[2], state[3], state[4]
+
+
+def _series_displacement(
+    theta: FloatArray, v: FloatArray, w: FloatArray, dv: FloatArray, dw: FloatArray, t: FloatArray
+) -> ComplexArray:
+    """Return the displacement x + i y [m] as a series in q = dw t^2 / 2, for |q| < _Q_FRESNEL.
+
+    z - z0 = t exp(i theta0) sum_n (i q)^n / n! (v0 E_2n(w0 t) + dv t E_2n+1(w0 t)).
+    """
+    q = 0.5 * dw * t * t
+    terms = bisect.bisect_left(_Q_LIMITS, float(np.max(np.abs(q)))) + 1
+    moments = _arc_moments(w * t, 2 * terms).reshape((*np.shape(q * w), terms, 2))
+    weights = q[..., None] ** _Q_POWER[:terms] * _Q_COEF[:terms]
+    sums = np.sum(moments * weights[..., None], axis=-2)
+    return np.exp(1j * theta) * t * (v * sums[..., 0] + dv * t * sums[..., 1])
+
+
+def _arc_moments(phi: FloatArray, count: int) -> ComplexArray:
+    """Return the moments E_m(phi) = int_0^1 s^m exp(i phi s) ds for m < count, along a last axis."""
+    small = np.abs(phi) < _PHI_SERIES
+    if small.all():
+        return _arc_moments_series(phi, count)
+    if not small.any():
+        return _arc_moments_recurrence(phi, count)
+    return np.where(
+        small[..., None],
+        _arc_moments_series(np.where(small, phi, 0.0), count),
+        _arc_moments_recurrence(np.where(small, _PHI_SERIES, phi), count),
+    )
+
+
+def _arc_moments_series(phi: FloatArray, count: int) -> ComplexArray:
+    """Return E_m(phi) for m < count by its power series, for |phi| < 1."""
+    return (phi[..., None] ** _PHI_POWER) @ _MOMENT_COEF[:count].T
+
+
+def _arc_moments_recurrence(phi: FloatArray, count: int) -> ComplexArray:
+    """Return E_m(phi) for m < count by the upward recurrence, stable enough for |phi| >= 1."""
+    turn = np.exp(1j * phi)
+    inverse = -1j / phi
+    moments = np.empty((*phi.shape, count), dtype=np.complex128)
+    moments[..., 0] = (turn - 1.0) * inverse
+    for m in range(1, count):
+        moments[..., m] = (turn - m * moments[..., m - 1]) * inverse
+    return moments
+
+
+def _fresnel_displacement(
+    theta: FloatArray, v: FloatArray, w: FloatArray, dv: FloatArray, dw: FloatArray, t: FloatArray
+) -> ComplexArray:
+    """Return the displacement x + i y [m] by Fresnel integrals, for |dw| t^2 / 2 >= _Q_FRESNEL.
+
+    With s = sign(dw), k = sqrt(|dw| / pi) and xi(u) = s (w0 + dw u) / sqrt(pi |dw|) (so that
+    theta(u) = theta_c + s pi xi(u)^2 / 2 with theta_c = theta0 - w0^2 / (2 dw)), the integrals
+    I0 = int_0^t exp(i theta) du and I1 = int_0^t u exp(i theta) du are, in terms of the tails T and
+    R = 1 / (i s pi) + |xi| T of `_fresnel_tails` at xi0 = xi(0) and xi1 = xi(t), with their signs sg0, sg1:
+
+        k I0 = sg0 T0 e^{i theta0} - sg1 T1 e^{i theta(t)} + (sg1 - sg0) (1 + i s) / 2 e^{i theta_c}
+        k^2 I1 = e^{i theta(t)} (R1 - sg1 k t T1) - e^{i theta0} R0 + (sg0 - sg1) xi0 (1 + i s) / 2 e^{i theta_c}
+
+    and z - z0 = v0 I0 + dv I1. The terms in theta_c are there only when w changes sign, where w0^2 / |dw| is
+    at most |dw| t^2.
+    """
+    s = np.sign(dw)
+    root = np.sqrt(np.pi * np.abs(dw))
+    k = root / np.pi
+    xi0 = s * w / root
+    kt = k * t
+    xi1 = xi0 + kt
+    tail0, rest0 = _fresnel_tails(xi0, s)
+    tail1, rest1 = _fresnel_tails(xi1, s)
+    sign0 = np.where(xi0 < 0.0, -1.0, 1.0)
+    sign1 = np.where(xi1 < 0.0, -1.0, 1.0)
+    start = np.exp(1j * theta)
+    end = np.exp(1j * (theta + (w + 0.5 * dw * t) * t))
+    vertex = 0.5 * (1.0 + 1j * s) * np.exp(1j * (theta - 0.5 * w * w / dw))
+    k_i0 = sign0 * tail0 * start - sign1 * tail1 * end + (sign1 - sign0) * vertex
+    k2_i1 = end * (rest1 - sign1 * kt * tail1) - start * rest0 + (sign0 - sign1) * xi0 * vertex
+    return (v * k_i0 + dv * k2_i1 / k) / k
+
+
+def _fresnel_tails(xi: FloatArray, s: FloatArray) -> tuple[ComplexArray, ComplexArray]:
+    """Return the Fresnel tails T = exp(-i s pi x^2 / 2) int_x^inf exp(i s pi u^2 / 2) du and
+    R = 1 / (i s pi) + x T at x = |xi|.
+
+    Below _XI_ASYMPTOTIC they come from scipy's Fresnel integrals, above it from the asymptotic series
+    T = (i s / (pi x)) (1 + P), R = (i s / pi) P, P = sum_{n>=1} (2n - 1)!! (-i s / (pi x^2))^n.
+    """
+    x = np.abs(xi)
+    sine, cosine = fresnel(x)
+    tail = np.exp(-0.5j * np.pi * x * x) * ((0.5 - cosine) + 1j * (0.5 - sine))
+    rest = x * tail - 1j / np.pi
+    large = x >= _XI_ASYMPTOTIC
+    if large.any():
+        x_large = np.where(large, x, _XI_ASYMPTOTIC)
+        series = (1.0 / (np.pi * x_large * x_large))[..., None] ** _TAIL_POWER @ _TAIL_COEF
+        tail = np.where(large, 1j * (1.0 + series) / (np.pi * x_large), tail)
+        rest = np.where(large, 1j * series / np.pi, rest)
+    return tail.real + 1j * s * tail.imag, rest.real + 1j * s * rest.imag

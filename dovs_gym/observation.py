@@ -1,0 +1,90 @@
+"""The contract's observation: the robot's velocity, the goal and the obstacles, all in the robot frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from dovs_gym.geometry import point_polygon_distance, to_frame
+from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.scenarios import MAX_VERTICES
+from dovs_gym.world import World
+
+__all__ = ["GOAL_LIMIT", "Observation", "ObstacleObservation"]
+
+Observation = dict[str, NDArray[np.float32]]
+
+GOAL_LIMIT = 100.0
+"""The goal's coordinates in the robot frame are clipped to [-GOAL_LIMIT, GOAL_LIMIT] [m]."""
+
+
+@dataclass(frozen=True)
+class ObstacleObservation:
+    """Builds the Dict observation of the contract and its space.
+
+    Args:
+        robot: the robot's specification (the bounds of its velocities).
+        n_slots: N_max, the number of obstacle slots.
+        sensor_range: obstacles farther than this from the robot's centre are not seen [m].
+        max_obstacle_width: the widest obstacle [m] (with the range, bounds the vertices' coordinates).
+        max_obstacle_speed: the fastest obstacle [m/s].
+    """
+
+    robot: DifferentialDriveRobot
+    n_slots: int
+    sensor_range: float
+    max_obstacle_width: float
+    max_obstacle_speed: float
+
+    def space(self) -> spaces.Dict:
+        """Return the observation space: a Dict of float32 Boxes with finite bounds."""
+        n = self.n_slots
+        reach = self.sensor_range + self.max_obstacle_width
+        speed = self.max_obstacle_speed
+        return spaces.Dict(
+            {
+                "velocity": spaces.Box(
+                    np.array([0.0, -self.robot.w_max], np.float32),
+                    np.array([self.robot.v_max, self.robot.w_max], np.float32),
+                    dtype=np.float32,
+                ),
+                "goal": spaces.Box(-GOAL_LIMIT, GOAL_LIMIT, (2,), np.float32),
+                "obstacles": spaces.Box(-reach, reach, (n, MAX_VERTICES, 2), np.float32),
+                "obstacle_velocities": spaces.Box(-speed, speed, (n, 2), np.float32),
+                "obstacle_mask": spaces.Box(0.0, 1.0, (n,), np.float32),
+            }
+        )
+
+    def observe(self, world: World) -> tuple[Observation, float]:
+        """Return the observation of the world now and the robot's clearance, its smallest gap to an obstacle [m].
+
+        Obstacles are sorted nearest first by their exact distance to the robot; those beyond the sensor range
+        and the empty slots are masked out and zero.
+        """
+        x, y, theta, v, w = world.state
+        origin = (x, y)
+        goal = to_frame(np.asarray(world.scene.goal), origin, theta)
+        observation: Observation = {
+            "velocity": np.array([v, w], np.float32),
+            "goal": np.clip(goal, -GOAL_LIMIT, GOAL_LIMIT).astype(np.float32),
+            "obstacles": np.zeros((self.n_slots, MAX_VERTICES, 2), np.float32),
+            "obstacle_velocities": np.zeros((self.n_slots, 2), np.float32),
+            "obstacle_mask": np.zeros(self.n_slots, np.float32),
+        }
+        if not world.obstacles:
+            return observation, np.inf
+        polygons = to_frame(world.obstacle_polygons(), origin, theta)
+        distances = point_polygon_distance(np.zeros(2), polygons)
+        order = np.argsort(distances, kind="stable")
+        seen = order[distances[order] <= self.sensor_range][: self.n_slots]
+        m = len(seen)
+        observation["obstacles"][:m] = polygons[seen]
+        c, s = np.cos(theta), np.sin(theta)
+        u = world.velocities[seen]
+        observation["obstacle_velocities"][:m, 0] = c * u[:, 0] + s * u[:, 1]
+        observation["obstacle_velocities"][:m, 1] = -s * u[:, 0] + c * u[:, 1]
+        observation["obstacle_mask"][:m] = 1.0
+        return observation, float(distances[order[0]]) - self.robot.radius

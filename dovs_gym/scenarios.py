@@ -1,0 +1,312 @@
+"""A registry of seeded scenario generators: where the robot starts, where its goal is, and the obstacles.
+
+Every scenario is a function of the env's random generator and a `ScenarioConfig`, so that an episode is a pure
+function of the seed. The world frame has the robot starting at the origin facing +x, the goal on the +x axis.
+Every generated scene is checked: no obstacle touches the robot at the start, none covers the goal, and no two
+obstacles overlap at t = 0 (later they pass through each other).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dovs_gym.geometry import point_polygon_distance, polygons_overlap
+
+__all__ = ["SCENARIOS", "Obstacle", "Scene", "ScenarioConfig", "generate_scene", "straight_run_time"]
+
+FloatArray = NDArray[np.float64]
+
+MAX_VERTICES = 8
+"""The most vertices an obstacle polygon has."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A convex polygonal obstacle moving at constant velocity (zero for a static one).
+
+    Attributes:
+        vertices: ``(V, 2)`` counter-clockwise vertices around the obstacle's reference point [m].
+        position: ``(2,)`` the reference point at t = 0, world frame [m].
+        velocity: ``(2,)`` constant velocity over the ground [m/s].
+    """
+
+    vertices: FloatArray
+    position: FloatArray
+    velocity: FloatArray
+
+    @property
+    def is_static(self) -> bool:
+        """Whether the obstacle never moves."""
+        return not np.any(self.velocity)
+
+    def polygon_at(self, time: float) -> FloatArray:
+        """Return the world-frame vertices at ``time`` [s]."""
+        return self.vertices + self.position + time * self.velocity
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One episode's start: the robot's pose, the goal and the obstacles.
+
+    Attributes:
+        start: the robot's (x [m], y [m], theta [rad]) at rest.
+        goal: the goal's (x, y) [m].
+        obstacles: moving and static obstacles.
+    """
+
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    obstacles: tuple[Obstacle, ...]
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """The parameters every scenario generator reads.
+
+    Attributes:
+        n_moving: number of moving obstacles.
+        n_static: number of static obstacles.
+        speed_range: (lo, hi) range the moving obstacles' speeds are drawn from [m/s].
+        goal_distance: distance from start to goal [m].
+        size_range: (lo, hi) range of the obstacles' widths across [m].
+        vertex_range: (lo, hi) inclusive range of the obstacles' vertex counts.
+        robot_radius: the robot's radius [m].
+        robot_speed: the robot's top speed v_max [m/s], for timing crossings.
+        robot_accel: the robot's linear acceleration a_v [m/s^2], for timing crossings.
+        start_clearance: least gap between an obstacle and the robot at the start [m].
+        goal_clearance: least gap between a static obstacle and the robot's disc at the goal [m].
+    """
+
+    n_moving: int = 6
+    n_static: int = 0
+    speed_range: tuple[float, float] = (0.14, 0.84)
+    goal_distance: float = 8.0
+    size_range: tuple[float, float] = (0.3, 1.2)
+    vertex_range: tuple[int, int] = (3, MAX_VERTICES)
+    robot_radius: float = 0.3
+    robot_speed: float = 0.7
+    robot_accel: float = 0.3
+    start_clearance: float = 0.5
+    goal_clearance: float = 0.3
+
+
+def straight_run_time(distance: float, speed: float, accel: float) -> float:
+    """Return the time [s] a robot starting at rest needs to cover ``distance`` [m] at full acceleration and speed."""
+    ramp = speed * speed / (2.0 * accel)
+    if distance <= ramp:
+        return math.sqrt(2.0 * distance / accel)
+    return speed / accel + (distance - ramp) / speed
+
+
+# --- building blocks --------------------------------------------------------------------------------------------
+
+
+def random_polygon(rng: np.random.Generator, config: ScenarioConfig) -> FloatArray:
+    """Return a random convex polygon around the origin, counter-clockwise, as wide as ``config.size_range``.
+
+    Its vertices lie on an ellipse (a random affine image of a circle, so the polygon is convex) at sorted random
+    angles, no gap wider than pi so that the origin lies inside.
+    """
+    lo, hi = config.vertex_range
+    k = int(rng.integers(lo, hi + 1))
+    while True:
+        angles = np.sort(rng.uniform(0.0, 2.0 * math.pi, k))
+        gaps = np.diff(np.append(angles, angles[0] + 2.0 * math.pi))
+        if gaps.max() < 0.9 * math.pi and gaps.min() > 0.2:
+            break
+    width = rng.uniform(*config.size_range)
+    aspect = rng.uniform(0.6, 1.0)
+    tilt = rng.uniform(0.0, 2.0 * math.pi)
+    c, s = math.cos(tilt), math.sin(tilt)
+    circle = 0.5 * width * np.stack([np.cos(angles), aspect * np.sin(angles)], axis=1)
+    return circle @ np.array([[c, s], [-s, c]])
+
+
+def _speed(rng: np.random.Generator, config: ScenarioConfig) -> float:
+    return float(rng.uniform(*config.speed_range))
+
+
+def _unit(angle: float) -> FloatArray:
+    return np.array([math.cos(angle), math.sin(angle)])
+
+
+def _timed_to_meet(
+    rng: np.random.Generator, config: ScenarioConfig, heading: float, along: float, lateral: float = 0.0
+) -> Obstacle:
+    """Return an obstacle heading ``heading`` [rad] that reaches the start-goal line's point ``along`` [m]
+    (shifted ``lateral`` [m] across) when a robot driving straight at the goal at full speed does, give or take
+    a quarter second."""
+    vertices = random_polygon(rng, config)
+    speed = _speed(rng, config)
+    meet_time = straight_run_time(along, config.robot_speed, config.robot_accel) + rng.uniform(-0.25, 0.25)
+    velocity = speed * _unit(heading)
+    meeting_point = np.array([along, lateral])
+    return Obstacle(vertices, meeting_point - meet_time * velocity, velocity)
+
+
+def _crossing_obstacle(rng: np.random.Generator, config: ScenarioConfig) -> Obstacle:
+    along = rng.uniform(1.5, config.goal_distance - 0.5)
+    side = rng.choice([-1.0, 1.0])
+    heading = side * rng.uniform(math.radians(40.0), math.radians(140.0))
+    return _timed_to_meet(rng, config, heading, along)
+
+
+def _head_on_obstacle(rng: np.random.Generator, config: ScenarioConfig) -> Obstacle:
+    along = rng.uniform(2.0, config.goal_distance - 0.5)
+    heading = math.pi + rng.uniform(-math.radians(15.0), math.radians(15.0))
+    return _timed_to_meet(rng, config, heading, along, lateral=rng.uniform(-0.4, 0.4))
+
+
+def _overtaking_obstacle(rng: np.random.Generator, config: ScenarioConfig) -> Obstacle:
+    lo, hi = config.speed_range
+    speed = rng.uniform(lo, max(lo, min(hi, 0.6 * config.robot_speed)))
+    heading = rng.uniform(-math.radians(10.0), math.radians(10.0))
+    position = np.array([rng.uniform(1.5, 0.6 * config.goal_distance), rng.uniform(-0.6, 0.6)])
+    return Obstacle(random_polygon(rng, config), position, speed * _unit(heading))
+
+
+def _random_mover(rng: np.random.Generator, config: ScenarioConfig) -> Obstacle:
+    half_width = 0.5 * config.goal_distance
+    position = np.array([rng.uniform(-1.0, config.goal_distance + 1.0), rng.uniform(-half_width, half_width)])
+    heading = rng.uniform(-math.pi, math.pi)
+    return Obstacle(random_polygon(rng, config), position, _speed(rng, config) * _unit(heading))
+
+
+def _static_obstacle(rng: np.random.Generator, config: ScenarioConfig) -> Obstacle:
+    position = np.array([rng.uniform(1.0, config.goal_distance - 1.0), rng.uniform(-2.5, 2.5)])
+    return Obstacle(random_polygon(rng, config), position, np.zeros(2))
+
+
+ObstacleSampler = Callable[[np.random.Generator, ScenarioConfig], Obstacle]
+
+
+def _place(
+    rng: np.random.Generator,
+    config: ScenarioConfig,
+    start: tuple[float, float, float],
+    goal: tuple[float, float],
+    samplers: list[ObstacleSampler],
+    placed: list[Obstacle] | None = None,
+    attempts: int = 2000,
+) -> tuple[Obstacle, ...]:
+    """Return obstacles drawn from each sampler in turn, redrawing any that breaks the scene's rules."""
+    placed = list(placed or [])
+    robot = np.array(start[:2])
+    goal_point = np.array(goal)
+    for sampler in samplers:
+        for _ in range(attempts):
+            candidate = sampler(rng, config)
+            if _fits(candidate, placed, robot, goal_point, config):
+                placed.append(candidate)
+                break
+        else:
+            raise RuntimeError(
+                f"could not place {len(samplers)} obstacles without overlap after {attempts} draws each: "
+                "ask for fewer obstacles or a longer goal distance"
+            )
+    return tuple(placed)
+
+
+def _fits(
+    candidate: Obstacle, placed: list[Obstacle], robot: FloatArray, goal: FloatArray, config: ScenarioConfig
+) -> bool:
+    """Return whether a new obstacle keeps the scene's rules at t = 0."""
+    polygon = candidate.polygon_at(0.0)
+    if point_polygon_distance(robot, polygon) < config.robot_radius + config.start_clearance:
+        return False
+    goal_gap = config.robot_radius + (config.goal_clearance if candidate.is_static else 0.0)
+    if point_polygon_distance(goal, polygon) <= goal_gap:
+        return False
+    return not any(polygons_overlap(polygon, other.polygon_at(0.0), gap=0.05) for other in placed)
+
+
+# --- the scenarios ----------------------------------------------------------------------------------------------
+
+
+def _line_scene(samplers_for_moving: ObstacleSampler) -> Callable[[np.random.Generator, ScenarioConfig], Scene]:
+    """Return a scenario: the start-goal line with a static field and movers drawn by one sampler."""
+
+    def generate(rng: np.random.Generator, config: ScenarioConfig) -> Scene:
+        start = (0.0, 0.0, 0.0)
+        goal = (config.goal_distance, 0.0)
+        statics = _place(rng, config, start, goal, [_static_obstacle] * config.n_static)
+        obstacles = _place(rng, config, start, goal, [samplers_for_moving] * config.n_moving, list(statics))
+        return Scene(start, goal, obstacles)
+
+    return generate
+
+
+def _paper_scene(obstacles: list[tuple[float, float, float, float, float]]) -> Callable[..., Scene]:
+    """Return a fixed scene of the paper's experiments from (x, y, heading [deg], speed, width) per obstacle."""
+
+    def generate(rng: np.random.Generator, config: ScenarioConfig) -> Scene:
+        del rng  # fixed scenes: the seed changes nothing
+        shapes = [
+            np.array([[0.5, -0.3], [0.5, 0.3], [-0.5, 0.3], [-0.5, -0.3]]),
+            np.array([[0.4, 0.0], [0.12, 0.38], [-0.32, 0.24], [-0.32, -0.24], [0.12, -0.38]]),
+        ]
+        built = []
+        for i, (x, y, heading, speed, width) in enumerate(obstacles):
+            vertices = shapes[i % 2] * width
+            built.append(Obstacle(vertices, np.array([x, y]), speed * _unit(math.radians(heading))))
+        return Scene((0.0, 0.0, 0.0), (config.goal_distance, 0.0), tuple(built))
+
+    return generate
+
+
+# The paper's Fig. 4: the robot lets O4, which crosses its path early, pass first, then speeds up to pass before
+# O2, O3 and O5. Fig. 5: the same five with directions and speeds lightly changed, so that it passes before all.
+PAPER_1 = [
+    (1.5, 4.0, -60.0, 0.30, 1.0),  # O1: crosses far ahead of the robot's start, early
+    (5.0, -6.0, 95.0, 0.55, 0.8),  # O2
+    (6.5, 6.5, -85.0, 0.50, 1.0),  # O3
+    (2.6, -2.6, 90.0, 0.60, 1.0),  # O4: reaches the path at ~2.5 m while the robot would be there
+    (8.5, -7.5, 105.0, 0.60, 0.8),  # O5
+]
+PAPER_2 = [
+    (1.5, 4.0, -55.0, 0.32, 1.0),
+    (5.0, -6.3, 98.0, 0.52, 0.8),
+    (6.6, 6.8, -82.0, 0.48, 1.0),
+    (2.2, -4.4, 88.0, 0.55, 1.0),  # O4: now arrives after the robot has passed
+    (8.6, -7.9, 102.0, 0.58, 0.8),
+]
+
+ScenarioGenerator = Callable[[np.random.Generator, ScenarioConfig], Scene]
+
+SCENARIOS: dict[str, ScenarioGenerator] = {
+    "crossing": _line_scene(_crossing_obstacle),
+    "head_on": _line_scene(_head_on_obstacle),
+    "overtaking": _line_scene(_overtaking_obstacle),
+    "random": _line_scene(_random_mover),
+    "static": _line_scene(_random_mover),
+    "mixed": _line_scene(_crossing_obstacle),
+    "paper_1": _paper_scene(PAPER_1),
+    "paper_2": _paper_scene(PAPER_2),
+}
+"""Scenario name -> generator. ``static`` is a field of static polygons (movers only if asked for); ``mixed`` a
+static field crossed by movers timed like ``crossing``."""
+
+SCENARIO_DEFAULTS: dict[str, tuple[int, int]] = {
+    "crossing": (6, 0),
+    "head_on": (4, 0),
+    "overtaking": (3, 0),
+    "random": (10, 0),
+    "static": (0, 8),
+    "mixed": (4, 4),
+    "paper_1": (5, 0),
+    "paper_2": (5, 0),
+}
+"""Scenario name -> its default (moving, static) obstacle counts."""
+
+FIXED_SCENES = frozenset({"paper_1", "paper_2"})
+"""Scenarios whose obstacles are fixed: their counts cannot be changed."""
+
+
+def generate_scene(name: str, rng: np.random.Generator, config: ScenarioConfig) -> Scene:
+    """Return the scene of scenario ``name`` drawn from ``rng``."""
+    return SCENARIOS[name](rng, config)

@@ -1,0 +1,206 @@
+"""The pymunk world of one episode: the robot's body, the obstacles' bodies, substeps and exact contact.
+
+Moving obstacles are kinematic bodies at constant velocity, static ones are shapes on the space's static body;
+pymunk never makes two of them collide, so obstacles pass through each other. The robot is a dynamic body that
+follows the tracked command exactly: its pose comes from `dovs_gym.robot.poses_along`, and each substep its
+velocity is set to the chord to the next exact pose, so pymunk carries it there.
+
+Contact is exact. The robot's pymunk shape is a disc grown by a margin that covers the most the robot and any
+obstacle can approach each other within one substep. pymunk's contact listener only records which obstacles
+are within that margin (it never pushes anything); for those, `World.step` checks the robot's exact path
+against the obstacle's exact motion on short chords (`dovs_gym.geometry.first_contact_fraction`). So no fast
+obstacle tunnels through the robot between substeps, and no contact is reported without one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+import pymunk.batch
+from numpy.typing import NDArray
+
+from dovs_gym.geometry import first_contact_fraction, pad_polygons
+from dovs_gym.robot import DifferentialDriveRobot, State, WheelSegment, poses_along
+from dovs_gym.scenarios import MAX_VERTICES, Scene
+
+__all__ = ["ROBOT", "OBSTACLE", "StepEvents", "World"]
+
+ROBOT = 1
+"""pymunk collision type of the robot's shape."""
+OBSTACLE = 2
+"""pymunk collision type of every obstacle shape."""
+
+_CHORDS_PER_SUBSTEP = 8
+"""Chords of the robot's path per substep in the exact contact check: their sagitta is at most
+v * w * (substep / 8)^2 / 8, about 10 micrometres at 0.7 m/s, 3.1 rad/s and 0.05 s substeps."""
+
+
+@dataclass(frozen=True)
+class StepEvents:
+    """What happened during one control period.
+
+    Attributes:
+        collision: the robot touched an obstacle.
+        reached_goal: the robot's centre came within the goal radius.
+        elapsed: simulated time of the period [s]: shorter than dt when it ended early.
+    """
+
+    collision: bool
+    reached_goal: bool
+    elapsed: float
+
+
+class World:
+    """The simulated world of one episode.
+
+    Args:
+        scene: start, goal and obstacles.
+        robot: the robot's specification.
+        dt: control period [s].
+        substeps: physics substeps per control period.
+        goal_radius: the goal is reached when the robot's centre comes this close [m].
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        robot: DifferentialDriveRobot,
+        dt: float,
+        substeps: int,
+        goal_radius: float,
+    ) -> None:
+        self.robot = robot
+        self.scene = scene
+        self.dt = dt
+        self.substeps = substeps
+        self.goal_radius = goal_radius
+        self.time = 0.0
+        x, y, theta = scene.start
+        self.state: State = (x, y, theta, 0.0, 0.0)
+        self.collided = False
+        self.reached_goal = False
+        self._near: set[int] = set()
+
+        moving = [o for o in scene.obstacles if not o.is_static]
+        static = [o for o in scene.obstacles if o.is_static]
+        self.obstacles = moving + static
+        """Moving obstacles first, in body order, then static ones."""
+        self.n_moving = len(moving)
+        self.local_vertices = pad_polygons([o.vertices for o in self.obstacles], MAX_VERTICES)
+        """(N, MAX_VERTICES, 2) each obstacle's vertices around its reference point [m]."""
+        self.velocities = np.array([o.velocity for o in self.obstacles]).reshape(-1, 2)
+        """(N, 2) each obstacle's velocity [m/s]."""
+        self._static_positions = np.array([o.position for o in static]).reshape(-1, 2)
+
+        substep = dt / substeps
+        max_obstacle_speed = float(np.hypot(self.velocities[:, 0], self.velocities[:, 1]).max(initial=0.0))
+        margin = (robot.v_max + max_obstacle_speed) * substep + 1e-3
+        self.space = pymunk.Space()
+        self._bodies: list[pymunk.Body] = []
+        for index, obstacle in enumerate(self.obstacles):
+            if obstacle.is_static:
+                shape = pymunk.Poly(self.space.static_body, (obstacle.vertices + obstacle.position).tolist())
+                self.space.add(shape)
+            else:
+                body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+                body.position = tuple(obstacle.position)
+                body.velocity = tuple(obstacle.velocity)
+                shape = pymunk.Poly(body, obstacle.vertices.tolist())
+                self.space.add(body, shape)
+                self._bodies.append(body)
+            shape.collision_type = OBSTACLE
+            shape.obstacle_index = index  # type: ignore[attr-defined]
+        self._robot_body = pymunk.Body(1.0, math.inf)
+        self._robot_body.position = (x, y)
+        robot_shape = pymunk.Circle(self._robot_body, robot.radius + margin)
+        robot_shape.collision_type = ROBOT
+        self.space.add(self._robot_body, robot_shape)
+        self.space.on_collision(ROBOT, OBSTACLE, begin=self._begin_near, separate=self._end_near)
+        self._buffer = pymunk.batch.Buffer()
+
+    # --- pymunk's contact listener: it only records which obstacles are near ------------------------------------
+
+    def _begin_near(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        arbiter.process_collision = False
+        self._near.add(arbiter.shapes[1].obstacle_index)  # type: ignore[attr-defined]
+
+    def _end_near(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        self._near.discard(arbiter.shapes[1].obstacle_index)  # type: ignore[attr-defined]
+
+    # --- stepping -----------------------------------------------------------------------------------------------
+
+    def step(self, v_cmd: float, w_cmd: float) -> StepEvents:
+        """Advance one control period tracking the command (v_cmd [m/s], w_cmd [rad/s]); return what happened.
+
+        The period ends early, at the end of a substep, when the robot touches an obstacle or reaches the goal.
+        """
+        h = self.dt / self.substeps
+        segments, end_velocities = self.robot.track(self.state[3], self.state[4], v_cmd, w_cmd, self.dt)
+        start = self.state
+        poses = poses_along(start, segments, [h * (k + 1) for k in range(self.substeps)])
+        body = self._robot_body
+        previous = start[:3]
+        goal_x, goal_y = self.scene.goal
+        for k, pose in enumerate(poses):
+            body.velocity = ((pose[0] - previous[0]) / h, (pose[1] - previous[1]) / h)
+            self.space.step(h)
+            t0 = h * k
+            if self._near and self._touches(start, segments, t0, h):
+                self.collided = True
+            elif math.hypot(pose[0] - goal_x, pose[1] - goal_y) <= self.goal_radius:
+                self.reached_goal = True
+            previous = pose
+            if self.collided or self.reached_goal:
+                break
+        elapsed = h * (k + 1)
+        self.time += elapsed
+        ended_early = k + 1 < self.substeps
+        velocities = self._velocities_at(start, segments, elapsed) if ended_early else end_velocities
+        self.state = (*poses[k], *velocities)
+        return StepEvents(self.collided, self.reached_goal, elapsed)
+
+    @staticmethod
+    def _velocities_at(start: State, segments: list[WheelSegment], t: float) -> tuple[float, float]:
+        """Return (v, w) at time ``t`` [s] along ``segments`` from ``start``."""
+        v, w = start[3], start[4]
+        for segment in segments:
+            span = min(segment.duration, t)
+            v, w, t = v + segment.dv * span, w + segment.dw * span, t - span
+            if t <= 0.0:
+                break
+        return max(v, 0.0), w
+
+    def _touches(self, start: State, segments: list[WheelSegment], t0: float, h: float) -> bool:
+        """Return whether the robot touches a near obstacle during the substep [t0, t0 + h] (times from the
+        start of the period)."""
+        times = [t0 + h * j / _CHORDS_PER_SUBSTEP for j in range(1, _CHORDS_PER_SUBSTEP + 1)]
+        path = np.array(poses_along(start, segments, [t0, *times]))[:, :2]
+        chord_times = np.array([t0, *times])
+        positions = self.obstacle_positions()  # at t0 + h, the end of this substep
+        for index in sorted(self._near):
+            velocity = self.velocities[index]
+            polygon_t0 = self.local_vertices[index] + positions[index] - h * velocity
+            relative = path - (chord_times - t0)[:, None] * velocity
+            for j in range(_CHORDS_PER_SUBSTEP):
+                if first_contact_fraction(relative[j], relative[j + 1], polygon_t0, self.robot.radius) is not None:
+                    return True
+        return False
+
+    # --- reading the world ------------------------------------------------------------------------------------
+
+    def obstacle_positions(self) -> NDArray[np.float64]:
+        """Return (N, 2) every obstacle's reference point now [m], moving ones read from pymunk in bulk."""
+        if not self._bodies:
+            return self._static_positions.copy()
+        self._buffer.clear()
+        pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.POSITION, self._buffer)
+        # Bodies come in the order they were added: the moving obstacles, then the robot.
+        moving = np.frombuffer(self._buffer.float_buf(), dtype=np.float64).reshape(-1, 2)[: self.n_moving]
+        return np.concatenate([moving, self._static_positions])
+
+    def obstacle_polygons(self) -> NDArray[np.float64]:
+        """Return (N, MAX_VERTICES, 2) every obstacle's vertices now, world frame [m]."""
+        return self.local_vertices + self.obstacle_positions()[:, None, :]
