@@ -117,7 +117,7 @@ class DynamicObstaclesEnv(gym.Env[Observation, NDArray[np.float32]]):
         dt: float = 0.2,
         substeps: int = 4,
         goal_radius: float = 0.3,
-        sensor_range: float = 10.0,
+        sensor_range: float = 20.0,
         max_obstacles: int | None = None,
         robot: DifferentialDriveRobot | None = None,
         reward_weights: Mapping[str, float] | None = None,

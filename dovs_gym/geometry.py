@@ -7,10 +7,13 @@ every function here tolerates. All lengths are in metres.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "PolygonEdges",
     "first_contact_fraction",
     "pad_polygons",
     "point_polygon_distance",
@@ -33,25 +36,49 @@ def pad_polygons(polygons: list[FloatArray], n_vertices: int) -> FloatArray:
     return out
 
 
-def point_polygon_distance(points: FloatArray, polygons: FloatArray) -> FloatArray:
+@dataclass(frozen=True)
+class PolygonEdges:
+    """The edges of a batch of polygons, computed once for repeated distance queries.
+
+    Attributes:
+        vectors: ``(..., V, 2)`` edge i from vertex i to vertex i + 1 (cyclically) [m].
+        inverse_length_sq: ``(..., V)`` 1 / |edge|^2, 0 for the zero-length edges of padding [1/m^2].
+    """
+
+    vectors: FloatArray
+    inverse_length_sq: FloatArray
+
+    @classmethod
+    def of(cls, polygons: FloatArray) -> PolygonEdges:
+        """Return the edges of ``(..., V, 2)`` polygons."""
+        vectors = np.roll(polygons, -1, axis=-2) - polygons
+        length_sq = np.einsum("...i,...i->...", vectors, vectors)
+        inverse = np.divide(1.0, length_sq, out=np.zeros_like(length_sq), where=length_sq > 0.0)
+        return cls(vectors, inverse)
+
+
+def point_polygon_distance(points: FloatArray, polygons: FloatArray, edges: PolygonEdges | None = None) -> FloatArray:
     """Return the distance [m] from each point to its convex polygon, 0 for a point inside.
 
     Args:
         points: ``(..., 2)`` points.
         polygons: ``(..., V, 2)`` counter-clockwise convex polygons, broadcast against ``points``.
+        edges: the polygons' edges, if already computed (`PolygonEdges.of`).
     """
-    starts = polygons
-    edges = np.roll(polygons, -1, axis=-2) - starts
-    rel = points[..., None, :] - starts
-    length_sq = np.einsum("...i,...i->...", edges, edges)
-    along = np.einsum("...i,...i->...", rel, edges)
-    fraction = np.clip(np.divide(along, length_sq, out=np.zeros_like(along), where=length_sq > 0.0), 0.0, 1.0)
-    offset = rel - fraction[..., None] * edges
-    edge_distance = np.sqrt(np.min(np.einsum("...i,...i->...", offset, offset), axis=-1))
+    if edges is None:
+        edges = PolygonEdges.of(polygons)
+    ex, ey = edges.vectors[..., 0], edges.vectors[..., 1]
+    rx = points[..., None, 0] - polygons[..., 0]
+    ry = points[..., None, 1] - polygons[..., 1]
+    # Component arithmetic: on the small arrays of one step this is several times faster than einsum.
+    along = (rx * ex + ry * ey) * edges.inverse_length_sq
+    np.minimum(np.maximum(along, 0.0, out=along), 1.0, out=along)
+    ox = rx - along * ex
+    oy = ry - along * ey
+    distance = np.sqrt((ox * ox + oy * oy).min(axis=-1))
     # Inside a counter-clockwise polygon every edge has the point on its left (cross >= 0).
-    cross = edges[..., 0] * rel[..., 1] - edges[..., 1] * rel[..., 0]
-    inside = np.all(cross >= 0.0, axis=-1)
-    return np.where(inside, 0.0, edge_distance)
+    inside = (ex * ry >= ey * rx).all(axis=-1)
+    return np.where(inside, 0.0, distance)
 
 
 def polygons_overlap(a: FloatArray, b: FloatArray, gap: float = 0.0) -> bool:

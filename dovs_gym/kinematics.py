@@ -36,24 +36,40 @@ FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 # Below |q| = |dw| t^2 / 2 = _Q_FRESNEL the series in q converges in at most 10 terms; above it the Fresnel form
-# loses no more than ~1e-14 relative to cancellation.
+# loses at most ~1e-13 relative to cancellation.
 _Q_FRESNEL = 0.05
-# _Q_LIMITS[n]: the largest |q| for which the terms q^j / j! with j > n are below 1e-17.
-_Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(12)]
-_Q_POWER = np.arange(len(_Q_LIMITS))
-_Q_COEF = 1j**_Q_POWER / np.array([math.factorial(n) for n in _Q_POWER])
+# _Q_LIMITS[n]: the largest |q| for which the terms q^j / j! with j > n are below 1e-17 (n + 1 terms suffice).
+_Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(10)]
+_Q_POWER = np.arange(len(_Q_LIMITS), dtype=np.float64)
+_Q_COEF = 1j**_Q_POWER / np.array([math.factorial(n) for n in range(len(_Q_LIMITS))])
 
-# E_m(phi) = sum_k (i phi)^k / (k! (m + k + 1)) for |phi| < 1: 19 terms reach 1e-18.
+# Below |phi| = |w0 t| = _PHI_SERIES the moments are power series in phi, of which 19 terms reach 1e-18.
 _PHI_SERIES = 1.0
-_PHI_POWER = np.arange(19)
-_MOMENT_COEF = np.array(
-    [[1j**k / (math.factorial(k) * (m + k + 1)) for k in _PHI_POWER] for m in range(2 * len(_Q_LIMITS))]
-)
+_PHI_POWER = np.arange(19, dtype=np.float64)
+
+
+def _double_series_coef() -> FloatArray:
+    """Return the real matrix [k, (n, part)] of the double series of the sums S0, S1 (see `_double_series`).
+
+    Term (n, k) of S_j is (i q)^n / n! (i phi)^k / k! / (2n + k + j + 1); the parts are Re S0, Im S0, Re S1,
+    Im S1.
+    """
+    coef = np.empty((len(_PHI_POWER), len(_Q_POWER), 4))
+    for k in range(len(_PHI_POWER)):
+        for n in range(len(_Q_POWER)):
+            unit = 1j ** (n + k) / (math.factorial(n) * math.factorial(k))
+            for j in range(2):
+                term = unit / (2 * n + k + j + 1)
+                coef[k, n, 2 * j : 2 * j + 2] = term.real, term.imag
+    return coef.reshape(len(_PHI_POWER), -1)
+
+
+_DOUBLE_SERIES_COEF = _double_series_coef()
 
 # Fresnel tails above _XI_ASYMPTOTIC come from their asymptotic series, 20 terms of which reach 1e-18.
 _XI_ASYMPTOTIC = 6.0
-_TAIL_POWER = np.arange(1, 21)
-_TAIL_COEF = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n for n in _TAIL_POWER])
+_TAIL_POWER = np.arange(1, 21, dtype=np.float64)
+_TAIL_COEF = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n for n in range(1, 21)])
 
 
 def propagate(
@@ -68,13 +84,13 @@ def propagate(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Return the state (x, y, theta, v, w) at time ``t`` of a unicycle holding constant accelerations.
 
-    The closed form of the paper's Appendix B-D, accurate to ~1e-12 m in every regime (see the module's
+    The closed forms of the paper's Appendix B-D, accurate to ~1e-11 m in every regime (see the module's
     docstring). All arguments broadcast together; the results are float64 arrays of the broadcast shape.
     ``v(t) = v + dv t`` is not clamped at 0.
 
     Args:
         x, y: initial position [m].
-        theta: initial heading [rad].
+        theta: initial heading theta0 [rad].
         v: initial linear velocity v0 [m/s].
         w: initial angular velocity w0 [rad/s].
         dv: linear acceleration [m/s^2].
@@ -82,77 +98,104 @@ def propagate(
         t: time since the initial state [s].
     """
     x, y, theta, v, w, dv, dw, t = (np.asarray(a, dtype=np.float64) for a in (x, y, theta, v, w, dv, dw, t))
-    shape = np.broadcast_shapes(x.shape, y.shape, theta.shape, v.shape, w.shape, dv.shape, dw.shape, t.shape)
     q = 0.5 * dw * t * t
-    fresnel_form = np.abs(q) >= _Q_FRESNEL
-    motion = (theta, v, w, dv, dw, t)
-    if not fresnel_form.any():
-        dz = _series_displacement(*motion)
-    elif fresnel_form.all():
-        dz = _fresnel_displacement(*motion)
-    else:
-        dz = np.empty(np.broadcast_shapes(*(a.shape for a in motion)), dtype=np.complex128)
-        full = [np.broadcast_to(a, dz.shape) for a in motion]
-        fresnel_form = np.broadcast_to(fresnel_form, dz.shape)
-        dz[fresnel_form] = _fresnel_displacement(*(a[fresnel_form] for a in full))
-        series_form = ~fresnel_form
-        dz[series_form] = _series_displacement(*(a[series_form] for a in full))
-    state = np.empty((5, *shape))
-    state[0] = x + dz.real
-    state[1] = y + dz.imag
-    state[2] = theta + w * t + q
-    state[3] = v + dv * t
-    state[4] = w + dw * t
-    return state[0], state[1], state[2], state[3], state[4]
+    phi = w * t
+    dz = _displacement(theta, v, w, dv, dw, t, q, phi)
+    state = (x + dz.real, y + dz.imag, theta + phi + q, v + dv * t, w + dw * t)
+    # x's part and y's part broadcast every argument between them.
+    shape = state[0].shape
+    if shape == state[1].shape == state[2].shape == state[3].shape == state[4].shape:
+        return state
+    shape = np.broadcast_shapes(shape, state[1].shape)
+    full = tuple(np.array(np.broadcast_to(part, shape)) for part in state)
+    return full[0], full[1], full[2], full[3], full[4]
 
 
-def _series_displacement(
-    theta: FloatArray, v: FloatArray, w: FloatArray, dv: FloatArray, dw: FloatArray, t: FloatArray
+def _displacement(
+    theta: FloatArray,
+    v: FloatArray,
+    w: FloatArray,
+    dv: FloatArray,
+    dw: FloatArray,
+    t: FloatArray,
+    q: FloatArray,
+    phi: FloatArray,
 ) -> ComplexArray:
-    """Return the displacement x + i y [m] as a series in q = dw t^2 / 2, for |q| < _Q_FRESNEL.
+    """Return the displacement x + i y [m], each element by the form accurate for its q = dw t^2 / 2 and
+    phi = w0 t."""
+    motion = (theta, v, w, dv, dw, t, q, phi)
+    if np.abs(q).max() < _Q_FRESNEL and np.abs(phi).max() < _PHI_SERIES:
+        return _double_series(*motion)
+    shape = np.broadcast_shapes(*(a.shape for a in motion))
+    near = np.abs(q) < _Q_FRESNEL
+    short = near & (np.abs(phi) < _PHI_SERIES)
+    dz = np.empty(shape, dtype=np.complex128)
+    for form, mask in ((_double_series, short), (_arc_series, near & ~short), (_fresnel, ~near)):
+        mask = np.broadcast_to(mask, shape)
+        if mask.any():
+            dz[mask] = form(*(np.broadcast_to(a, shape)[mask] for a in motion))
+    return dz
 
-    z - z0 = t exp(i theta0) sum_n (i q)^n / n! (v0 E_2n(w0 t) + dv t E_2n+1(w0 t)).
+
+def _double_series(
+    theta: FloatArray,
+    v: FloatArray,
+    w: FloatArray,
+    dv: FloatArray,
+    dw: FloatArray,
+    t: FloatArray,
+    q: FloatArray,
+    phi: FloatArray,
+) -> ComplexArray:
+    """Return the displacement x + i y [m] as a double power series in q and phi, for |q| < _Q_FRESNEL and
+    |phi| < _PHI_SERIES.
+
+    z - z0 = t exp(i theta0) (v0 S0 + dv t S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
     """
-    q = 0.5 * dw * t * t
-    terms = bisect.bisect_left(_Q_LIMITS, float(np.max(np.abs(q)))) + 1
-    moments = _arc_moments(w * t, 2 * terms).reshape((*np.shape(q * w), terms, 2))
-    weights = q[..., None] ** _Q_POWER[:terms] * _Q_COEF[:terms]
-    sums = np.sum(moments * weights[..., None], axis=-2)
+    partial = (phi[..., None] ** _PHI_POWER @ _DOUBLE_SERIES_COEF).reshape((*phi.shape, len(_Q_POWER), 4))
+    sums = (q[..., None, None] ** _Q_POWER @ partial).view(np.complex128)
+    return np.exp(1j * theta) * t * (v * sums[..., 0, 0] + dv * t * sums[..., 0, 1])
+
+
+def _arc_series(
+    theta: FloatArray,
+    v: FloatArray,
+    w: FloatArray,
+    dv: FloatArray,
+    dw: FloatArray,
+    t: FloatArray,
+    q: FloatArray,
+    phi: FloatArray,
+) -> ComplexArray:
+    """Return the displacement x + i y [m] as a series in q around the arc, for |q| < _Q_FRESNEL and
+    |phi| >= _PHI_SERIES.
+
+    z - z0 = t exp(i theta0) sum_n (i q)^n / n! (v0 E_2n(phi) + dv t E_2n+1(phi)), with the moments
+    E_m(phi) = int_0^1 s^m exp(i phi s) ds from the recurrence E_m = (exp(i phi) - m E_m-1) / (i phi), stable
+    for |phi| >= 1 up to the m the q^n / n! leave to matter. Only the first term is left when dw = 0.
+    """
+    terms = bisect.bisect_left(_Q_LIMITS, float(np.abs(q).max())) + 1
+    turn = np.exp(1j * phi)
+    inverse = -1j / phi
+    moments = np.empty((*phi.shape, terms, 2), dtype=np.complex128)
+    previous = (turn - 1.0) * inverse
+    for m in range(2 * terms):
+        if m:
+            previous = (turn - m * previous) * inverse
+        moments[..., m // 2, m % 2] = previous
+    sums = np.sum(moments * (q[..., None] ** _Q_POWER[:terms] * _Q_COEF[:terms])[..., None], axis=-2)
     return np.exp(1j * theta) * t * (v * sums[..., 0] + dv * t * sums[..., 1])
 
 
-def _arc_moments(phi: FloatArray, count: int) -> ComplexArray:
-    """Return the moments E_m(phi) = int_0^1 s^m exp(i phi s) ds for m < count, along a last axis."""
-    small = np.abs(phi) < _PHI_SERIES
-    if small.all():
-        return _arc_moments_series(phi, count)
-    if not small.any():
-        return _arc_moments_recurrence(phi, count)
-    return np.where(
-        small[..., None],
-        _arc_moments_series(np.where(small, phi, 0.0), count),
-        _arc_moments_recurrence(np.where(small, _PHI_SERIES, phi), count),
-    )
-
-
-def _arc_moments_series(phi: FloatArray, count: int) -> ComplexArray:
-    """Return E_m(phi) for m < count by its power series, for |phi| < 1."""
-    return (phi[..., None] ** _PHI_POWER) @ _MOMENT_COEF[:count].T
-
-
-def _arc_moments_recurrence(phi: FloatArray, count: int) -> ComplexArray:
-    """Return E_m(phi) for m < count by the upward recurrence, stable enough for |phi| >= 1."""
-    turn = np.exp(1j * phi)
-    inverse = -1j / phi
-    moments = np.empty((*phi.shape, count), dtype=np.complex128)
-    moments[..., 0] = (turn - 1.0) * inverse
-    for m in range(1, count):
-        moments[..., m] = (turn - m * moments[..., m - 1]) * inverse
-    return moments
-
-
-def _fresnel_displacement(
-    theta: FloatArray, v: FloatArray, w: FloatArray, dv: FloatArray, dw: FloatArray, t: FloatArray
+def _fresnel(
+    theta: FloatArray,
+    v: FloatArray,
+    w: FloatArray,
+    dv: FloatArray,
+    dw: FloatArray,
+    t: FloatArray,
+    q: FloatArray,
+    phi: FloatArray,
 ) -> ComplexArray:
     """Return the displacement x + i y [m] by Fresnel integrals, for |dw| t^2 / 2 >= _Q_FRESNEL.
 
@@ -178,7 +221,7 @@ def _fresnel_displacement(
     sign0 = np.where(xi0 < 0.0, -1.0, 1.0)
     sign1 = np.where(xi1 < 0.0, -1.0, 1.0)
     start = np.exp(1j * theta)
-    end = np.exp(1j * (theta + (w + 0.5 * dw * t) * t))
+    end = np.exp(1j * (theta + phi + q))
     vertex = 0.5 * (1.0 + 1j * s) * np.exp(1j * (theta - 0.5 * w * w / dw))
     k_i0 = sign0 * tail0 * start - sign1 * tail1 * end + (sign1 - sign0) * vertex
     k2_i1 = end * (rest1 - sign1 * kt * tail1) - start * rest0 + (sign0 - sign1) * xi0 * vertex

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from dovs_gym.geometry import point_polygon_distance, to_frame
 from dovs_gym.robot import DifferentialDriveRobot
 from dovs_gym.scenarios import MAX_VERTICES
 from dovs_gym.world import World
@@ -38,7 +38,6 @@ class ObstacleObservation:
     sensor_range: float
     max_obstacle_width: float
     max_obstacle_speed: float
-
     def space(self) -> spaces.Dict:
         """Return the observation space: a Dict of float32 Boxes with finite bounds."""
         n = self.n_slots
@@ -65,26 +64,27 @@ class ObstacleObservation:
         and the empty slots are masked out and zero.
         """
         x, y, theta, v, w = world.state
-        origin = (x, y)
-        goal = to_frame(np.asarray(world.scene.goal), origin, theta)
+        c, s = math.cos(theta), math.sin(theta)
+        gx, gy = world.scene.goal[0] - x, world.scene.goal[1] - y
+        goal = (c * gx + s * gy, -s * gx + c * gy)
         observation: Observation = {
             "velocity": np.array([v, w], np.float32),
-            "goal": np.clip(goal, -GOAL_LIMIT, GOAL_LIMIT).astype(np.float32),
+            "goal": np.array([min(max(g, -GOAL_LIMIT), GOAL_LIMIT) for g in goal], np.float32),
             "obstacles": np.zeros((self.n_slots, MAX_VERTICES, 2), np.float32),
             "obstacle_velocities": np.zeros((self.n_slots, 2), np.float32),
             "obstacle_mask": np.zeros(self.n_slots, np.float32),
         }
         if not world.obstacles:
-            return observation, np.inf
-        polygons = to_frame(world.obstacle_polygons(), origin, theta)
-        distances = point_polygon_distance(np.zeros(2), polygons)
+            return observation, math.inf
+        positions = world.obstacle_positions()
+        distances = world.obstacle_distances(positions)
         order = np.argsort(distances, kind="stable")
         seen = order[distances[order] <= self.sensor_range][: self.n_slots]
         m = len(seen)
-        observation["obstacles"][:m] = polygons[seen]
-        c, s = np.cos(theta), np.sin(theta)
-        u = world.velocities[seen]
-        observation["obstacle_velocities"][:m, 0] = c * u[:, 0] + s * u[:, 1]
-        observation["obstacle_velocities"][:m, 1] = -s * u[:, 0] + c * u[:, 1]
+        # Row vectors times this matrix are expressed in the robot frame.
+        to_robot = np.array([[c, -s], [s, c]])
+        offsets = positions[seen] - (x, y)
+        observation["obstacles"][:m] = (world.local_vertices[seen] + offsets[:, None, :]) @ to_robot
+        observation["obstacle_velocities"][:m] = world.velocities[seen] @ to_robot
         observation["obstacle_mask"][:m] = 1.0
         return observation, float(distances[order[0]]) - self.robot.radius

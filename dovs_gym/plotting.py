@@ -61,7 +61,8 @@ def plot_episode(frames: Sequence[Frame], path: str | os.PathLike[str], title: s
     fig.legend(loc="outside lower center", ncols=3, fontsize="small", frameon=False)
     if title:
         ax.set_title(title)
-    fig.savefig(path, dpi=_DPI)
+    # The equal aspect leaves the axes narrower or shorter than their place; the tight box drops the rest.
+    fig.savefig(path, dpi=_DPI, bbox_inches="tight")
 
 
 def plot_velocity_profiles(
@@ -114,7 +115,7 @@ def _new_figure(figsize: tuple[float, float]) -> Figure:
 def _episode_figsize(bounds: tuple[float, float, float, float]) -> tuple[float, float]:
     """Return a figure size [in] whose axes keep the aspect ratio of the bounds, 6 in on their long side.
 
-    Beside the axes: room for the colour bar on the right and the legend and title above and below.
+    Beside the axes: room for the labels, the colour bar on the right, the legend below and the title above.
     """
     x_min, x_max, y_min, y_max = bounds
     aspect = (y_max - y_min) / (x_max - x_min)
@@ -162,7 +163,7 @@ def _plot_robot(ax: Axes, frames: Sequence[Frame], snapshots: list[int]) -> None
 
     times = np.array([frame.time for frame in frames])
     xy = np.array([frame.robot_pose[:2] for frame in frames])
-    norm = Normalize(times[0], max(times[-1], times[0] + 1e-9))
+    norm = Normalize(times[0], times[-1] if times[-1] > times[0] else times[0] + 1.0)
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
     line = LineCollection(
         list(segments), array=0.5 * (times[:-1] + times[1:]), cmap="viridis", norm=norm, linewidth=2
@@ -176,7 +177,8 @@ def _plot_robot(ax: Axes, frames: Sequence[Frame], snapshots: list[int]) -> None
             )
         )
     ax.plot([], [], color=cmap(0.5), linewidth=2, label="robot (disc every 1 s)")
-    ax.figure.colorbar(line, ax=ax, label="t [s]", shrink=0.8)
+    # On an inset, the colour bar is exactly as tall as the axes, whatever their aspect ratio.
+    ax.figure.colorbar(line, cax=ax.inset_axes((1.03, 0.0, 0.03, 1.0)), label="t [s]")
 
 
 def _plot_markers(ax: Axes, frames: Sequence[Frame]) -> None:

@@ -122,6 +122,16 @@ class DifferentialDriveRobot:
             return v / excess, w / excess
         return v, w
 
+    def _wheel_ramp(self, speed: float, target: float, period: float) -> tuple[float, float, float]:
+        """Return a wheel's acceleration [m/s^2], its time to reach ``target`` (at most ``period``) [s] and its
+        speed after ``period`` [m/s], from ``speed`` [m/s]."""
+        gap = target - speed
+        rate = math.copysign(self.wheel_accel_max, gap) if gap else 0.0
+        arrival = abs(gap) / self.wheel_accel_max
+        if arrival <= period:
+            return rate, arrival, target
+        return rate, period, speed + rate * period
+
     # --- tracking ---------------------------------------------------------------------------------------------
 
     def track(
@@ -146,26 +156,24 @@ class DifferentialDriveRobot:
         """
         v_cmd, w_cmd = self.admissible(v_cmd, w_cmd)
         accel = self.wheel_accel_max
-        start = self.wheel_speeds(v, w)
-        target = self.wheel_speeds(v_cmd, w_cmd)
-        # Per wheel: its acceleration [m/s^2], the time [s] it takes to reach its target, its final speed [m/s].
-        rates, arrivals, finals = [], [], []
-        for current, goal in zip(start, target, strict=True):
-            rate = math.copysign(accel, goal - current) if goal != current else 0.0
-            arrival = abs(goal - current) / accel
-            rates.append(rate)
-            arrivals.append(arrival)
-            finals.append(goal if arrival <= period else current + rate * period)
+        right, left = self.wheel_speeds(v, w)
+        right_target, left_target = self.wheel_speeds(v_cmd, w_cmd)
+        # Each wheel's acceleration [m/s^2], the time [s] it takes to reach its target, and its final speed [m/s].
+        a_r, arrive_r, right_end = self._wheel_ramp(right, right_target, period)
+        a_l, arrive_l, left_end = self._wheel_ramp(left, left_target, period)
+        first, second = sorted((arrive_r, arrive_l))
         segments = []
-        previous = 0.0
-        for switch in sorted({min(t, period) for t in arrivals if t > 0.0} | {period}):
-            if switch <= previous:
-                continue
-            a_r = rates[0] if arrivals[0] > previous else 0.0
-            a_l = rates[1] if arrivals[1] > previous else 0.0
-            segments.append(WheelSegment(switch - previous, *self.velocities(a_r, a_l)))
-            previous = switch
-        v_end, w_end = self.velocities(finals[0], finals[1])
+        if first > 0.0:
+            segments.append(WheelSegment(first, *self.velocities(a_r, a_l)))
+        if second > first:
+            # One wheel has settled; the other still accelerates.
+            rates = (0.0, a_l) if arrive_r <= first else (a_r, 0.0)
+            segments.append(WheelSegment(second - first, *self.velocities(*rates)))
+        if period > second:
+            segments.append(WheelSegment(period - second, 0.0, 0.0))
+        if right_end == right_target and left_end == left_target:
+            return segments, (v_cmd, w_cmd)  # exactly, not through the wheels' rounding
+        v_end, w_end = self.velocities(right_end, left_end)
         return segments, (max(v_end, 0.0), w_end)
 
 # Gauss-Legendre rule of 3 nodes on [0, 1]. Over an interval of at most _MAX_INTERVAL the robot's heading turns by

@@ -22,7 +22,7 @@ import pymunk
 import pymunk.batch
 from numpy.typing import NDArray
 
-from dovs_gym.geometry import first_contact_fraction, pad_polygons
+from dovs_gym.geometry import PolygonEdges, first_contact_fraction, pad_polygons, point_polygon_distance
 from dovs_gym.robot import DifferentialDriveRobot, State, WheelSegment, poses_along
 from dovs_gym.scenarios import MAX_VERTICES, Scene
 
@@ -91,6 +91,7 @@ class World:
         self.n_moving = len(moving)
         self.local_vertices = pad_polygons([o.vertices for o in self.obstacles], MAX_VERTICES)
         """(N, MAX_VERTICES, 2) each obstacle's vertices around its reference point [m]."""
+        self._local_edges = PolygonEdges.of(self.local_vertices)
         self.velocities = np.array([o.velocity for o in self.obstacles]).reshape(-1, 2)
         """(N, 2) each obstacle's velocity [m/s]."""
         self._static_positions = np.array([o.position for o in static]).reshape(-1, 2)
@@ -119,6 +120,15 @@ class World:
         robot_shape.collision_type = ROBOT
         self.space.add(self._robot_body, robot_shape)
         self.space.on_collision(ROBOT, OBSTACLE, begin=self._begin_near, separate=self._end_near)
+        self._buffer = pymunk.batch.Buffer()
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        del state["_buffer"]  # a native buffer: rebuilt on unpickling
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
         self._buffer = pymunk.batch.Buffer()
 
     # --- pymunk's contact listener: it only records which obstacles are near ------------------------------------
@@ -192,14 +202,25 @@ class World:
     # --- reading the world ------------------------------------------------------------------------------------
 
     def obstacle_positions(self) -> NDArray[np.float64]:
-        """Return (N, 2) every obstacle's reference point now [m], moving ones read from pymunk in bulk."""
+        """Return (N, 2) every obstacle's reference point now [m], moving ones read from pymunk in bulk.
+
+        With static obstacles only, the array is the world's own: do not modify it."""
         if not self._bodies:
-            return self._static_positions.copy()
+            return self._static_positions
         self._buffer.clear()
         pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.POSITION, self._buffer)
         # Bodies come in the order they were added: the moving obstacles, then the robot.
         moving = np.frombuffer(self._buffer.float_buf(), dtype=np.float64).reshape(-1, 2)[: self.n_moving]
+        if not len(self._static_positions):
+            return moving.copy()
         return np.concatenate([moving, self._static_positions])
+
+    def obstacle_distances(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return (N,) the distance [m] from the robot's centre to each obstacle (0 inside), given their
+        reference points ``positions`` (N, 2) [m] (`obstacle_positions`)."""
+        return point_polygon_distance(
+            np.array(self.state[:2]) - positions, self.local_vertices, self._local_edges
+        )
 
     def obstacle_polygons(self) -> NDArray[np.float64]:
         """Return (N, MAX_VERTICES, 2) every obstacle's vertices now, world frame [m]."""

@@ -1,0 +1,95 @@
+"""Steps per second of the env against a bare pymunk world, at 5, 10, 20 and 50 obstacles.
+
+The bare world holds the command (it sets the robot's velocity along its heading each substep and lets pymunk
+integrate, with no wheel limits and no exact contact), runs the same substeps and builds the same observation:
+the floor that any pymunk-backed env of this kind stands on. Only the step calls are timed (resets are not).
+
+    python benchmarks/env_step.py [--steps 20000] [--scenario crossing]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import dovs_gym
+from dovs_gym.env import DynamicObstaclesEnv
+from dovs_gym.world import StepEvents, World
+
+
+class BareWorld(World):
+    """A pymunk world that only holds the command: the baseline of the benchmark."""
+
+    def step(self, v_cmd: float, w_cmd: float) -> StepEvents:
+        h = self.dt / self.substeps
+        theta = self.state[2]
+        body = self._robot_body
+        for _ in range(self.substeps):
+            body.velocity = (v_cmd * math.cos(theta), v_cmd * math.sin(theta))
+            self.space.step(h)
+            theta += w_cmd * h
+        x, y = body.position
+        self.state = (x, y, theta, v_cmd, w_cmd)
+        return StepEvents(False, False, self.dt)
+
+
+def time_env(env: gym.Env, actions: np.ndarray) -> float:
+    """Return the env's steps per second over ``actions``, resetting (untimed) at each episode's end."""
+    env.reset(seed=0)
+    elapsed = 0.0
+    episode = 0
+    for action in actions:
+        start = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        elapsed += time.perf_counter() - start
+        if terminated or truncated:
+            episode += 1
+            env.reset(seed=episode)
+    return len(actions) / elapsed
+
+
+def time_bare(env: DynamicObstaclesEnv, actions: np.ndarray, episode_steps: int = 250) -> float:
+    """Return the bare world's steps per second (step and observation) on the env's scenes."""
+    env.reset(seed=0)
+    elapsed = 0.0
+    world = None
+    for i, action in enumerate(actions):
+        if i % episode_steps == 0:
+            env.reset(seed=i // episode_steps)
+            assert env.world is not None
+            world = BareWorld(env.world.scene, env.robot, env.dt, env.substeps, env.goal_radius)
+        assert world is not None
+        v, w = env.robot.action_to_command(action)
+        start = time.perf_counter()
+        world.step(v, w)
+        env.observer.observe(world)
+        elapsed += time.perf_counter() - start
+    return len(actions) / elapsed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20000, help="steps timed per configuration")
+    parser.add_argument("--scenario", default="crossing")
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    # Random actions held for a few steps: the wheels spend most of the time accelerating.
+    actions = np.repeat(rng.uniform(-1.0, 1.0, (args.steps // 4 + 1, 2)), 4, axis=0)[: args.steps]
+    actions = actions.astype(np.float32)
+    print(f"| obstacles | env steps/s (raw) | env steps/s (gym.make) | bare pymunk steps/s | cost ratio |")
+    print("|---:|---:|---:|---:|---:|")
+    for n in (5, 10, 20, 50):
+        raw = DynamicObstaclesEnv(scenario=args.scenario, n_obstacles=n)
+        made = gym.make(dovs_gym.ENV_ID, scenario=args.scenario, n_obstacles=n)
+        env_rate = time_env(raw, actions)
+        made_rate = time_env(made, actions)
+        bare_rate = time_bare(raw, actions)
+        print(f"| {n} | {env_rate:,.0f} | {made_rate:,.0f} | {bare_rate:,.0f} | {bare_rate / env_rate:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

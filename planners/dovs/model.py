@@ -1,0 +1,661 @@
+"""The Dynamic Object Velocity Space (DOVS) model of Section IV, computed in the robot frame.
+
+The robot, a disc of radius ``r``, holds a velocity (v, w) and so drives a circle of radius ``R = v / w`` through
+the origin, tangent to its heading (centre (0, R); ``R > 0`` turns left, ``R = inf`` is the straight line). Each
+such circle is a ray through the origin of the (w, v) plane, ``v = R * w``, named by its angle
+``alpha = atan2(v, w)`` (``pi / 2`` straight ahead, 0 and ``pi`` turning on the spot).
+
+An obstacle is a convex polygon moving at a constant velocity ``u``. Grown by the robot's radius (the exact
+Minkowski sum with the disc: the polygon with rounded corners) it sweeps the collision band, the strip of the
+points it ever covers. A point of the band at arc length ``s`` along the robot's circle is covered during one
+interval of time ``[t_in(s), t_out(s)]``, so the speeds that meet the obstacle there are
+``[s / t_out(s), s / t_in(s)]``, and only those that get there within the horizon, ``s / v <= horizon``, count.
+Over one connected crossing of the band these intervals form one interval ``[v1, v2]``: ``v1`` the fastest
+velocity that arrives everywhere after the obstacle has passed (at the point ``Pc1``, which it leaves at ``t1``),
+``v2`` the slowest that crosses everywhere before it comes (at ``Pc2``, which it reaches at ``t2``). A circle may
+cross a band several times (and its loops repeat), and the horizon can split a crossing, so each obstacle forbids
+on each ray a union of such intervals, its Dynamic Object Velocity (DOV); their union over the obstacles, with the
+free gaps between them kept, is the DOVS.
+
+The model is exact up to a certified margin ``margin`` [m]: the grown polygons are grown by ``margin`` more and
+each path is sampled at arc-length steps of at most ``2 * margin``, every sample standing for the stretch of path
+within half a step of it. Any contact of the true robot is then caught (no velocity that collides is ever called
+free), and a velocity called colliding comes within ``2 * margin`` of an obstacle.
+
+Static obstacles (zero velocity) forbid every velocity that reaches them within the horizon; an obstacle whose
+band already holds the robot, or one that will sweep over the robot where it stands, forbids even ``v = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dovs_gym.robot import DifferentialDriveRobot
+
+__all__ = ["DOVS", "arc_points", "compute_dovs"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+BoolArray = NDArray[np.bool_]
+
+_KEY_STRIDE = 4.0  # spacing of the obstacles' blocks of normalised chain keys (each lies in [0, 2])
+_BLOCK = 8  # path samples per block, the unit of the first, coarse test against each obstacle
+_QUERY_POINTS = 2_000_000  # obstacle x path-sample points evaluated at once by the queries
+
+
+def arc_points(kappa: ArrayLike, s: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Return the points (x, y) [m] at arc length ``s`` [m] along the robot's circle of curvature ``kappa``.
+
+    The circle goes through the origin tangent to +x with curvature ``kappa = 1 / R = w / v`` [1/m]
+    (0: the straight line); in closed form, stable at ``kappa = 0``::
+
+        x = sin(kappa s) / kappa        y = (1 - cos(kappa s)) / kappa
+    """
+    theta = np.asarray(kappa, dtype=np.float64) * np.asarray(s, dtype=np.float64)
+    s = np.asarray(s, dtype=np.float64)
+    half_sinc = np.sinc(theta / (2.0 * np.pi))
+    return s * np.sinc(theta / np.pi), 0.5 * theta * s * half_sinc * half_sinc
+
+
+@dataclass(frozen=True)
+class _Chain:
+    """One side of every grown obstacle as pieces over the across coordinate b, sorted for `np.searchsorted`.
+
+    Each piece is an offset edge or a rounded corner; along it the along coordinate is
+    ``a = ca + slope * (b - cb) + sign * sqrt(radius^2 - (b - cb)^2)`` (``sign`` 0 on an edge, +1 on a front
+    corner, -1 on a back corner). ``keys`` holds each piece's first b, normalised to [0, 1] over its obstacle's
+    band and shifted by the obstacle's block, ``_KEY_STRIDE`` per obstacle.
+    """
+
+    keys: FloatArray
+    ca: FloatArray
+    cb: FloatArray
+    slope: FloatArray
+    sign: FloatArray
+    pieces: int  # pieces per obstacle
+
+
+@dataclass(frozen=True)
+class _Obstacles:
+    """The real obstacles of an observation, each in its own frame (a along its velocity, b across, to the left).
+
+    Attributes:
+        slot: index of each obstacle in the observation [-].
+        frame: (2, 2n) rows x, y; columns the unit vectors u_hat (first n) and n_hat (last n).
+        speed: |u| [m/s], 0 for a static obstacle.
+        radius: the grown radius, robot radius + margin [m].
+        a_lo, a_hi: the along extent worth looking at: behind the grown polygon (already passed) or ahead of it
+            by more than it covers within the horizon is never hit [m].
+        band_lo, band_hi: the collision band, the across extent of the grown polygon [m].
+        front, back: the chains of the grown polygon's front (largest a) and back (smallest a).
+    """
+
+    slot: IntArray
+    frame: FloatArray
+    speed: FloatArray
+    radius: float
+    a_lo: FloatArray
+    a_hi: FloatArray
+    band_lo: FloatArray
+    band_hi: FloatArray
+    front: _Chain
+    back: _Chain
+
+
+def _chains(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chain, _Chain, FloatArray]:
+    """Return the front and back chains of the polygons (A, B) [m] (n, V), counter-clockwise, grown by ``radius``.
+
+    Also returns each polygon's total turn [rad], the sum of its corners' cones: 2 pi exactly when it is convex
+    and counter-clockwise (a reflex corner's cone counts as nearly 2 pi).
+
+    The grown polygon's boundary alternates corner arcs (around each vertex, over the cone between its two edges'
+    outward normals) and offset edges. The front chain is the part whose outward normal points along +a (normal
+    angle psi in (-pi/2, pi/2)), the back chain the part along -a; both run over the band from its lowest b to
+    its highest.
+    """
+    n, V = A.shape
+    dA = np.roll(A, -1, axis=1) - A
+    dB = np.roll(B, -1, axis=1) - B
+    length = np.hypot(dA, dB)
+    degenerate = length <= 1e-12
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n_a, n_b = dB / length, -dA / length
+    # A repeated vertex (the padding of unused slots) gives a zero-length edge: it takes the normal of the next
+    # real edge, so its corner's cone is empty and the cone of the vertex before it is whole.
+    for _ in range(V):
+        n_a = np.where(degenerate, np.roll(n_a, -1, axis=1), n_a)
+        n_b = np.where(degenerate, np.roll(n_b, -1, axis=1), n_b)
+    psi = np.arctan2(n_b, n_a)
+    psi_prev = np.roll(psi, 1, axis=1)
+    cone = np.mod(psi - psi_prev, 2.0 * np.pi)
+    cone = np.where(cone > 2.0 * np.pi - 1e-9, 0.0, cone)  # a hair's turn back: collinear vertices
+    start = np.mod(psi_prev + 0.5 * np.pi, 2.0 * np.pi) - 0.5 * np.pi  # in [-pi/2, 3pi/2)
+    end = start + cone
+    band_lo = B.min(axis=1, keepdims=True) - radius
+    inv_width = 1.0 / (B.max(axis=1, keepdims=True) + radius - band_lo)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        slope = np.where(degenerate, 0.0, dA / dB)
+    edge_ca, edge_cb = A + radius * n_a, B + radius * n_b
+    zeros = np.zeros_like(A)
+
+    # Front corner: [start, min(end, pi/2)] or, wrapping past 3pi/2, [3pi/2, end]; b = B + r sin(psi) rises.
+    wraps = start >= 0.5 * np.pi
+    f_lo = np.where(wraps, 1.5 * np.pi, start)
+    f_hi = np.where(wraps, end, np.minimum(end, 0.5 * np.pi))
+    front_arc = (f_hi > f_lo) & (~wraps | (end > 1.5 * np.pi))
+    front_edge = (n_a > 0.0) & ~degenerate & (dB > 0.0)
+    # Back corner: [max(start, pi/2), min(end, 3pi/2)]; b = B + r sin(psi) falls, so it starts at the far end.
+    k_lo, k_hi = np.maximum(start, 0.5 * np.pi), np.minimum(end, 1.5 * np.pi)
+    back_arc = k_hi > k_lo
+    back_edge = (n_a < 0.0) & ~degenerate & (dB < 0.0)
+
+    def chain(arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: float) -> _Chain:
+        first = np.concatenate([np.where(arc, arc_start, np.inf), np.where(edge, edge_start, np.inf)], axis=1)
+        key = np.where(np.isfinite(first), (first - band_lo) * inv_width, 2.0)
+        order = np.argsort(key, axis=1, kind="stable")
+
+        def pick(arc_value: FloatArray | float, edge_value: FloatArray) -> FloatArray:
+            both = np.concatenate([np.broadcast_to(arc_value, A.shape), edge_value], axis=1)
+            return np.take_along_axis(both, order, axis=1).ravel()
+
+        shift = _KEY_STRIDE * np.arange(n)[:, None]
+        return _Chain(
+            keys=(np.take_along_axis(key, order, axis=1) + shift).ravel(),
+            ca=pick(A, edge_ca),
+            cb=pick(B, edge_cb),
+            slope=pick(zeros, slope),
+            sign=pick(sign, zeros),
+            pieces=2 * V,
+        )
+
+    front = chain(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, 1.0)
+    back = chain(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -1.0)
+    return front, back, cone.sum(axis=1)
+
+
+def _chain_values(chain: _Chain, obstacle: IntArray, b_norm: FloatArray, b: FloatArray, radius: float) -> FloatArray:
+    """Return the along coordinate a [m] of ``chain`` at the across coordinates ``b`` [m] of the obstacles given.
+
+    ``b_norm`` is ``b`` normalised to [0, 1] over each obstacle's band.
+    """
+    index = np.searchsorted(chain.keys, _KEY_STRIDE * obstacle + b_norm, side="right") - 1
+    index = np.maximum(index, chain.pieces * obstacle)
+    db = b - chain.cb[index]
+    rounding = np.sqrt(np.maximum(radius * radius - db * db, 0.0))
+    return chain.ca[index] + chain.slope[index] * db + chain.sign[index] * rounding
+
+
+def _paths(kappa: FloatArray, s_end: FloatArray, margin: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Return samples of the robot's circles of curvature ``kappa`` [1/m] (K,) from s = 0 to ``s_end`` [m] (K,).
+
+    The samples, a whole number of blocks of ``_BLOCK`` per circle, are evenly spaced at most ``2 * margin``
+    apart, so that each stands for the stretch of circle within half a step of it.
+
+    Returns:
+        s: arc lengths (K, M) [m]; half_step: half the step of each circle (K,) [m]; x, y: the points (K, M) [m].
+    """
+    steps = math.ceil(float(s_end.max(initial=0.0)) / (2.0 * margin))
+    samples = _BLOCK * (steps // _BLOCK + 1)
+    s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
+    x, y = arc_points(kappa[:, None], s)
+    return s, 0.5 * s_end / (samples - 1), x, y
+
+
+def _occupancy(
+    obstacles: _Obstacles, x: FloatArray, y: FloatArray, half_step: FloatArray
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """Return when each obstacle covers the points (x, y) [m] (K, M) sampled along K paths, where it ever does.
+
+    Only the points inside an obstacle's band and neither behind it nor beyond what it reaches within the
+    horizon are looked at. Blocks of ``_BLOCK`` successive points are first tested by their middle point against
+    that box grown by the block's reach along the path (``_BLOCK * half_step`` [m], (K,)).
+
+    Returns:
+        obstacle, point: the index of the obstacle (into ``obstacles``) and of the point (into the flattened
+            (K, M)) of each pair looked at, sorted by obstacle, then point.
+        t_in, t_out: the times [s] at which the grown obstacle's front reaches the point and its back leaves it
+            (-inf, +inf where a static obstacle covers it; +inf, -inf where it never does).
+    """
+    K, M = x.shape
+    ux, uy, nx, ny = (column[:, None, None] for column in np.split(obstacles.frame, 4, axis=None)) if False else (
+        obstacles.frame[0, : obstacles.speed.size, None, None],
+        obstacles.frame[1, : obstacles.speed.size, None, None],
+        obstacles.frame[0, obstacles.speed.size :, None, None],
+        obstacles.frame[1, obstacles.speed.size :, None, None],
+    )
+    box = [obstacles.a_lo, obstacles.a_hi, obstacles.band_lo, obstacles.band_hi]
+    mx, my = x[:, _BLOCK // 2 :: _BLOCK], y[:, _BLOCK // 2 :: _BLOCK]
+    reach = (_BLOCK * half_step)[None, :, None]
+    a, b = ux * mx + uy * my, nx * mx + ny * my
+    a_lo, a_hi, b_lo, b_hi = (edge[:, None, None] for edge in box)
+    near = (a >= a_lo - reach) & (a <= a_hi + reach) & (b >= b_lo - reach) & (b <= b_hi + reach)
+    obstacle, path, block = np.nonzero(near)
+    point = ((path * M + block * _BLOCK)[:, None] + np.arange(_BLOCK)).ravel()
+    obstacle = np.repeat(obstacle, _BLOCK)
+    px, py = x.ravel()[point], y.ravel()[point]
+    u_hat, n_hat = obstacles.frame[:, : obstacles.speed.size], obstacles.frame[:, obstacles.speed.size :]
+    a = u_hat[0, obstacle] * px + u_hat[1, obstacle] * py
+    b = n_hat[0, obstacle] * px + n_hat[1, obstacle] * py
+    lo_b, hi_b = obstacles.band_lo[obstacle], obstacles.band_hi[obstacle]
+    keep = np.flatnonzero((b >= lo_b) & (b <= hi_b) & (a >= obstacles.a_lo[obstacle]) & (a <= obstacles.a_hi[obstacle]))
+    obstacle, point, a, b, lo_b, hi_b = obstacle[keep], point[keep], a[keep], b[keep], lo_b[keep], hi_b[keep]
+    b_norm = np.clip((b - lo_b) / (hi_b - lo_b), 0.0, 1.0)
+    to_front = a - _chain_values(obstacles.front, obstacle, b_norm, b, obstacles.radius)
+    to_back = a - _chain_values(obstacles.back, obstacle, b_norm, b, obstacles.radius)
+    speed = obstacles.speed[obstacle]
+    moving = speed > 0.0
+    inside = (to_front <= 0.0) & (to_back >= 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_in = np.where(moving, to_front / speed, np.where(inside, -np.inf, np.inf))
+        t_out = np.where(moving, to_back / speed, np.where(inside, np.inf, -np.inf))
+    return obstacle, point, t_in, t_out
+
+
+def _speed_bounds(
+    s: FloatArray, half_step: FloatArray, t_in: FloatArray, t_out: FloatArray, horizon: float
+) -> tuple[FloatArray, FloatArray]:
+    """Return the speeds [m/s] that meet an obstacle covering the path at ``s`` [m] during [t_in, t_out] [s].
+
+    The sample stands for the path within ``half_step`` [m] of it and only contacts up to ``horizon`` [s] count,
+    so the bounds are ``[(s - half_step) / min(t_out, horizon), (s + half_step) / t_in]``: the lower +inf where
+    the contact would come too late, the upper +inf where the obstacle is already there.
+    """
+    s_lo = np.maximum(s - half_step, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lo = np.where(s_lo > 0.0, s_lo / np.minimum(t_out, horizon), 0.0)
+        hi = np.where(t_in > 0.0, (s + half_step) / t_in, np.inf)
+    return np.where(t_in <= horizon, lo, np.inf), hi
+
+
+def _curvature(alpha: FloatArray) -> FloatArray:
+    """Return the curvature w / v [1/m] of the rays at angles ``alpha`` [rad] of the (w, v) plane (0 on v = 0)."""
+    sin, cos = _ray_direction(alpha)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(sin > 0.0, cos / sin, 0.0)
+
+
+def _ray_direction(alpha: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Return (sin, cos) of the ray angles ``alpha`` [rad], rounding off the last ulps at 0, pi/2 and pi."""
+    sin, cos = np.sin(alpha), np.cos(alpha)
+    return np.where(sin < 1e-12, 0.0, sin), np.where(np.abs(cos) < 1e-12, 0.0, cos)
+
+
+def _critical_rays(obstacles: _Obstacles) -> FloatArray:
+    """Return the angles [rad] of the rays whose circles are tangent to an edge of a moving obstacle's band.
+
+    The circle of radius R centred at (0, R) is tangent to the line ``n_hat . p = c`` where ``R n_y - c = +-R``,
+    that is at curvature ``kappa = (n_y -+ 1) / c``; the ray's angle is ``atan2(1, kappa)``.
+    """
+    n = obstacles.speed.size
+    n_y = obstacles.frame[1, n:][obstacles.speed > 0.0]
+    c = np.concatenate([obstacles.band_lo[obstacles.speed > 0.0], obstacles.band_hi[obstacles.speed > 0.0]])
+    n_y = np.concatenate([n_y, n_y])
+    kappa = np.concatenate([(n_y - 1.0) / c, (n_y + 1.0) / c])
+    return np.arctan2(1.0, kappa[np.isfinite(kappa)])
+
+
+def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: float) -> _Obstacles:
+    """Return the real obstacles of ``observation``, validated, grown by ``radius`` [m], in their own frames."""
+    polygons = _field(observation, "obstacles", 3)
+    velocities = _field(observation, "obstacle_velocities", 2)
+    mask = _field(observation, "obstacle_mask", 1)
+    if polygons.shape[2] != 2 or velocities.shape != (polygons.shape[0], 2) or mask.shape != polygons.shape[:1]:
+        raise ValueError(
+            "observation: 'obstacles' must be (N, V, 2), 'obstacle_velocities' (N, 2) and 'obstacle_mask' (N,), "
+            f"got {polygons.shape}, {velocities.shape} and {mask.shape}"
+        )
+    if not np.all(np.isfinite(mask)):
+        raise ValueError("observation: 'obstacle_mask' holds a non-finite value")
+    slot = np.flatnonzero(mask > 0.5)
+    polygons, velocities = polygons[slot], velocities[slot]
+    for name, values in (("obstacles", polygons), ("obstacle_velocities", velocities)):
+        bad = ~np.all(np.isfinite(values.reshape(slot.size, -1)), axis=1)
+        if np.any(bad):
+            raise ValueError(f"observation: '{name}' of obstacle {slot[bad][0]} holds a non-finite value")
+    if slot.size and polygons.shape[1] < 2:
+        raise ValueError("observation: 'obstacles' needs at least 2 vertex slots per obstacle")
+    # Clockwise polygons are turned around; the padding (a repeated last vertex) then leads, which is harmless.
+    x, y = polygons[..., 0], polygons[..., 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    polygons = np.where((area < 0.0)[:, None, None], polygons[:, ::-1], polygons)
+    distinct = np.any(np.abs(polygons - polygons[:, :1]) > 1e-9, axis=(1, 2))
+    if not np.all(distinct):
+        raise ValueError(f"observation: obstacle {slot[~distinct][0]} has all its vertices at one point")
+
+    speed = np.hypot(velocities[:, 0], velocities[:, 1])
+    moving = speed > 1e-9
+    u_hat = np.where(moving[:, None], velocities / np.where(moving, speed, 1.0)[:, None], [1.0, 0.0])
+    n_hat = np.stack([-u_hat[:, 1], u_hat[:, 0]], axis=1)
+    A = polygons @ u_hat[:, :, None]
+    B = polygons @ n_hat[:, :, None]
+    A, B = A[..., 0], B[..., 0]
+    front, back, turn = _chains(A, B, radius)
+    bad = np.abs(turn - 2.0 * np.pi) > 1e-6
+    if np.any(bad):
+        raise ValueError(f"observation: obstacle {slot[bad][0]} is not a convex polygon")
+    speed = np.where(moving, speed, 0.0)
+    return _Obstacles(
+        slot=slot,
+        frame=np.concatenate([u_hat, n_hat]).T.copy(),
+        speed=speed,
+        radius=radius,
+        a_lo=A.min(axis=1, initial=np.inf) - radius,
+        a_hi=A.max(axis=1, initial=-np.inf) + radius + speed * horizon,
+        band_lo=B.min(axis=1, initial=np.inf) - radius,
+        band_hi=B.max(axis=1, initial=-np.inf) + radius,
+        front=front,
+        back=back,
+    )
+
+
+def _field(observation: Mapping[str, ArrayLike], name: str, ndim: int) -> FloatArray:
+    """Return ``observation[name]`` as a float64 array of ``ndim`` dimensions, or raise a clear ValueError."""
+    if name not in observation:
+        raise ValueError(f"observation: missing key '{name}'")
+    value = np.asarray(observation[name], dtype=np.float64)
+    if value.ndim != ndim:
+        raise ValueError(f"observation: '{name}' must have {ndim} dimensions (one observation), got {value.shape}")
+    return value
+
+
+@dataclass(frozen=True)
+class DOVS:
+    """The Dynamic Object Velocity Space: the velocities (v, w) that, held, meet an obstacle within the horizon.
+
+    Built by `compute_dovs`. The rays (circles) sampled for plotting and for reading the model per path are
+    ``alpha``; on each, every obstacle forbids a union of intervals of speed ``[v1, v2]`` (its DOV, one entry per
+    interval in the arrays below, ordered by ray and then by time to collision: the paper's merge_obj).
+    The queries (`collides`, `time_to_collision`, `free`, `dynamic_window`, `grid`) are computed on the queried
+    velocity's own circle, not read off the sampled rays, and are vectorised over any shape of (v, w).
+
+    Attributes:
+        robot: the robot's specification.
+        horizon: contacts later than this are not collisions [s].
+        margin: the certified margin: no colliding velocity is called free, and one called colliding comes
+            within ``2 * margin`` of an obstacle [m].
+        alpha: angle of each sampled ray in the (w, v) plane, ascending in (0, pi) plus the ends [rad].
+        R: radius of each ray's circle, v / w (inf on the straight line, 0 turning on the spot) [m].
+        v_adm: the largest admissible speed on each ray (the diamond's edge) [m/s].
+        ray: the ray of each DOV interval [-].
+        obstacle: the observation slot of the obstacle of each interval [-].
+        v1, v2: the interval's lower and upper speed [m/s]; ``v2`` is inf where every faster speed collides.
+        w1, w2: the matching angular velocities ``v / R`` [rad/s].
+        t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
+        t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
+        Pc1, Pc2: the points of the robot's circle where v1 and v2 are decided, (n, 2) [m].
+        ttc: the earliest time any speed of the interval meets its obstacle [s].
+        obstacle_order: the observation slots of the obstacles that forbid any velocity, soonest first [-].
+        obstacle_ttc: the earliest time to collision of each of those [s].
+    """
+
+    robot: DifferentialDriveRobot
+    horizon: float
+    margin: float
+    alpha: FloatArray
+    R: FloatArray
+    v_adm: FloatArray
+    ray: IntArray
+    obstacle: IntArray
+    v1: FloatArray
+    v2: FloatArray
+    w1: FloatArray
+    w2: FloatArray
+    t1: FloatArray
+    t2: FloatArray
+    Pc1: FloatArray
+    Pc2: FloatArray
+    ttc: FloatArray
+    obstacle_order: IntArray
+    obstacle_ttc: FloatArray
+    _obstacles: _Obstacles
+
+    # --- queries ---------------------------------------------------------------------------------------------
+
+    def collides(self, v: ArrayLike, w: ArrayLike) -> bool | BoolArray:
+        """Return True where holding (v [m/s], w [rad/s]) meets an obstacle within the horizon.
+
+        Exact on the velocity's own circle up to the margin: never False where contact happens.
+        """
+        time = self.time_to_collision(v, w)
+        return bool(time <= self.horizon) if np.ndim(time) == 0 else time <= self.horizon
+
+    def time_to_collision(self, v: ArrayLike, w: ArrayLike) -> float | FloatArray:
+        """Return the time [s] at which holding (v [m/s], w [rad/s]) first meets an obstacle (inf if never).
+
+        Only contacts within the horizon are found. The time is a lower bound, early by the time it takes to
+        close about ``2 * margin`` (v = 0: the robot stands, or turns on the spot).
+        """
+        v_arr, w_arr = np.broadcast_arrays(np.asarray(v, dtype=np.float64), np.asarray(w, dtype=np.float64))
+        if not (np.all(np.isfinite(v_arr)) and np.all(np.isfinite(w_arr))):
+            raise ValueError("DOVS query: v and w must be finite")
+        if np.any(v_arr < -1e-9):
+            raise ValueError(f"DOVS query: v must be >= 0 (the robot never drives backwards), got {v_arr.min()}")
+        flat_v = np.maximum(v_arr.ravel(), 0.0)
+        flat_w = w_arr.ravel()
+        samples = self._samples(float(flat_v.max(initial=0.0)))
+        per_chunk = max(1, _QUERY_POINTS // (samples * max(1, self._obstacles.speed.size)))
+        times = np.concatenate(
+            [
+                self._first_contact(flat_v[i : i + per_chunk], flat_w[i : i + per_chunk], samples)
+                for i in range(0, max(flat_v.size, 1), per_chunk)
+            ]
+        )[: flat_v.size]
+        return float(times[0]) if v_arr.ndim == 0 else times.reshape(v_arr.shape)
+
+    def admissible(self, v: ArrayLike, w: ArrayLike) -> bool | BoolArray:
+        """Return True where (v [m/s], w [rad/s]) is admissible: 0 <= v and v + |w| b / 2 <= v_max."""
+        v_arr, w_arr = np.asarray(v, dtype=np.float64), np.asarray(w, dtype=np.float64)
+        half_base = 0.5 * self.robot.wheel_base
+        inside = (v_arr >= 0.0) & (v_arr + np.abs(w_arr) * half_base <= self.robot.v_max * (1.0 + 1e-9))
+        return bool(inside) if inside.ndim == 0 else inside
+
+    def free(self, v: ArrayLike, w: ArrayLike) -> bool | BoolArray:
+        """Return True where (v [m/s], w [rad/s]) is admissible and does not collide within the horizon."""
+        ok = np.asarray(self.admissible(v, w)) & ~np.asarray(self.collides(v, w))
+        return bool(ok) if ok.ndim == 0 else ok
+
+    def dynamic_window(
+        self, v: float, w: float, dt: float, n_v: int = 7, n_w: int = 15
+    ) -> tuple[FloatArray, FloatArray, BoolArray]:
+        """Return the admissible velocities reachable in one period from (v, w), and which of them are free.
+
+        The window is ``[v -+ a_v dt] x [w -+ a_w dt]`` clipped to ``[0, v_max] x [-w_max, w_max]``, sampled on an
+        ``n_v`` x ``n_w`` grid; the candidates outside the admissible diamond are dropped.
+
+        Args:
+            v, w: the current velocities [m/s], [rad/s].
+            dt: the control period [s].
+            n_v, n_w: grid points along v and w [-].
+
+        Returns:
+            The candidates' v [m/s] and w [rad/s] (flat) and a mask of those that are free.
+        """
+        if not (math.isfinite(dt) and dt >= 0.0) or n_v < 1 or n_w < 1:
+            raise ValueError(f"dynamic_window: need dt >= 0 [s] and n_v, n_w >= 1, got {dt}, {n_v}, {n_w}")
+        robot = self.robot
+        v_range = np.clip([v - robot.a_v * dt, v + robot.a_v * dt], 0.0, robot.v_max)
+        w_range = np.clip([w - robot.a_w * dt, w + robot.a_w * dt], -robot.w_max, robot.w_max)
+        vv, ww = np.meshgrid(np.linspace(*v_range, n_v), np.linspace(*w_range, n_w), indexing="ij")
+        keep = np.asarray(self.admissible(vv, ww))
+        vv, ww = vv[keep], ww[keep]
+        return vv, ww, ~np.asarray(self.collides(vv, ww), dtype=bool)
+
+    def grid(self, n_v: int = 20, n_w: int = 40) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:
+        """Return the DOVS rasterised over ``[0, v_max] x [-w_max, w_max]`` at the cells' centres.
+
+        Returns:
+            The centres' v (n_v,) [m/s] and w (n_w,) [rad/s], and (n_v, n_w) masks of the colliding cells and of
+            the admissible ones.
+        """
+        if n_v < 1 or n_w < 1:
+            raise ValueError(f"grid: need n_v, n_w >= 1, got {n_v}, {n_w}")
+        v = (np.arange(n_v) + 0.5) * self.robot.v_max / n_v
+        w = (np.arange(n_w) + 0.5) * 2.0 * self.robot.w_max / n_w - self.robot.w_max
+        vv, ww = np.meshgrid(v, w, indexing="ij")
+        return v, w, np.asarray(self.collides(vv, ww), dtype=bool), np.asarray(self.admissible(vv, ww))
+
+    def union(self) -> tuple[IntArray, FloatArray, FloatArray]:
+        """Return the DOVS on the sampled rays: per ray, the merged forbidden speeds within [0, v_adm] [m/s].
+
+        The intervals of all obstacles on a ray are merged where they overlap, and only there: the free gaps
+        between obstacles stay. Returns each merged interval's ray and its lower and upper speed, sorted.
+        """
+        top = self.v_adm[self.ray]
+        lo, hi = self.v1, np.minimum(self.v2, top)
+        keep = lo <= hi
+        ray, lo, hi = self.ray[keep], lo[keep], hi[keep]
+        order = np.lexsort((lo, ray))
+        ray, lo, hi = ray[order], lo[order], hi[order]
+        # Shifting each ray's speeds by a stride larger than any speed lets one running maximum serve all rays.
+        stride = 2.0 * self.robot.v_max + 1.0
+        hi_key = np.maximum.accumulate(hi + stride * ray)
+        starts = np.ones(ray.size, dtype=bool)
+        starts[1:] = lo[1:] + stride * ray[1:] > hi_key[:-1]
+        first = np.flatnonzero(starts)
+        last = np.append(first[1:], ray.size) - 1
+        return ray[first], lo[first], hi_key[last] - stride * ray[first]
+
+    # --- the circle of each queried velocity -------------------------------------------------------------------
+
+    def _samples(self, v_top: float) -> int:
+        """Return how many arc-length samples keep the step within ``2 * margin`` up to speed ``v_top`` [m/s]."""
+        return int(math.ceil(v_top * self.horizon / (2.0 * self.margin))) + 2
+
+    def _first_contact(self, v: FloatArray, w: FloatArray, samples: int) -> FloatArray:
+        """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kappa = np.where(v > 0.0, w / v, 0.0)
+        s_end = v * self.horizon
+        s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
+        half_step = 0.5 * s_end / (samples - 1)
+        x, y = arc_points(kappa[:, None], s)
+        _, point, t_in, t_out = _occupancy(self._obstacles, x.ravel(), y.ravel())
+        query = point // samples
+        lo, hi = _speed_bounds(s.ravel()[point], half_step[query], t_in, t_out, self.horizon)
+        speed = v[query]
+        hit = (speed >= lo) & (speed <= hi) & (t_out >= 0.0)
+        query = query[hit]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            reach = np.where(speed[hit] > 0.0, (s.ravel()[point[hit]] - half_step[query]) / speed[hit], 0.0)
+        time = np.full(v.size, np.inf)
+        np.minimum.at(time, query, np.maximum.reduce([t_in[hit], reach, np.zeros_like(reach)]))
+        return time
+
+
+def compute_dovs(
+    observation: Mapping[str, ArrayLike],
+    robot: DifferentialDriveRobot,
+    horizon: float,
+    *,
+    n_rays: int = 61,
+    margin: float = 0.015,
+) -> DOVS:
+    """Return the DOVS of one observation: the velocities that meet an obstacle within ``horizon`` [s].
+
+    Args:
+        observation: one observation of the env (not batched), in the robot frame: ``"obstacles"`` (N, V, 2)
+            convex polygons [m], ``"obstacle_velocities"`` (N, 2) [m/s], ``"obstacle_mask"`` (N,).
+        robot: the robot's specification (its radius and velocity limits).
+        horizon: contacts later than this do not count [s]; 0 counts only a contact right now.
+        n_rays: rays sampled uniformly in angle over [0, pi] of the (w, v) plane; the rays whose circles are
+            tangent to the moving obstacles' band edges are added [-].
+        margin: the certified margin of the model [m] (see `DOVS`); the cost grows as ``horizon / margin``.
+
+    Raises:
+        ValueError: on a malformed or non-finite observation, a negative or non-finite horizon, ``n_rays < 2`` or
+            ``margin <= 0``.
+    """
+    if not (isinstance(horizon, int | float) and math.isfinite(horizon) and horizon >= 0.0):
+        raise ValueError(f"compute_dovs: horizon must be a finite number >= 0 [s], got {horizon!r}")
+    if not (isinstance(margin, int | float) and math.isfinite(margin) and margin > 0.0):
+        raise ValueError(f"compute_dovs: margin must be a finite number > 0 [m], got {margin!r}")
+    if n_rays < 2:
+        raise ValueError(f"compute_dovs: n_rays must be >= 2, got {n_rays}")
+    obstacles = _obstacles(observation, robot.radius + margin, float(horizon))
+    alpha = np.unique(np.concatenate([np.linspace(0.0, np.pi, n_rays), [0.5 * np.pi], _critical_rays(obstacles)]))
+    sin, cos = _ray_direction(alpha)
+    v_adm = np.maximum(robot.v_max * sin / (sin + np.abs(cos) * 0.5 * robot.wheel_base), 0.0)
+    kappa = _curvature(alpha)
+    with np.errstate(divide="ignore"):
+        R = np.where(kappa != 0.0, 1.0 / kappa, np.where(v_adm > 0.0, np.inf, 0.0))
+    dov = _dov(obstacles, kappa, v_adm, float(horizon), float(margin))
+    return DOVS(robot, float(horizon), float(margin), alpha, R, v_adm, *dov, _obstacles=obstacles)
+
+
+def _dov(
+    obstacles: _Obstacles, kappa: FloatArray, v_adm: FloatArray, horizon: float, margin: float
+) -> tuple[
+    IntArray, IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+    FloatArray, FloatArray, FloatArray, IntArray, FloatArray,
+]:
+    """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] up to their speeds ``v_adm`` [m/s].
+
+    Each ray's circle is sampled up to where its fastest admissible speed gets within the horizon; every run of
+    samples along which an obstacle covers the path in time gives one interval [v1, v2]: the lowest and the
+    highest speed over its samples.
+    """
+    samples = int(math.ceil(float(v_adm.max(initial=0.0)) * horizon / (2.0 * margin))) + 2
+    s_end = v_adm * horizon
+    s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
+    half_step = 0.5 * s_end / (samples - 1)
+    x, y = arc_points(kappa[:, None], s)
+    obstacle, point, t_in, t_out = _occupancy(obstacles, x.ravel(), y.ravel())
+    ray = point // samples
+    lo, hi = _speed_bounds(s.ravel()[point], half_step[ray], t_in, t_out, horizon)
+    keep = (t_out >= 0.0) & (lo <= hi)
+    obstacle, point, ray, lo, hi, t_in, t_out = (
+        arr[keep] for arr in (obstacle, point, ray, lo, hi, t_in, t_out)
+    )
+    # A run: consecutive samples of one ray for one obstacle (the flat index steps by one within a ray).
+    flat = obstacle * s.size + point
+    start = np.ones(flat.size, dtype=bool)
+    start[1:] = (flat[1:] != flat[:-1] + 1) | (point[1:] % samples == 0)
+    first = np.flatnonzero(start)
+    run = np.cumsum(start) - 1
+    if first.size:
+        v1 = np.minimum.reduceat(lo, first)
+        v2 = np.maximum.reduceat(hi, first)
+        ttc = np.minimum.reduceat(np.maximum(t_in, 0.0), first)
+    else:
+        v1 = v2 = ttc = np.empty(0)
+    at1 = _first_where(lo == v1[run], run, first.size)
+    at2 = _first_where(hi == v2[run], run, first.size)
+    ray_run = ray[first]
+    kappa_run = kappa[ray_run]
+    with np.errstate(invalid="ignore"):
+        w1 = np.where(kappa_run != 0.0, v1 * kappa_run, 0.0)
+        w2 = np.where(kappa_run != 0.0, v2 * kappa_run, 0.0)
+    order = np.lexsort((ttc, ray_run))
+    Pc1 = np.stack([x.ravel()[point[at1]], y.ravel()[point[at1]]], axis=1)
+    Pc2 = np.stack([x.ravel()[point[at2]], y.ravel()[point[at2]]], axis=1)
+    slot_run = obstacles.slot[obstacle[first]]
+    obstacle_ttc = np.full(obstacles.slot.size, np.inf)
+    np.minimum.at(obstacle_ttc, obstacle[first], ttc)
+    hit = np.flatnonzero(np.isfinite(obstacle_ttc))
+    by_time = hit[np.argsort(obstacle_ttc[hit], kind="stable")]
+    return (
+        ray_run[order],
+        slot_run[order],
+        v1[order],
+        v2[order],
+        w1[order],
+        w2[order],
+        np.minimum(t_out[at1], horizon)[order],
+        np.maximum(t_in[at2], 0.0)[order],
+        Pc1[order],
+        Pc2[order],
+        ttc[order],
+        obstacles.slot[by_time],
+        obstacle_ttc[by_time],
+    )
+
+
+def _first_where(condition: BoolArray, run: IntArray, runs: int) -> IntArray:
+    """Return, for each of ``runs`` runs, the index of its first element where ``condition`` holds."""
+    where = np.flatnonzero(condition)
+    return where[np.searchsorted(run[where], np.arange(runs))]

@@ -1,0 +1,291 @@
+"""The env against the Gymnasium and SB3 conventions and the contract: spaces, checks, determinism, bad input."""
+
+from __future__ import annotations
+
+import gc
+import hashlib
+import pickle
+import subprocess
+import sys
+import tracemalloc
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from gymnasium.wrappers import FlattenObservation
+
+import dovs_gym
+from dovs_gym.env import DynamicObstaclesEnv
+from dovs_gym.scenarios import SCENARIOS
+
+ALL_SCENARIOS = sorted(SCENARIOS)
+
+
+def drive_at_goal(observation: dict[str, np.ndarray]) -> np.ndarray:
+    """A go-to-goal action: full speed, turning toward the goal."""
+    gx, gy = observation["goal"]
+    return np.array([1.0, np.clip(2.0 * np.arctan2(gy, gx), -1.0, 1.0)], np.float32)
+
+
+def rollout_digest(seed: int, steps: int = 120) -> str:
+    """Return a hash of every observation, reward, flag and info of a seeded rollout with seeded actions."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="mixed")
+    rng = np.random.default_rng(seed)
+    digest = hashlib.sha256()
+    observation, info = env.reset(seed=seed)
+    for _ in range(steps):
+        for key in sorted(observation):
+            digest.update(observation[key].tobytes())
+        digest.update(np.asarray(info["robot_pose"]).tobytes())
+        digest.update(repr((info["time"], info["clearance"], sorted(info["rewards"].items()))).encode())
+        observation, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        digest.update(repr((reward, terminated, truncated)).encode())
+        if terminated or truncated:
+            observation, info = env.reset()
+    return digest.hexdigest()
+
+
+def test_registered_with_time_limit() -> None:
+    env = gym.make(dovs_gym.ENV_ID)
+    assert env.spec is not None and env.spec.max_episode_steps == 250
+    assert isinstance(env.unwrapped, DynamicObstaclesEnv)
+
+
+def test_gymnasium_check_env_passes_without_warnings() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(DynamicObstaclesEnv(scenario="mixed"), skip_render_check=True)
+
+
+def test_sb3_check_env_passes_without_warnings_on_flattened_observation() -> None:
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(FlattenObservation(DynamicObstaclesEnv()), warn=True)
+
+
+def test_contract_spaces_and_info() -> None:
+    env = DynamicObstaclesEnv(n_obstacles=3, n_static=2, max_obstacles=7)
+    assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
+    observation, info = env.reset(seed=1)
+    assert observation["obstacles"].shape == (7, 8, 2)
+    assert all(value.dtype == np.float32 for value in observation.values())
+    np.testing.assert_array_equal(observation["obstacle_mask"], [1, 1, 1, 1, 1, 0, 0])
+    assert not observation["obstacles"][5:].any() and not observation["obstacle_velocities"][5:].any()
+    assert set(info) >= {"robot_pose", "is_success", "collision", "time", "clearance", "rewards"}
+    assert info["time"] == 0.0 and info["is_success"] is False and info["collision"] is False
+    _, reward, terminated, truncated, info = env.step(np.zeros(2, np.float32))
+    assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
+    assert info["time"] == pytest.approx(env.dt)
+    assert reward == pytest.approx(sum(info["rewards"].values()))
+
+
+def test_observation_is_in_the_robot_frame_sorted_nearest_first() -> None:
+    env = DynamicObstaclesEnv(scenario="mixed")
+    observation, _ = env.reset(seed=4)
+    for _ in range(10):
+        observation, *_ = env.step(np.array([0.5, 0.7], np.float32))
+    world = env.world
+    assert world is not None
+    x, y, theta = world.state[:3]
+    c, s = np.cos(theta), np.sin(theta)
+    goal = np.array([[c, s], [-s, c]]) @ (np.array(world.scene.goal) - (x, y))
+    np.testing.assert_allclose(observation["goal"], goal, rtol=1e-6, atol=1e-5)
+    # Each observed polygon is, rotated back, a world polygon; static ones have zero velocity.
+    world_polygons = world.obstacle_polygons()
+    for polygon, velocity in zip(observation["obstacles"], observation["obstacle_velocities"], strict=True):
+        back = polygon.astype(np.float64) @ np.array([[c, s], [-s, c]]) + (x, y)
+        match = np.flatnonzero([np.allclose(back, p, atol=1e-4) for p in world_polygons])
+        assert len(match) == 1
+        speed = np.linalg.norm(world.velocities[match[0]])
+        assert np.linalg.norm(velocity) == pytest.approx(speed, abs=1e-5)
+    gaps = [np.min(np.linalg.norm(p, axis=1)) for p in observation["obstacles"]]
+    assert gaps[0] <= max(gaps) + 1e-6
+    # Counter-clockwise in the robot frame too (a rotation keeps orientation).
+    first = observation["obstacles"][0].astype(np.float64)
+    area = 0.5 * np.sum(first[:, 0] * np.roll(first[:, 1], -1) - np.roll(first[:, 0], -1) * first[:, 1])
+    assert area > 0
+
+
+@pytest.mark.parametrize("scenario", ALL_SCENARIOS)
+def test_observations_stay_in_space(scenario: str) -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario=scenario)
+    observation, _ = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        assert env.observation_space.contains(observation)
+        observation, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        if terminated or truncated:
+            observation, _ = env.reset()
+
+
+def test_same_seed_same_episode_in_process_and_across_processes() -> None:
+    here = rollout_digest(7)
+    assert rollout_digest(7) == here
+    assert rollout_digest(8) != here
+    script = "from tests.dovs_gym.test_env import rollout_digest; print(rollout_digest(7))"
+    other = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert other.stdout.strip() == here
+
+
+def test_reset_seed_makes_episode_a_function_of_seed() -> None:
+    env = DynamicObstaclesEnv()
+    first, _ = env.reset(seed=3)
+    env.reset(seed=4)
+    again, _ = env.reset(seed=3)
+    for key in first:
+        np.testing.assert_array_equal(first[key], again[key])
+
+
+@pytest.mark.parametrize(
+    "action",
+    [np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros(3), np.zeros((2, 1)), "fast", None],
+)
+def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
+    env = DynamicObstaclesEnv()
+    env.reset(seed=0)
+    env.step(np.array([1.0, 0.2], np.float32))
+    assert env.world is not None
+    before = (env.world.state, env.world.time, env.world.obstacle_positions().copy())
+    with pytest.raises(ValueError, match="action"):
+        env.step(action)  # type: ignore[arg-type]
+    after = (env.world.state, env.world.time, env.world.obstacle_positions())
+    assert before[0] == after[0] and before[1] == after[1]
+    np.testing.assert_array_equal(before[2], after[2])
+    env.step(np.array([1.0, 0.2], np.float32))  # still usable
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"scenario": "nowhere"}, ValueError, "crossing"),
+        ({"n_obstacles": -1}, ValueError, "n_obstacles"),
+        ({"n_obstacles": 2.5}, TypeError, "n_obstacles"),
+        ({"n_obstacles": True}, TypeError, "n_obstacles"),
+        ({"n_static": -2}, ValueError, "n_static"),
+        ({"obstacle_speed": (0.8, 0.2)}, ValueError, "lo <= hi"),
+        ({"obstacle_speed": (-0.1, 0.2)}, ValueError, "obstacle_speed"),
+        ({"obstacle_speed": 0.5}, ValueError, "pair"),
+        ({"dt": 0.0}, ValueError, "dt"),
+        ({"dt": -0.2}, ValueError, "dt"),
+        ({"dt": float("nan")}, ValueError, "dt"),
+        ({"substeps": 0}, ValueError, "substeps"),
+        ({"goal_distance": 0}, ValueError, "goal_distance"),
+        ({"render_mode": "ascii"}, ValueError, "render_mode"),
+        ({"reward_weights": {"speed": 1.0}}, ValueError, "progress"),
+        ({"scenario": "paper_1", "n_obstacles": 6}, ValueError, "fixed scene"),
+        ({"robot": "fast"}, TypeError, "DifferentialDriveRobot"),
+    ],
+)
+def test_bad_arguments_fail_at_make(kwargs: dict, error: type[Exception], message: str) -> None:
+    with pytest.raises(error, match=message):
+        gym.make(dovs_gym.ENV_ID, **kwargs)
+
+
+def test_step_before_reset_is_a_clear_error() -> None:
+    with pytest.raises(RuntimeError, match="reset"):
+        DynamicObstaclesEnv().step(np.zeros(2, np.float32))
+
+
+def test_go_to_goal_collides_in_most_crossing_episodes() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    collisions = 0
+    episodes = 40
+    for seed in range(episodes):
+        observation, _ = env.reset(seed=seed)
+        while True:
+            observation, _, terminated, truncated, info = env.step(drive_at_goal(observation))
+            if terminated or truncated:
+                collisions += info["collision"]
+                break
+    assert collisions >= episodes // 2
+
+
+def test_go_to_goal_reaches_goal_without_obstacles_in_about_free_space_time() -> None:
+    env = gym.make(dovs_gym.ENV_ID, n_obstacles=0)
+    observation, info = env.reset(seed=0)
+    total = 0.0
+    while True:
+        observation, reward, terminated, truncated, info = env.step(drive_at_goal(observation))
+        total += reward
+        if terminated or truncated:
+            break
+    assert info["is_success"] and not info["collision"] and terminated
+    # 8 m from rest at 0.3 m/s^2 up to 0.7 m/s takes 12.6 s to the goal's centre, 0.3 m less to its edge.
+    assert 11.5 < info["time"] < 13.0
+    assert total == pytest.approx(8.0 - 0.3 + 10.0 - 0.1 * info["time"], abs=0.06)
+
+
+def test_pickled_env_continues_identically() -> None:
+    env = DynamicObstaclesEnv(scenario="mixed")
+    env.reset(seed=2)
+    for _ in range(5):
+        env.step(np.array([0.6, -0.2], np.float32))
+    twin = pickle.loads(pickle.dumps(env))
+    for _ in range(60):
+        a = env.step(np.array([0.9, 0.3], np.float32))
+        b = twin.step(np.array([0.9, 0.3], np.float32))
+        for key in a[0]:
+            np.testing.assert_array_equal(a[0][key], b[0][key])
+        assert a[1:4] == b[1:4]
+        if a[2]:
+            break
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_vector_envs(mode: str) -> None:
+    envs = gym.make_vec(dovs_gym.ENV_ID, num_envs=4, vectorization_mode=mode)
+    try:
+        observations, _ = envs.reset(seed=11)
+        assert observations["obstacles"].shape == (4, 6, 8, 2)
+        # Seeds 11..14: four different scenes.
+        assert len({observations["obstacles"][i].tobytes() for i in range(4)}) == 4
+        for _ in range(30):
+            observations, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
+        assert rewards.shape == (4,) and terminated.dtype == bool
+        assert "is_success" in infos
+    finally:
+        envs.close()
+
+
+def test_rgb_array_render_is_a_frame_that_is_not_blank(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    env = gym.make(dovs_gym.ENV_ID, render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.array([1.0, 0.0], np.float32))
+    frame = env.render()
+    assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 20
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("rounds", "steps"), [(3, 2000), pytest.param(25, 4000, marks=pytest.mark.slow)], ids=["6k", "100k"]
+)
+def test_memory_does_not_grow_over_steps_and_resets(rounds: int, steps: int) -> None:
+    env = gym.make(dovs_gym.ENV_ID)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (steps, 2)).astype(np.float32)
+
+    def run() -> int:
+        """Step with a reset at least every 20 steps; return the traced memory after a collection."""
+        env.reset(seed=int(rng.integers(1 << 30)))
+        for i, action in enumerate(actions):
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated or i % 20 == 0:
+                env.reset()
+        gc.collect()
+        return tracemalloc.get_traced_memory()[0]
+
+    run()  # warm caches
+    tracemalloc.start()
+    try:
+        first = run()
+        last = max(run() for _ in range(rounds - 1))
+    finally:
+        tracemalloc.stop()
+    assert last - first < 20_000, f"memory grew by {last - first} bytes"

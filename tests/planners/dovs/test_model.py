@@ -1,0 +1,298 @@
+"""Tests of the DOVS model against hand-worked geometry and brute-force simulation of constant commands."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from dovs_gym.robot import DifferentialDriveRobot
+from planners.dovs.model import DOVS, arc_points, compute_dovs
+
+ROBOT = DifferentialDriveRobot()
+HORIZON = 5.0  # [s]
+CLEAR = 0.05  # a velocity is clearly free with more than this clearance [m]
+
+
+# --- observations and the brute-force reference -----------------------------------------------------------
+
+
+def observation(
+    polygons: list[NDArray[np.float64]], velocities: list[tuple[float, float]], n_slots: int | None = None
+) -> dict[str, NDArray[np.float32]]:
+    """Return an observation of the given polygons (vertices counter-clockwise) [m] and velocities [m/s].
+
+    Polygons are padded by repeating their last vertex, and the obstacle slots beyond them are masked out.
+    """
+    n_slots = len(polygons) if n_slots is None else n_slots
+    n_vertices = max((len(p) for p in polygons), default=3)
+    obstacles = np.zeros((n_slots, n_vertices, 2), np.float32)
+    for i, polygon in enumerate(polygons):
+        obstacles[i] = np.concatenate([polygon, np.repeat(polygon[-1:], n_vertices - len(polygon), axis=0)])
+    obstacle_velocities = np.zeros((n_slots, 2), np.float32)
+    obstacle_velocities[: len(velocities)] = velocities
+    mask = np.zeros(n_slots, np.float32)
+    mask[: len(polygons)] = 1.0
+    return {
+        "velocity": np.zeros(2, np.float32),
+        "goal": np.array([6.0, 0.0], np.float32),
+        "obstacles": obstacles,
+        "obstacle_velocities": obstacle_velocities,
+        "obstacle_mask": mask,
+    }
+
+
+def square(centre: tuple[float, float], half: float) -> NDArray[np.float64]:
+    """Return the axis-aligned square of half side ``half`` [m] around ``centre`` [m], counter-clockwise."""
+    return np.array([[-half, -half], [half, -half], [half, half], [-half, half]]) + centre
+
+
+def random_scene(rng: np.random.Generator, n_obstacles: int = 12) -> dict[str, NDArray[np.float32]]:
+    """Return a crossing-like random observation of ``n_obstacles`` obstacles, one or two of them static.
+
+    Convex polygons of 3 to 8 vertices (on an ellipse) 0.3 to 1.2 m across, 1 to 6 m around the robot, at speeds
+    of 0.14 to 0.84 m/s; most head for a point of the robot's straight path 0.5 to 3.5 m ahead.
+    """
+    polygons, velocities = [], []
+    n_static = int(rng.integers(1, 3))
+    for i in range(n_obstacles):
+        size = rng.uniform(0.3, 1.2)
+        angles = np.sort(rng.uniform(0.0, 2.0 * np.pi, int(rng.integers(3, 9))))
+        tilt = rng.uniform(0.0, np.pi)
+        ellipse = np.stack([np.cos(angles), rng.uniform(0.5, 1.0) * np.sin(angles)], axis=1) * size / 2
+        rotation = np.array([[np.cos(tilt), -np.sin(tilt)], [np.sin(tilt), np.cos(tilt)]])
+        bearing, distance = rng.uniform(-np.pi, np.pi), rng.uniform(1.0, 6.0)
+        centre = distance * np.array([np.cos(bearing), np.sin(bearing)])
+        polygons.append(ellipse @ rotation.T + centre)
+        if i < n_static:
+            velocities.append((0.0, 0.0))
+            continue
+        target = np.array([rng.uniform(0.5, 3.5), 0.0]) if rng.uniform() < 0.7 else rng.normal(size=2)
+        heading = (target - centre) / np.linalg.norm(target - centre)
+        velocities.append(tuple(rng.uniform(0.14, 0.84) * heading))
+    return observation(polygons, velocities)
+
+
+def admissible_velocities(rng: np.random.Generator, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return ``n`` velocities (v [m/s], w [rad/s]) uniform over the admissible set, a twentieth of them v = 0."""
+    v = rng.uniform(0.0, ROBOT.v_max, 4 * n)
+    w = rng.uniform(-ROBOT.w_max, ROBOT.w_max, 4 * n)
+    keep = v + np.abs(w) * ROBOT.wheel_base / 2 <= ROBOT.v_max
+    v, w = v[keep][:n], w[keep][:n]
+    v[: n // 20] = 0.0
+    return v, w
+
+
+def brute_force_clearance(
+    obs: dict[str, NDArray[np.float32]],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    horizon: float = HORIZON,
+    dt: float = 0.005,
+) -> NDArray[np.float64]:
+    """Return the smallest gap [m] between the robot and any obstacle within ``horizon`` [s], holding each (v, w).
+
+    The robot's disc drives its arc and the polygons translate, both sampled every ``dt`` [s]; the gap is the
+    exact distance from the robot's centre to each polygon (0 inside) less the robot's radius.
+    """
+    t = np.arange(0.0, horizon + dt / 2, dt)
+    wt = np.outer(w, t)
+    safe_w = np.where(np.abs(w) > 1e-12, w, 1.0)[:, None]
+    straight = (np.abs(w) <= 1e-12)[:, None]
+    x = np.where(straight, np.outer(v, t), v[:, None] / safe_w * np.sin(wt))
+    y = np.where(straight, 0.0, v[:, None] / safe_w * (1.0 - np.cos(wt)))
+    gap = np.full(v.size, np.inf)
+    for polygon, velocity, real in zip(
+        obs["obstacles"].astype(np.float64), obs["obstacle_velocities"], obs["obstacle_mask"], strict=True
+    ):
+        if not real:
+            continue
+        # The robot relative to the polygon's initial position.
+        px = (x - velocity[0] * t)[..., None]
+        py = (y - velocity[1] * t)[..., None]
+        a, b = polygon, np.roll(polygon, -1, axis=0)
+        ex, ey = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+        length2 = np.maximum(ex * ex + ey * ey, 1e-18)
+        qx, qy = px - a[:, 0], py - a[:, 1]
+        along = np.clip((qx * ex + qy * ey) / length2, 0.0, 1.0)
+        distance = np.hypot(qx - along * ex, qy - along * ey).min(axis=-1)
+        inside = np.all(ex * qy - ey * qx >= 0.0, axis=-1)
+        gap = np.minimum(gap, np.where(inside, 0.0, distance).min(axis=1) - ROBOT.radius)
+    return gap
+
+
+def error_rates(
+    n_scenes: int, n_velocities: int, seed: int, n_obstacles: int = 12
+) -> tuple[float, float, int, int]:
+    """Return the rates of false free and false colliding velocities of `DOVS.collides` on random scenes.
+
+    Returns:
+        The fraction of velocities with a contact that are called free, the fraction of those with more than
+        ``CLEAR`` of clearance that are called colliding, and the counts of each kind.
+    """
+    rng = np.random.default_rng(seed)
+    false_free = false_colliding = contacts = clear = 0
+    for _ in range(n_scenes):
+        obs = random_scene(rng, n_obstacles)
+        v, w = admissible_velocities(rng, n_velocities)
+        gap = brute_force_clearance(obs, v, w)
+        said = np.asarray(compute_dovs(obs, ROBOT, HORIZON).collides(v, w))
+        contacts += int(np.sum(gap <= 0.0))
+        clear += int(np.sum(gap > CLEAR))
+        false_free += int(np.sum((gap <= 0.0) & ~said))
+        false_colliding += int(np.sum((gap > CLEAR) & said))
+    return false_free / max(contacts, 1), false_colliding / max(clear, 1), contacts, clear
+
+
+# --- against brute force ----------------------------------------------------------------------------------
+
+
+def test_collides_matches_brute_force_at_12_obstacles() -> None:
+    false_free, false_colliding, contacts, clear = error_rates(n_scenes=12, n_velocities=300, seed=1)
+    assert contacts > 500 and clear > 500  # both kinds are well represented
+    assert false_free == 0.0
+    assert false_colliding < 0.02
+
+
+@pytest.mark.slow
+def test_collides_matches_brute_force_at_12_obstacles_many_scenes() -> None:
+    false_free, false_colliding, _, _ = error_rates(n_scenes=100, n_velocities=400, seed=2)
+    assert false_free < 0.005
+    assert false_colliding < 0.08
+
+
+def test_sampled_rays_match_brute_force() -> None:
+    """The per-ray intervals (for plotting and the planner's rays) are as right as the queries."""
+    rng = np.random.default_rng(3)
+    false_free = false_colliding = contacts = clear = 0
+    for _ in range(4):
+        obs = random_scene(rng)
+        model = compute_dovs(obs, ROBOT, HORIZON)
+        ray = rng.integers(0, model.alpha.size, 400)
+        v = rng.uniform(0.0, 1.0, ray.size) * model.v_adm[ray]
+        w = np.cos(model.alpha[ray]) / np.maximum(np.sin(model.alpha[ray]), 1e-12) * v
+        gap = brute_force_clearance(obs, v, w)
+        union_ray, lo, hi = model.union()
+        said = np.array([np.any((union_ray == k) & (lo <= s) & (s <= hi)) for k, s in zip(ray, v, strict=True)])
+        contacts += int(np.sum(gap <= 0.0))
+        clear += int(np.sum(gap > CLEAR))
+        false_free += int(np.sum((gap <= 0.0) & ~said))
+        false_colliding += int(np.sum((gap > CLEAR) & said))
+    assert false_free / contacts < 0.005
+    assert false_colliding / clear < 0.03
+
+
+# --- one obstacle crossing the straight path, worked on paper ---------------------------------------------
+
+# A square of half side H centred at (X, Y) moving at speed C toward -y crosses the straight path y = 0. In the
+# plane of (s, C t), the grown square is a rounded square, and its corners (centres (X +- H, Y +- H)) decide:
+# the slowest speed that crosses first, v2, touches the front-right corner's circle from the origin; the
+# fastest that lets it pass, v1, touches the back-left corner's circle.
+H, X, Y, C = 0.25, 3.0, 2.0, 0.5
+
+
+def tangent_from_origin(cx: float, ctau: float, radius: float, side: float) -> tuple[float, float, float]:
+    """Return the speed [m/s] of the line s = (v / C) tau tangent to a circle of (s, tau) and its point (s, tau).
+
+    ``side`` +1 takes the tangent turned toward +s (the largest s / tau), -1 toward -s.
+    """
+    distance = np.hypot(cx, ctau)
+    angle = np.arctan2(cx, ctau) + side * np.arcsin(radius / distance)  # from the tau axis
+    foot = np.sqrt(distance**2 - radius**2)
+    return C * np.tan(angle), foot * np.sin(angle), foot * np.cos(angle)
+
+
+def test_one_obstacle_crossing_the_straight_path() -> None:
+    obs = observation([square((X, Y), H)], [(0.0, -C)])
+    model = compute_dovs(obs, ROBOT, horizon=20.0)
+    straight = np.flatnonzero(np.isinf(model.R))
+    assert straight.size == 1 and model.alpha[straight[0]] == pytest.approx(np.pi / 2)
+    on_it = model.ray == straight[0]
+    assert np.sum(on_it) == 1
+    r = ROBOT.radius
+    v1, s1, tau1 = tangent_from_origin(X - H, Y + H, r, -1.0)
+    v2, s2, tau2 = tangent_from_origin(X + H, Y - H, r, +1.0)
+    assert (v1, v2) == pytest.approx((0.51537, 1.14234), abs=1e-4)  # the numbers on paper
+    # Conservative, and within what the margin allows: as exact as the grown radius r + 2 margin would be.
+    v1_wide, _, _ = tangent_from_origin(X - H, Y + H, r + 2 * model.margin, -1.0)
+    v2_wide, _, _ = tangent_from_origin(X + H, Y - H, r + 2 * model.margin, +1.0)
+    assert v1_wide <= model.v1[on_it][0] <= v1
+    assert v2 <= model.v2[on_it][0] <= v2_wide
+    assert model.t1[on_it][0] == pytest.approx(tau1 / C, abs=0.1)
+    assert model.t2[on_it][0] == pytest.approx(tau2 / C, abs=0.1)
+    assert model.Pc1[on_it][0] == pytest.approx([s1, 0.0], abs=0.05)
+    assert model.Pc2[on_it][0] == pytest.approx([s2, 0.0], abs=0.05)
+    # The queries on the straight line agree: free just below v1, colliding above (v2 is beyond v_max).
+    assert not model.collides(v1 - 0.01, 0.0)
+    assert model.collides(v1 + 0.002, 0.0)
+    assert model.collides(ROBOT.v_max, 0.0)
+    assert not model.collides(0.0, 0.0)
+    assert model.time_to_collision(v1 + 0.002, 0.0) == pytest.approx(s1 / (v1 + 0.002), abs=0.2)
+
+
+def test_the_paper_model_on_the_straight_path_without_rounding() -> None:
+    """With a point robot on a straight path the DOV is [s/t_out, s/t_in] at the band's edges: Pc1, Pc2."""
+    tiny = DifferentialDriveRobot(radius=1e-6)
+    model = compute_dovs(observation([square((X, Y), H)], [(0.0, -C)]), tiny, horizon=20.0, margin=1e-3)
+    on_it = model.ray == np.flatnonzero(np.isinf(model.R))[0]
+    t1, t2 = (Y + H) / C, (Y - H) / C
+    assert model.v1[on_it][0] == pytest.approx((X - H) / t1, abs=2e-3)
+    assert model.v2[on_it][0] == pytest.approx((X + H) / t2, abs=2e-3)
+    assert model.t1[on_it][0] == pytest.approx(t1, abs=1e-2)
+    assert model.t2[on_it][0] == pytest.approx(t2, abs=1e-2)
+
+
+# --- special cases ----------------------------------------------------------------------------------------
+
+
+def test_standing_still_collides_only_with_what_comes() -> None:
+    coming = compute_dovs(observation([square((2.0, 0.0), 0.3)], [(-0.5, 0.0)]), ROBOT, HORIZON)
+    assert coming.collides(0.0, 0.0) and coming.collides(0.0, 2.0) and coming.collides(0.0, -ROBOT.w_max)
+    arrival = (2.0 - 0.3 - ROBOT.radius) / 0.5  # [s]
+    assert arrival - coming.margin / 0.5 - 1e-6 <= coming.time_to_collision(0.0, 1.0) <= arrival
+    leaving = compute_dovs(observation([square((2.0, 0.0), 0.3)], [(0.5, 0.0)]), ROBOT, HORIZON)
+    assert not leaving.collides(0.0, 0.0)
+    assert not leaving.collides(0.4, 0.0)  # too slow to catch up with it
+    assert not leaving.collides(ROBOT.v_max, 0.0)  # it closes the 1.4 m gap at 0.2 m/s: in 7 s
+    assert compute_dovs(observation([square((2.0, 0.0), 0.3)], [(0.5, 0.0)]), ROBOT, 8.0).collides(ROBOT.v_max, 0.0)
+    late = compute_dovs(observation([square((2.0, 0.0), 0.3)], [(-0.5, 0.0)]), ROBOT, horizon=2.0)
+    assert not late.collides(0.0, 0.0)  # it arrives at 2.8 s, after the horizon
+
+
+def test_a_static_obstacle_blocks_what_reaches_it_within_the_horizon() -> None:
+    model = compute_dovs(observation([square((3.0, 0.0), 0.2)], [(0.0, 0.0)]), ROBOT, HORIZON)
+    reach = 3.0 - 0.2 - ROBOT.radius  # [m]
+    v = np.array([0.0, 0.9 * reach / HORIZON, 1.01 * reach / HORIZON, ROBOT.v_max])
+    assert model.collides(v, np.zeros(4)).tolist() == [False, False, True, True]
+    assert model.time_to_collision(ROBOT.v_max, 0.0) == pytest.approx(reach / ROBOT.v_max, abs=0.05)
+    assert not model.collides(ROBOT.v_max / 2, ROBOT.w_max / 2)  # turning on the spot-ish: never gets there
+
+
+def test_an_obstacle_touching_the_robot_now_forbids_everything() -> None:
+    model = compute_dovs(observation([square((0.5, 0.0), 0.3)], [(0.3, 0.3)]), ROBOT, HORIZON)
+    v, w = admissible_velocities(np.random.default_rng(0), 200)
+    assert np.all(model.collides(v, w))
+    assert np.all(model.time_to_collision(v, w) == 0.0)
+
+
+def test_the_horizon_bounds_the_contacts() -> None:
+    obs = observation([square((3.0, 0.0), 0.2)], [(0.0, 0.0)])
+    assert compute_dovs(obs, ROBOT, 10.0).collides(0.3, 0.0)
+    assert not compute_dovs(obs, ROBOT, 5.0).collides(0.3, 0.0)  # 2.5 m at 0.3 m/s: 8.3 s
+
+
+def test_a_circle_that_crosses_a_band_twice_keeps_the_gap() -> None:
+    """Two obstacles on one ray leave the speeds between them free; the union keeps the gap."""
+    # The near one crosses 1.5 m ahead between about 1 and 2.3 s, the far one 3.5 m ahead between 11 and 14 s.
+    obs = observation([square((1.5, -1.3), 0.2), square((3.5, 4.9), 0.2)], [(0.0, 0.8), (0.0, -0.4)])
+    model = compute_dovs(obs, ROBOT, 15.0)
+    ray, lo, hi = model.union()
+    straight = ray == np.flatnonzero(np.isinf(model.R))[0]
+    assert np.sum(straight) == 2  # two forbidden intervals with a free gap between them
+    assert lo[straight] == pytest.approx([0.229, 0.489], abs=0.01)
+    assert hi[straight] == pytest.approx([0.352, ROBOT.v_max], abs=0.01)
+    v = np.linspace(0.0, ROBOT.v_max, 141)
+    gap = brute_force_clearance(obs, v, np.zeros_like(v), horizon=15.0)
+    said = np.asarray(model.collides(v, np.zeros_like(v)))
+    assert not np.any((gap <= 0.0) & ~said)
+    assert not np.any((gap > CLEAR) & said)
