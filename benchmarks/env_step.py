@@ -80,7 +80,7 @@ def main() -> None:
     # Random actions held for a few steps: the wheels spend most of the time accelerating.
     actions = np.repeat(rng.uniform(-1.0, 1.0, (args.steps // 4 + 1, 2)), 4, axis=0)[: args.steps]
     actions = actions.astype(np.float32)
-    print(f"| obstacles | env steps/s (raw) | env steps/s (gym.make) | bare pymunk steps/s | cost ratio |")
+    print("| obstacles | env steps/s (raw) | env steps/s (gym.make) | bare pymunk steps/s | cost ratio |")
     print("|---:|---:|---:|---:|---:|")
     for n in (5, 10, 20, 50):
         raw = DynamicObstaclesEnv(scenario=args.scenario, n_obstacles=n)

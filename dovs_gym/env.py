@@ -36,7 +36,7 @@ REWARD_PARTS: dict[str, float] = {"progress": 1.0, "goal": 10.0, "collision": -1
 touching an obstacle [once], and time [per s]."""
 
 
-class DynamicObstaclesEnv(gym.Env[Observation, NDArray[np.float32]]):
+class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
     """
     ## Description
 
@@ -60,7 +60,7 @@ class DynamicObstaclesEnv(gym.Env[Observation, NDArray[np.float32]]):
     |-----|-------|---------|------|
     | `velocity` | (2,) | the robot's current (v, w) | m/s, rad/s |
     | `goal` | (2,) | the goal's position | m |
-    | `obstacles` | (N, 8, 2) | each obstacle polygon's vertices, counter-clockwise; unused slots repeat the last vertex | m |
+    | `obstacles` | (N, 8, 2) | polygon vertices, counter-clockwise; unused slots repeat the last one | m |
     | `obstacle_velocities` | (N, 2) | each obstacle's velocity over the ground, in the robot frame's axes | m/s |
     | `obstacle_mask` | (N,) | 1 for a seen obstacle, 0 for an empty slot (all zeros) | - |
 
@@ -105,7 +105,7 @@ class DynamicObstaclesEnv(gym.Env[Observation, NDArray[np.float32]]):
     - v0: the first version.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 5}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 5}  # noqa: RUF012 (Gymnasium)
 
     def __init__(
         self,
@@ -214,7 +214,13 @@ class DynamicObstaclesEnv(gym.Env[Observation, NDArray[np.float32]]):
         terminated = events.collision or events.reached_goal
         if self.render_mode == "human":
             self.render()
-        return observation, float(sum(rewards.values())), bool(terminated), False, self._info(clearance, rewards)
+        return (
+            observation,
+            float(sum(rewards.values())),
+            bool(terminated),
+            False,
+            self._info(clearance, rewards),
+        )
 
     def render(self) -> NDArray[np.uint8] | None:
         """Draw the world: an (H, W, 3) uint8 frame for ``"rgb_array"``, a window for ``"human"``."""

@@ -5,15 +5,16 @@ The robot's motion equations (the paper's Appendix A) are
     x(t) = x0 + int_0^t v(u) cos(theta(u)) du,   y(t) = y0 + int_0^t v(u) sin(theta(u)) du,
     theta(t) = theta0 + int_0^t w(u) du,
 
-and with constant accelerations ``dv``, ``dw`` the velocities are ``v(t) = v0 + dv t``, ``w(t) = w0 + dw t`` and
-the heading is ``theta(t) = theta0 + w0 t + q`` with ``q = dw t^2 / 2``. Writing the position as the complex
-number ``z = x + i y``, the displacement is ``z(t) - z0 = int_0^t (v0 + dv u) exp(i theta(u)) du``. Two closed
-forms cover every case of the paper's Appendix B-D, each where it is accurate:
+and with constant accelerations ``dv``, ``dw`` the velocities are ``v(t) = v0 + dv t``,
+``w(t) = w0 + dw t`` and the heading is ``theta(t) = theta0 + w0 t + q`` with ``q = dw t^2 / 2``. Writing the
+position as the complex number ``z = x + i y``, the displacement is
+``z(t) - z0 = int_0^t (v0 + dv u) exp(i theta(u)) du``. Two closed forms cover every case of the paper's
+Appendix B-D, each where it is accurate:
 
 * ``|q| < 0.05`` (the anti-clothoid ACl, the uniform arc C_un, the straight line S, and clothoids Cl or arcs
   with acceleration C_ac over short times or with small ``dw``): ``exp(i q (u/t)^2)`` is expanded in powers of
-  ``q``, which leaves the moments ``E_m(phi) = int_0^1 s^m exp(i phi s) ds`` of the arc, ``phi = w0 t``. They are
-  a power series for ``|phi| < 1`` (no division by a small ``w0``) and the recurrence
+  ``q``, which leaves the moments ``E_m(phi) = int_0^1 s^m exp(i phi s) ds`` of the arc, ``phi = w0 t``.
+  They are a power series for ``|phi| < 1`` (no division by a small ``w0``) and the recurrence
   ``E_m = (exp(i phi) - m E_{m-1}) / (i phi)`` above it. With ``dw = 0`` only the first term is left: the
   closed forms of ACl (``dv != 0``), C_un (``w0 != 0``) and S.
 * ``|q| >= 0.05`` (Cl and C_ac): completing the square in ``theta`` turns the integrals into Fresnel
@@ -35,8 +36,8 @@ __all__ = ["propagate"]
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
-# Below |q| = |dw| t^2 / 2 = _Q_FRESNEL the series in q converges in at most 10 terms; above it the Fresnel form
-# loses at most ~1e-13 relative to cancellation.
+# Below |q| = |dw| t^2 / 2 = _Q_FRESNEL the series in q converges in at most 10 terms; above it the Fresnel
+# form loses at most ~1e-13 relative to cancellation.
 _Q_FRESNEL = 0.05
 # _Q_LIMITS[n]: the largest |q| for which the terms q^j / j! with j > n are below 1e-17 (n + 1 terms suffice).
 _Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(10)]
@@ -100,7 +101,11 @@ def propagate(
     x, y, theta, v, w, dv, dw, t = (np.asarray(a, dtype=np.float64) for a in (x, y, theta, v, w, dv, dw, t))
     q = 0.5 * dw * t * t
     phi = w * t
-    dz = _displacement(theta, v, w, dv, dw, t, q, phi)
+    motion = (theta, v, w, dv, dw, t, q, phi)
+    if abs(q).max(initial=0.0) < _Q_FRESNEL and abs(phi).max(initial=0.0) < _PHI_SERIES:
+        dz = _double_series(*motion)
+    else:
+        dz = _by_regime(motion)
     state = (x + dz.real, y + dz.imag, theta + phi + q, v + dv * t, w + dw * t)
     # x's part and y's part broadcast every argument between them.
     shape = state[0].shape
@@ -111,21 +116,14 @@ def propagate(
     return full[0], full[1], full[2], full[3], full[4]
 
 
-def _displacement(
-    theta: FloatArray,
-    v: FloatArray,
-    w: FloatArray,
-    dv: FloatArray,
-    dw: FloatArray,
-    t: FloatArray,
-    q: FloatArray,
-    phi: FloatArray,
-) -> ComplexArray:
+def _by_regime(motion: tuple[FloatArray, ...]) -> ComplexArray:
     """Return the displacement x + i y [m], each element by the form accurate for its q = dw t^2 / 2 and
-    phi = w0 t."""
-    motion = (theta, v, w, dv, dw, t, q, phi)
-    if np.abs(q).max() < _Q_FRESNEL and np.abs(phi).max() < _PHI_SERIES:
-        return _double_series(*motion)
+    phi = w0 t.
+
+    Args:
+        motion: (theta0, v0, w0, dv, dw, t, q, phi), as the forms take them.
+    """
+    q, phi = motion[-2:]
     shape = np.broadcast_shapes(*(a.shape for a in motion))
     near = np.abs(q) < _Q_FRESNEL
     short = near & (np.abs(phi) < _PHI_SERIES)
@@ -150,11 +148,12 @@ def _double_series(
     """Return the displacement x + i y [m] as a double power series in q and phi, for |q| < _Q_FRESNEL and
     |phi| < _PHI_SERIES.
 
-    z - z0 = t exp(i theta0) (v0 S0 + dv t S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
+    z - z0 = exp(i theta0) (v0 t S0 + dv t^2 S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
     """
     partial = (phi[..., None] ** _PHI_POWER @ _DOUBLE_SERIES_COEF).reshape((*phi.shape, len(_Q_POWER), 4))
     sums = (q[..., None, None] ** _Q_POWER @ partial).view(np.complex128)
-    return np.exp(1j * theta) * t * (v * sums[..., 0, 0] + dv * t * sums[..., 0, 1])
+    turn = np.exp(1j * theta)
+    return (turn * v * t) * sums[..., 0, 0] + (turn * dv * t * t) * sums[..., 0, 1]
 
 
 def _arc_series(
@@ -205,7 +204,8 @@ def _fresnel(
     R = 1 / (i s pi) + |xi| T of `_fresnel_tails` at xi0 = xi(0) and xi1 = xi(t), with their signs sg0, sg1:
 
         k I0 = sg0 T0 e^{i theta0} - sg1 T1 e^{i theta(t)} + (sg1 - sg0) (1 + i s) / 2 e^{i theta_c}
-        k^2 I1 = e^{i theta(t)} (R1 - sg1 k t T1) - e^{i theta0} R0 + (sg0 - sg1) xi0 (1 + i s) / 2 e^{i theta_c}
+        k^2 I1 = e^{i theta(t)} (R1 - sg1 k t T1) - e^{i theta0} R0
+                 + (sg0 - sg1) xi0 (1 + i s) / 2 e^{i theta_c}
 
     and z - z0 = v0 I0 + dv I1. The terms in theta_c are there only when w changes sign, where w0^2 / |dw| is
     at most |dw| t^2.

@@ -38,6 +38,7 @@ class ObstacleObservation:
     sensor_range: float
     max_obstacle_width: float
     max_obstacle_speed: float
+
     def space(self) -> spaces.Dict:
         """Return the observation space: a Dict of float32 Boxes with finite bounds."""
         n = self.n_slots

@@ -83,9 +83,7 @@ def plot_velocity_profiles(
     """
     t, v, w = (np.asarray(a, dtype=np.float64) for a in (times, v, w))
     if not (t.ndim == 1 and t.shape == v.shape == w.shape and t.size > 0):
-        raise ValueError(
-            f"times, v and w must be 1-D of one non-zero length, got {t.shape}, {v.shape}, {w.shape}"
-        )
+        raise ValueError(f"times, v and w must be 1-D of one non-zero length, got {t.shape}, {v.shape}, {w.shape}")
     fig = _new_figure(figsize=(6.4, 4.8))
     ax_v, ax_w = fig.subplots(2, 1, sharex=True)
     ax_v.plot(t, v, color=_rgb(ROBOT_COLOR))
@@ -147,9 +145,7 @@ def _plot_obstacles(ax: Axes, frames: Sequence[Frame], snapshots: list[int]) -> 
         color = _rgb(MOVING_OBSTACLE_COLORS[i % len(MOVING_OBSTACLE_COLORS)])
         for k in snapshots[:-1]:
             ax.add_patch(Polygon(frames[k].obstacles[i], facecolor=color, alpha=0.15, edgecolor="none"))
-        ax.add_patch(
-            Polygon(last.obstacles[i], facecolor=color, edgecolor="black", linewidth=0.5, label=label)
-        )
+        ax.add_patch(Polygon(last.obstacles[i], facecolor=color, edgecolor="black", linewidth=0.5, label=label))
         centres = np.array([np.mean(frame.obstacles[i], axis=0) for frame in frames])
         ax.plot(centres[:, 0], centres[:, 1], ":", color=color, linewidth=1.0)
         ax.annotate(f"O{i + 1}", centres[-1], ha="center", va="center", fontsize="x-small", weight="bold")
@@ -165,16 +161,12 @@ def _plot_robot(ax: Axes, frames: Sequence[Frame], snapshots: list[int]) -> None
     xy = np.array([frame.robot_pose[:2] for frame in frames])
     norm = Normalize(times[0], times[-1] if times[-1] > times[0] else times[0] + 1.0)
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
-    line = LineCollection(
-        list(segments), array=0.5 * (times[:-1] + times[1:]), cmap="viridis", norm=norm, linewidth=2
-    )
+    line = LineCollection(list(segments), array=0.5 * (times[:-1] + times[1:]), cmap="viridis", norm=norm, linewidth=2)
     ax.add_collection(line)
     cmap = line.get_cmap()
     for k in snapshots:
         ax.add_patch(
-            Circle(
-                xy[k], frames[k].robot_radius, facecolor="none", edgecolor=cmap(norm(times[k])), linewidth=1.0
-            )
+            Circle(xy[k], frames[k].robot_radius, facecolor="none", edgecolor=cmap(norm(times[k])), linewidth=1.0)
         )
     ax.plot([], [], color=cmap(0.5), linewidth=2, label="robot (disc every 1 s)")
     # On an inset, the colour bar is exactly as tall as the axes, whatever their aspect ratio.
@@ -187,9 +179,7 @@ def _plot_markers(ax: Axes, frames: Sequence[Frame]) -> None:
 
     start, goal = frames[0].robot_pose[:2], frames[-1].goal
     ax.plot(*start, "o", color="black", markersize=6, label="start")
-    ax.add_patch(
-        Circle(goal, frames[-1].goal_radius, facecolor=(*_rgb(GOAL_COLOR), 0.2), edgecolor=_rgb(GOAL_COLOR))
-    )
+    ax.add_patch(Circle(goal, frames[-1].goal_radius, facecolor=(*_rgb(GOAL_COLOR), 0.2), edgecolor=_rgb(GOAL_COLOR)))
     ax.plot(*goal, "*", color=_rgb(GOAL_COLOR), markersize=12, label="goal")
     hit = next((frame for frame in frames if frame.collision), None)
     if hit is not None:

@@ -89,13 +89,10 @@ class Frame:
     def __post_init__(self) -> None:
         x_min, x_max, y_min, y_max = self.bounds
         if not (x_max > x_min and y_max > y_min):
-            raise ValueError(
-                f"Frame.bounds must be (x_min, x_max, y_min, y_max) with min < max, got {self.bounds}"
-            )
+            raise ValueError(f"Frame.bounds must be (x_min, x_max, y_min, y_max) with min < max, got {self.bounds}")
         if not self.robot_radius > 0.0 or not self.goal_radius >= 0.0:
             raise ValueError(
-                f"Frame needs robot_radius > 0 and goal_radius >= 0 [m], "
-                f"got {self.robot_radius} and {self.goal_radius}"
+                f"Frame needs robot_radius > 0 and goal_radius >= 0 [m], got {self.robot_radius} and {self.goal_radius}"
             )
         if np.shape(self.obstacle_velocities) != (len(self.obstacles), 2):
             raise ValueError(
@@ -172,9 +169,7 @@ class Renderer:
         try:
             import pygame
         except ImportError as e:
-            raise DependencyNotInstalled(
-                'pygame is not installed, run `pip install "dovs-gym[render]"`'
-            ) from e
+            raise DependencyNotInstalled('pygame is not installed, run `pip install "dovs-gym[render]"`') from e
         if render_mode == "rgb_array" and _no_display():
             # Nothing here opens a window, but pygame code sharing the process may; keep it from failing.
             os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -232,9 +227,7 @@ class Renderer:
 
 def _no_display() -> bool:
     """Return whether this is a Linux machine with neither an X11 nor a Wayland display."""
-    return sys.platform.startswith("linux") and not (
-        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    )
+    return sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def _load_font(size: int) -> pygame.font.Font | None:

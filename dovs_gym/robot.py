@@ -155,7 +155,6 @@ class DifferentialDriveRobot:
             reached its target holds it exactly).
         """
         v_cmd, w_cmd = self.admissible(v_cmd, w_cmd)
-        accel = self.wheel_accel_max
         right, left = self.wheel_speeds(v, w)
         right_target, left_target = self.wheel_speeds(v_cmd, w_cmd)
         # Each wheel's acceleration [m/s^2], the time [s] it takes to reach its target, and its final speed [m/s].
@@ -175,6 +174,7 @@ class DifferentialDriveRobot:
             return segments, (v_cmd, w_cmd)  # exactly, not through the wheels' rounding
         v_end, w_end = self.velocities(right_end, left_end)
         return segments, (max(v_end, 0.0), w_end)
+
 
 # Gauss-Legendre rule of 3 nodes on [0, 1]. Over an interval of at most _MAX_INTERVAL the robot's heading turns by
 # at most ~0.16 rad and the rule integrates its motion to ~1e-13 m.

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.geometry import point_polygon_distance, polygons_overlap
 
-__all__ = ["SCENARIOS", "Obstacle", "Scene", "ScenarioConfig", "generate_scene", "straight_run_time"]
+__all__ = ["SCENARIOS", "Obstacle", "ScenarioConfig", "Scene", "generate_scene", "straight_run_time"]
 
 FloatArray = NDArray[np.float64]
 
@@ -228,7 +228,9 @@ def _fits(
 # --- the scenarios ----------------------------------------------------------------------------------------------
 
 
-def _line_scene(samplers_for_moving: ObstacleSampler) -> Callable[[np.random.Generator, ScenarioConfig], Scene]:
+def _line_scene(
+    samplers_for_moving: ObstacleSampler,
+) -> Callable[[np.random.Generator, ScenarioConfig], Scene]:
     """Return a scenario: the start-goal line with a static field and movers drawn by one sampler."""
 
     def generate(rng: np.random.Generator, config: ScenarioConfig) -> Scene:

@@ -26,7 +26,7 @@ from dovs_gym.geometry import PolygonEdges, first_contact_fraction, pad_polygons
 from dovs_gym.robot import DifferentialDriveRobot, State, WheelSegment, poses_along
 from dovs_gym.scenarios import MAX_VERTICES, Scene
 
-__all__ = ["ROBOT", "OBSTACLE", "StepEvents", "World"]
+__all__ = ["OBSTACLE", "ROBOT", "StepEvents", "World"]
 
 ROBOT = 1
 """pymunk collision type of the robot's shape."""
@@ -113,7 +113,7 @@ class World:
                 self.space.add(body, shape)
                 self._bodies.append(body)
             shape.collision_type = OBSTACLE
-            shape.obstacle_index = index  # type: ignore[attr-defined]
+            shape.obstacle_index = index
         self._robot_body = pymunk.Body(1.0, math.inf)
         self._robot_body.position = (x, y)
         robot_shape = pymunk.Circle(self._robot_body, robot.radius + margin)
@@ -135,10 +135,10 @@ class World:
 
     def _begin_near(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         arbiter.process_collision = False
-        self._near.add(arbiter.shapes[1].obstacle_index)  # type: ignore[attr-defined]
+        self._near.add(arbiter.shapes[1].obstacle_index)
 
     def _end_near(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        self._near.discard(arbiter.shapes[1].obstacle_index)  # type: ignore[attr-defined]
+        self._near.discard(arbiter.shapes[1].obstacle_index)
 
     # --- stepping -----------------------------------------------------------------------------------------------
 
@@ -218,9 +218,7 @@ class World:
     def obstacle_distances(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return (N,) the distance [m] from the robot's centre to each obstacle (0 inside), given their
         reference points ``positions`` (N, 2) [m] (`obstacle_positions`)."""
-        return point_polygon_distance(
-            np.array(self.state[:2]) - positions, self.local_vertices, self._local_edges
-        )
+        return point_polygon_distance(np.array(self.state[:2]) - positions, self.local_vertices, self._local_edges)
 
     def obstacle_polygons(self) -> NDArray[np.float64]:
         """Return (N, MAX_VERTICES, 2) every obstacle's vertices now, world frame [m]."""

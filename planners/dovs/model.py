@@ -52,32 +52,33 @@ def arc_points(kappa: ArrayLike, s: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Return the points (x, y) [m] at arc length ``s`` [m] along the robot's circle of curvature ``kappa``.
 
     The circle goes through the origin tangent to +x with curvature ``kappa = 1 / R = w / v`` [1/m]
-    (0: the straight line); in closed form, stable at ``kappa = 0``::
+    (0: the straight line)::
 
         x = sin(kappa s) / kappa        y = (1 - cos(kappa s)) / kappa
     """
-    theta = np.asarray(kappa, dtype=np.float64) * np.asarray(s, dtype=np.float64)
-    s = np.asarray(s, dtype=np.float64)
-    half_sinc = np.sinc(theta / (2.0 * np.pi))
-    return s * np.sinc(theta / np.pi), 0.5 * theta * s * half_sinc * half_sinc
+    kappa, s = np.asarray(kappa, dtype=np.float64), np.asarray(s, dtype=np.float64)
+    theta = kappa * s
+    half = np.sin(0.5 * theta)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = np.where(kappa != 0.0, np.sin(theta) / kappa, s)
+        y = np.where(kappa != 0.0, 2.0 * half * half / kappa, 0.0)
+    return x, y
 
 
 @dataclass(frozen=True)
-class _Chain:
-    """One side of every grown obstacle as pieces over the across coordinate b, sorted for `np.searchsorted`.
+class _Chords:
+    """The chords of every grown obstacle along its velocity, as pieces over the across coordinate b.
 
-    Each piece is an offset edge or a rounded corner; along it the along coordinate is
-    ``a = ca + slope * (b - cb) + sign * sqrt(radius^2 - (b - cb)^2)`` (``sign`` 0 on an edge, +1 on a front
-    corner, -1 on a back corner). ``keys`` holds each piece's first b, normalised to [0, 1] over its obstacle's
-    band and shifted by the obstacle's block, ``_KEY_STRIDE`` per obstacle.
+    On each piece both ends of the chord are an offset edge or a rounded corner: the along coordinate of the
+    front (largest a) is ``ca + slope * (b - cb) + sign * sqrt(radius^2 - (b - cb)^2)`` with ``params`` rows 0-3
+    (``sign`` 0 on an edge, +1 on a corner), that of the back likewise with rows 4-7 (``sign`` -1 on a corner).
+    ``keys`` holds each piece's first b, normalised to [0, 1] over its obstacle's band and shifted by
+    ``_KEY_STRIDE`` per obstacle, sorted, for `np.searchsorted`.
     """
 
     keys: FloatArray
-    ca: FloatArray
-    cb: FloatArray
-    slope: FloatArray
-    sign: FloatArray
-    pieces: int  # pieces per obstacle
+    params: FloatArray  # (8, pieces * n)
+    pieces: int  # per obstacle
 
 
 @dataclass(frozen=True)
@@ -86,50 +87,48 @@ class _Obstacles:
 
     Attributes:
         slot: index of each obstacle in the observation [-].
-        frame: (2, 2n) rows x, y; columns the unit vectors u_hat (first n) and n_hat (last n).
+        u_hat, n_hat: (n, 2) the unit vectors along each obstacle's velocity (x if static) and to its left.
         speed: |u| [m/s], 0 for a static obstacle.
         radius: the grown radius, robot radius + margin [m].
-        a_lo, a_hi: the along extent worth looking at: behind the grown polygon (already passed) or ahead of it
-            by more than it covers within the horizon is never hit [m].
+        back, front: the along extent of the grown polygon now, its back's smallest a and its front's largest [m].
         band_lo, band_hi: the collision band, the across extent of the grown polygon [m].
-        front, back: the chains of the grown polygon's front (largest a) and back (smallest a).
+        chords: the grown polygons' chords along their velocities.
     """
 
     slot: IntArray
-    frame: FloatArray
+    u_hat: FloatArray
+    n_hat: FloatArray
     speed: FloatArray
     radius: float
-    a_lo: FloatArray
-    a_hi: FloatArray
+    back: FloatArray
+    front: FloatArray
     band_lo: FloatArray
     band_hi: FloatArray
-    front: _Chain
-    back: _Chain
+    chords: _Chords
 
 
-def _chains(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chain, _Chain, FloatArray]:
-    """Return the front and back chains of the polygons (A, B) [m] (n, V), counter-clockwise, grown by ``radius``.
+def _chords(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chords, FloatArray]:
+    """Return the chords of the polygons (A, B) [m] (n, V), counter-clockwise, grown by ``radius`` [m].
+
+    The grown polygon's boundary alternates corner arcs (around each vertex, over the cone between its two edges'
+    outward normals) and offset edges. Its front is the part whose outward normal points along +a (normal angle
+    psi in (-pi/2, pi/2)), its back the part along -a; both run over the band from its lowest b to its highest.
 
     Also returns each polygon's total turn [rad], the sum of its corners' cones: 2 pi exactly when it is convex
     and counter-clockwise (a reflex corner's cone counts as nearly 2 pi).
-
-    The grown polygon's boundary alternates corner arcs (around each vertex, over the cone between its two edges'
-    outward normals) and offset edges. The front chain is the part whose outward normal points along +a (normal
-    angle psi in (-pi/2, pi/2)), the back chain the part along -a; both run over the band from its lowest b to
-    its highest.
     """
     n, V = A.shape
     dA = np.roll(A, -1, axis=1) - A
     dB = np.roll(B, -1, axis=1) - B
     length = np.hypot(dA, dB)
     degenerate = length <= 1e-12
-    with np.errstate(invalid="ignore", divide="ignore"):
-        n_a, n_b = dB / length, -dA / length
     # A repeated vertex (the padding of unused slots) gives a zero-length edge: it takes the normal of the next
     # real edge, so its corner's cone is empty and the cone of the vertex before it is whole.
-    for _ in range(V):
-        n_a = np.where(degenerate, np.roll(n_a, -1, axis=1), n_a)
-        n_b = np.where(degenerate, np.roll(n_b, -1, axis=1), n_b)
+    index = np.arange(V)
+    real = np.concatenate([np.where(degenerate, 2 * V, index), np.where(degenerate, 2 * V, index + V)], axis=1)
+    following = np.minimum.accumulate(real[:, ::-1], axis=1)[:, ::-1][:, :V] % V
+    n_a = np.take_along_axis(dB / np.maximum(length, 1e-300), following, axis=1)
+    n_b = np.take_along_axis(-dA / np.maximum(length, 1e-300), following, axis=1)
     psi = np.arctan2(n_b, n_a)
     psi_prev = np.roll(psi, 1, axis=1)
     cone = np.mod(psi - psi_prev, 2.0 * np.pi)
@@ -138,10 +137,9 @@ def _chains(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chain, _Chain
     end = start + cone
     band_lo = B.min(axis=1, keepdims=True) - radius
     inv_width = 1.0 / (B.max(axis=1, keepdims=True) + radius - band_lo)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        slope = np.where(degenerate, 0.0, dA / dB)
+    slope = np.where(degenerate, 0.0, dA / np.where(dB == 0.0, 1.0, dB))
     edge_ca, edge_cb = A + radius * n_a, B + radius * n_b
-    zeros = np.zeros_like(A)
+    zeros, ones = np.zeros_like(A), np.ones_like(A)
 
     # Front corner: [start, min(end, pi/2)] or, wrapping past 3pi/2, [3pi/2, end]; b = B + r sin(psi) rises.
     wraps = start >= 0.5 * np.pi
@@ -154,43 +152,50 @@ def _chains(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chain, _Chain
     back_arc = k_hi > k_lo
     back_edge = (n_a < 0.0) & ~degenerate & (dB < 0.0)
 
-    def chain(arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: float) -> _Chain:
+    def side(arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: FloatArray):
+        """Return one side's sorted keys (n, 2V) and parameters (4, n, 2V): corners first, then edges."""
         first = np.concatenate([np.where(arc, arc_start, np.inf), np.where(edge, edge_start, np.inf)], axis=1)
         key = np.where(np.isfinite(first), (first - band_lo) * inv_width, 2.0)
         order = np.argsort(key, axis=1, kind="stable")
+        params = [
+            np.concatenate([c, e], axis=1) for c, e in ((A, edge_ca), (B, edge_cb), (zeros, slope), (sign, zeros))
+        ]
+        return np.take_along_axis(key, order, axis=1), [np.take_along_axis(p, order, axis=1) for p in params]
 
-        def pick(arc_value: FloatArray | float, edge_value: FloatArray) -> FloatArray:
-            both = np.concatenate([np.broadcast_to(arc_value, A.shape), edge_value], axis=1)
-            return np.take_along_axis(both, order, axis=1).ravel()
-
-        shift = _KEY_STRIDE * np.arange(n)[:, None]
-        return _Chain(
-            keys=(np.take_along_axis(key, order, axis=1) + shift).ravel(),
-            ca=pick(A, edge_ca),
-            cb=pick(B, edge_cb),
-            slope=pick(zeros, slope),
-            sign=pick(sign, zeros),
-            pieces=2 * V,
-        )
-
-    front = chain(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, 1.0)
-    back = chain(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -1.0)
-    return front, back, cone.sum(axis=1)
+    front_key, front = side(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, ones)
+    back_key, back = side(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -ones)
+    # The pieces of the chord start wherever a piece of either side does.
+    key = np.sort(np.concatenate([front_key, back_key], axis=1), axis=1)
+    at_front = np.maximum(np.sum(front_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
+    at_back = np.maximum(np.sum(back_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
+    params = [np.take_along_axis(p, at_front, axis=1) for p in front]
+    params += [np.take_along_axis(p, at_back, axis=1) for p in back]
+    chords = _Chords(
+        keys=(key + _KEY_STRIDE * np.arange(n)[:, None]).ravel(),
+        params=np.stack([p.ravel() for p in params]),
+        pieces=4 * V,
+    )
+    return chords, cone.sum(axis=1)
 
 
-def _chain_values(chain: _Chain, obstacle: IntArray, b_norm: FloatArray, b: FloatArray, radius: float) -> FloatArray:
-    """Return the along coordinate a [m] of ``chain`` at the across coordinates ``b`` [m] of the obstacles given.
+def _chord(chords: _Chords, obstacle: IntArray, b_norm: FloatArray, b: FloatArray, radius: float):
+    """Return the along coordinates a [m] of the front and the back of the given obstacles at ``b`` [m].
 
     ``b_norm`` is ``b`` normalised to [0, 1] over each obstacle's band.
     """
-    index = np.searchsorted(chain.keys, _KEY_STRIDE * obstacle + b_norm, side="right") - 1
-    index = np.maximum(index, chain.pieces * obstacle)
-    db = b - chain.cb[index]
-    rounding = np.sqrt(np.maximum(radius * radius - db * db, 0.0))
-    return chain.ca[index] + chain.slope[index] * db + chain.sign[index] * rounding
+    index = np.searchsorted(chords.keys, _KEY_STRIDE * obstacle + b_norm, side="right") - 1
+    ca, cb, slope, sign, back_ca, back_cb, back_slope, back_sign = np.take(
+        chords.params, np.maximum(index, chords.pieces * obstacle), axis=1
+    )
+    db, back_db = b - cb, b - back_cb
+    front = ca + slope * db + sign * np.sqrt(np.maximum(radius * radius - db * db, 0.0))
+    back = back_ca + back_slope * back_db + back_sign * np.sqrt(np.maximum(radius * radius - back_db * back_db, 0.0))
+    return front, back
 
 
-def _paths(kappa: FloatArray, s_end: FloatArray, margin: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def _paths(
+    kappa: FloatArray, s_end: FloatArray, margin: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Return samples of the robot's circles of curvature ``kappa`` [1/m] (K,) from s = 0 to ``s_end`` [m] (K,).
 
     The samples, a whole number of blocks of ``_BLOCK`` per circle, are evenly spaced at most ``2 * margin``
@@ -207,47 +212,59 @@ def _paths(kappa: FloatArray, s_end: FloatArray, margin: float) -> tuple[FloatAr
 
 
 def _occupancy(
-    obstacles: _Obstacles, x: FloatArray, y: FloatArray, half_step: FloatArray
+    obstacles: _Obstacles,
+    x: FloatArray,
+    y: FloatArray,
+    half_step: FloatArray,
+    early: FloatArray,
+    late: FloatArray,
+    horizon: float,
 ) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
-    """Return when each obstacle covers the points (x, y) [m] (K, M) sampled along K paths, where it ever does.
+    """Return when each obstacle covers the points (x, y) [m] (K, M) sampled along K paths, where it may matter.
 
-    Only the points inside an obstacle's band and neither behind it nor beyond what it reaches within the
-    horizon are looked at. Blocks of ``_BLOCK`` successive points are first tested by their middle point against
-    that box grown by the block's reach along the path (``_BLOCK * half_step`` [m], (K,)).
+    A point matters to an obstacle if it lies in its band and the obstacle may cover it between ``early`` and
+    ``late`` [s] (K, M), the times the robot may pass there. Blocks of ``_BLOCK`` successive points are first
+    tested by their middle point against the box of the band and of where the obstacle goes within ``horizon``
+    [s], grown by the block's reach along the path (``_BLOCK * half_step`` [m], (K,)).
 
     Returns:
         obstacle, point: the index of the obstacle (into ``obstacles``) and of the point (into the flattened
-            (K, M)) of each pair looked at, sorted by obstacle, then point.
+            (K, M)) of each pair that matters, sorted by obstacle, then point.
         t_in, t_out: the times [s] at which the grown obstacle's front reaches the point and its back leaves it
             (-inf, +inf where a static obstacle covers it; +inf, -inf where it never does).
     """
-    K, M = x.shape
-    ux, uy, nx, ny = (column[:, None, None] for column in np.split(obstacles.frame, 4, axis=None)) if False else (
-        obstacles.frame[0, : obstacles.speed.size, None, None],
-        obstacles.frame[1, : obstacles.speed.size, None, None],
-        obstacles.frame[0, obstacles.speed.size :, None, None],
-        obstacles.frame[1, obstacles.speed.size :, None, None],
-    )
-    box = [obstacles.a_lo, obstacles.a_hi, obstacles.band_lo, obstacles.band_hi]
-    mx, my = x[:, _BLOCK // 2 :: _BLOCK], y[:, _BLOCK // 2 :: _BLOCK]
+    M = x.shape[1]
+    u_hat, n_hat, speed = obstacles.u_hat, obstacles.n_hat, obstacles.speed
+    mx, my = x[None, :, _BLOCK // 2 :: _BLOCK], y[None, :, _BLOCK // 2 :: _BLOCK]
+    a = u_hat[:, 0, None, None] * mx + u_hat[:, 1, None, None] * my
+    b = n_hat[:, 0, None, None] * mx + n_hat[:, 1, None, None] * my
     reach = (_BLOCK * half_step)[None, :, None]
-    a, b = ux * mx + uy * my, nx * mx + ny * my
-    a_lo, a_hi, b_lo, b_hi = (edge[:, None, None] for edge in box)
-    near = (a >= a_lo - reach) & (a <= a_hi + reach) & (b >= b_lo - reach) & (b <= b_hi + reach)
+    near = (
+        (a >= obstacles.back[:, None, None] - reach)
+        & (a <= (obstacles.front + speed * horizon)[:, None, None] + reach)
+        & (b >= obstacles.band_lo[:, None, None] - reach)
+        & (b <= obstacles.band_hi[:, None, None] + reach)
+    )
     obstacle, path, block = np.nonzero(near)
-    point = ((path * M + block * _BLOCK)[:, None] + np.arange(_BLOCK)).ravel()
-    obstacle = np.repeat(obstacle, _BLOCK)
+    # The blocks' points, (blocks, _BLOCK), each row against its block's obstacle.
+    point = (path * M + block * _BLOCK)[:, None] + np.arange(_BLOCK)
     px, py = x.ravel()[point], y.ravel()[point]
-    u_hat, n_hat = obstacles.frame[:, : obstacles.speed.size], obstacles.frame[:, obstacles.speed.size :]
-    a = u_hat[0, obstacle] * px + u_hat[1, obstacle] * py
-    b = n_hat[0, obstacle] * px + n_hat[1, obstacle] * py
-    lo_b, hi_b = obstacles.band_lo[obstacle], obstacles.band_hi[obstacle]
-    keep = np.flatnonzero((b >= lo_b) & (b <= hi_b) & (a >= obstacles.a_lo[obstacle]) & (a <= obstacles.a_hi[obstacle]))
-    obstacle, point, a, b, lo_b, hi_b = obstacle[keep], point[keep], a[keep], b[keep], lo_b[keep], hi_b[keep]
-    b_norm = np.clip((b - lo_b) / (hi_b - lo_b), 0.0, 1.0)
-    to_front = a - _chain_values(obstacles.front, obstacle, b_norm, b, obstacles.radius)
-    to_back = a - _chain_values(obstacles.back, obstacle, b_norm, b, obstacles.radius)
-    speed = obstacles.speed[obstacle]
+    a = u_hat[obstacle, 0, None] * px + u_hat[obstacle, 1, None] * py
+    b = n_hat[obstacle, 0, None] * px + n_hat[obstacle, 1, None] * py
+    lo_b, hi_b = obstacles.band_lo[obstacle, None], obstacles.band_hi[obstacle, None]
+    u = speed[obstacle, None]
+    keep = (
+        (b >= lo_b)
+        & (b <= hi_b)
+        & (a - obstacles.back[obstacle, None] >= u * early.ravel()[point])  # not gone before the robot comes
+        & (a - obstacles.front[obstacle, None] <= u * late.ravel()[point])  # not still to come after it has gone
+    )
+    b_norm = np.clip(((b - lo_b) / (hi_b - lo_b))[keep], 0.0, 1.0)
+    obstacle = np.broadcast_to(obstacle[:, None], keep.shape)[keep]
+    point, a, b = point[keep], a[keep], b[keep]
+    front, back = _chord(obstacles.chords, obstacle, b_norm, b, obstacles.radius)
+    to_front, to_back = a - front, a - back
+    speed = speed[obstacle]
     moving = speed > 0.0
     inside = (to_front <= 0.0) & (to_back >= 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -279,24 +296,39 @@ def _curvature(alpha: FloatArray) -> FloatArray:
         return np.where(sin > 0.0, cos / sin, 0.0)
 
 
+def _admissible_speed(alpha: FloatArray, robot: DifferentialDriveRobot) -> FloatArray:
+    """Return the largest admissible speed v [m/s] on the rays at angles ``alpha`` [rad]: the diamond's edge."""
+    sin, cos = _ray_direction(alpha)
+    return robot.v_max * sin / (sin + np.abs(cos) * 0.5 * robot.wheel_base)
+
+
 def _ray_direction(alpha: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Return (sin, cos) of the ray angles ``alpha`` [rad], rounding off the last ulps at 0, pi/2 and pi."""
     sin, cos = np.sin(alpha), np.cos(alpha)
     return np.where(sin < 1e-12, 0.0, sin), np.where(np.abs(cos) < 1e-12, 0.0, cos)
 
 
-def _critical_rays(obstacles: _Obstacles) -> FloatArray:
-    """Return the angles [rad] of the rays whose circles are tangent to an edge of a moving obstacle's band.
+def _critical_curvatures(obstacles: _Obstacles) -> tuple[FloatArray, FloatArray]:
+    """Return the curvatures [1/m] of the circles tangent to an edge of a moving obstacle's band, and how far.
 
     The circle of radius R centred at (0, R) is tangent to the line ``n_hat . p = c`` where ``R n_y - c = +-R``,
-    that is at curvature ``kappa = (n_y -+ 1) / c``; the ray's angle is ``atan2(1, kappa)``.
+    that is at curvature ``kappa = (n_y -+ 1) / c``, at the point ``(0, R) + (c - R n_y) n_hat``.
+
+    Returns:
+        The curvatures and the arc lengths [m] from the robot to the tangent points.
     """
-    n = obstacles.speed.size
-    n_y = obstacles.frame[1, n:][obstacles.speed > 0.0]
-    c = np.concatenate([obstacles.band_lo[obstacles.speed > 0.0], obstacles.band_hi[obstacles.speed > 0.0]])
-    n_y = np.concatenate([n_y, n_y])
-    kappa = np.concatenate([(n_y - 1.0) / c, (n_y + 1.0) / c])
-    return np.arctan2(1.0, kappa[np.isfinite(kappa)])
+    moving = obstacles.speed > 0.0
+    c = np.tile(np.concatenate([obstacles.band_lo[moving], obstacles.band_hi[moving]]), 2)
+    n_hat = np.tile(obstacles.n_hat[moving], (4, 1))
+    half = c.size // 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.concatenate([n_hat[:half, 1] - 1.0, n_hat[half:, 1] + 1.0]) / c
+        R = 1.0 / kappa
+        offset = c - R * n_hat[:, 1]
+        theta = 2.0 * np.arctan2(R + offset * n_hat[:, 1], offset * n_hat[:, 0])
+        s = np.mod(theta / kappa, 2.0 * np.pi / np.abs(kappa))
+    finite = np.isfinite(kappa) & np.isfinite(s)
+    return kappa[finite], s[finite]
 
 
 def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: float) -> _Obstacles:
@@ -334,22 +366,22 @@ def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: flo
     A = polygons @ u_hat[:, :, None]
     B = polygons @ n_hat[:, :, None]
     A, B = A[..., 0], B[..., 0]
-    front, back, turn = _chains(A, B, radius)
+    chords, turn = _chords(A, B, radius)
     bad = np.abs(turn - 2.0 * np.pi) > 1e-6
     if np.any(bad):
         raise ValueError(f"observation: obstacle {slot[bad][0]} is not a convex polygon")
     speed = np.where(moving, speed, 0.0)
     return _Obstacles(
         slot=slot,
-        frame=np.concatenate([u_hat, n_hat]).T.copy(),
+        u_hat=u_hat,
+        n_hat=n_hat,
         speed=speed,
         radius=radius,
-        a_lo=A.min(axis=1, initial=np.inf) - radius,
-        a_hi=A.max(axis=1, initial=-np.inf) + radius + speed * horizon,
+        back=A.min(axis=1, initial=np.inf) - radius,
+        front=A.max(axis=1, initial=-np.inf) + radius,
         band_lo=B.min(axis=1, initial=np.inf) - radius,
         band_hi=B.max(axis=1, initial=-np.inf) + radius,
-        front=front,
-        back=back,
+        chords=chords,
     )
 
 
@@ -437,11 +469,11 @@ class DOVS:
             raise ValueError(f"DOVS query: v must be >= 0 (the robot never drives backwards), got {v_arr.min()}")
         flat_v = np.maximum(v_arr.ravel(), 0.0)
         flat_w = w_arr.ravel()
-        samples = self._samples(float(flat_v.max(initial=0.0)))
-        per_chunk = max(1, _QUERY_POINTS // (samples * max(1, self._obstacles.speed.size)))
+        samples = flat_v.max(initial=0.0) * self.horizon / (2.0 * self.margin) + _BLOCK
+        per_chunk = max(1, int(_QUERY_POINTS // (samples * max(1, self._obstacles.speed.size))))
         times = np.concatenate(
             [
-                self._first_contact(flat_v[i : i + per_chunk], flat_w[i : i + per_chunk], samples)
+                self._first_contact(flat_v[i : i + per_chunk], flat_w[i : i + per_chunk])
                 for i in range(0, max(flat_v.size, 1), per_chunk)
             ]
         )[: flat_v.size]
@@ -522,20 +554,18 @@ class DOVS:
 
     # --- the circle of each queried velocity -------------------------------------------------------------------
 
-    def _samples(self, v_top: float) -> int:
-        """Return how many arc-length samples keep the step within ``2 * margin`` up to speed ``v_top`` [m/s]."""
-        return int(math.ceil(v_top * self.horizon / (2.0 * self.margin))) + 2
-
-    def _first_contact(self, v: FloatArray, w: FloatArray, samples: int) -> FloatArray:
+    def _first_contact(self, v: FloatArray, w: FloatArray) -> FloatArray:
         """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
         with np.errstate(divide="ignore", invalid="ignore"):
             kappa = np.where(v > 0.0, w / v, 0.0)
-        s_end = v * self.horizon
-        s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
-        half_step = 0.5 * s_end / (samples - 1)
-        x, y = arc_points(kappa[:, None], s)
-        _, point, t_in, t_out = _occupancy(self._obstacles, x.ravel(), y.ravel())
-        query = point // samples
+        s, half_step, x, y = _paths(kappa, v * self.horizon, self.margin)
+        # The robot passes each sample's stretch of circle between early and late [s]; standing, all along.
+        moving = v[:, None] > 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            early = np.where(moving, (s - half_step[:, None]) / v[:, None], 0.0)
+            late = np.where(moving, np.minimum((s + half_step[:, None]) / v[:, None], self.horizon), self.horizon)
+        _, point, t_in, t_out = _occupancy(self._obstacles, x, y, half_step, early, late, self.horizon)
+        query = point // s.shape[1]
         lo, hi = _speed_bounds(s.ravel()[point], half_step[query], t_in, t_out, self.horizon)
         speed = v[query]
         hit = (speed >= lo) & (speed <= hi) & (t_out >= 0.0)
@@ -563,7 +593,7 @@ def compute_dovs(
         robot: the robot's specification (its radius and velocity limits).
         horizon: contacts later than this do not count [s]; 0 counts only a contact right now.
         n_rays: rays sampled uniformly in angle over [0, pi] of the (w, v) plane; the rays whose circles are
-            tangent to the moving obstacles' band edges are added [-].
+            tangent to the moving obstacles' band edges within reach are added [-].
         margin: the certified margin of the model [m] (see `DOVS`); the cost grows as ``horizon / margin``.
 
     Raises:
@@ -577,9 +607,10 @@ def compute_dovs(
     if n_rays < 2:
         raise ValueError(f"compute_dovs: n_rays must be >= 2, got {n_rays}")
     obstacles = _obstacles(observation, robot.radius + margin, float(horizon))
-    alpha = np.unique(np.concatenate([np.linspace(0.0, np.pi, n_rays), [0.5 * np.pi], _critical_rays(obstacles)]))
-    sin, cos = _ray_direction(alpha)
-    v_adm = np.maximum(robot.v_max * sin / (sin + np.abs(cos) * 0.5 * robot.wheel_base), 0.0)
+    critical, reach = _critical_curvatures(obstacles)
+    critical = np.arctan2(1.0, critical)[reach <= _admissible_speed(np.arctan2(1.0, critical), robot) * horizon]
+    alpha = np.unique(np.concatenate([np.linspace(0.0, np.pi, n_rays), [0.5 * np.pi], critical]))
+    v_adm = _admissible_speed(alpha, robot)
     kappa = _curvature(alpha)
     with np.errstate(divide="ignore"):
         R = np.where(kappa != 0.0, 1.0 / kappa, np.where(v_adm > 0.0, np.inf, 0.0))
@@ -590,8 +621,19 @@ def compute_dovs(
 def _dov(
     obstacles: _Obstacles, kappa: FloatArray, v_adm: FloatArray, horizon: float, margin: float
 ) -> tuple[
-    IntArray, IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-    FloatArray, FloatArray, FloatArray, IntArray, FloatArray,
+    IntArray,
+    IntArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    IntArray,
+    FloatArray,
 ]:
     """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] up to their speeds ``v_adm`` [m/s].
 
@@ -599,18 +641,15 @@ def _dov(
     samples along which an obstacle covers the path in time gives one interval [v1, v2]: the lowest and the
     highest speed over its samples.
     """
-    samples = int(math.ceil(float(v_adm.max(initial=0.0)) * horizon / (2.0 * margin))) + 2
-    s_end = v_adm * horizon
-    s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
-    half_step = 0.5 * s_end / (samples - 1)
-    x, y = arc_points(kappa[:, None], s)
-    obstacle, point, t_in, t_out = _occupancy(obstacles, x.ravel(), y.ravel())
+    s, half_step, x, y = _paths(kappa, v_adm * horizon, margin)
+    samples = s.shape[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        early = np.where(v_adm[:, None] > 0.0, (s - half_step[:, None]) / v_adm[:, None], 0.0)
+    obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, early, np.full_like(s, horizon), horizon)
     ray = point // samples
     lo, hi = _speed_bounds(s.ravel()[point], half_step[ray], t_in, t_out, horizon)
     keep = (t_out >= 0.0) & (lo <= hi)
-    obstacle, point, ray, lo, hi, t_in, t_out = (
-        arr[keep] for arr in (obstacle, point, ray, lo, hi, t_in, t_out)
-    )
+    obstacle, point, ray, lo, hi, t_in, t_out = (arr[keep] for arr in (obstacle, point, ray, lo, hi, t_in, t_out))
     # A run: consecutive samples of one ray for one obstacle (the flat index steps by one within a ray).
     flat = obstacle * s.size + point
     start = np.ones(flat.size, dtype=bool)

@@ -174,7 +174,12 @@ def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
         ({"dt": float("nan")}, ValueError, "dt"),
         ({"substeps": 0}, ValueError, "substeps"),
         ({"goal_distance": 0}, ValueError, "goal_distance"),
-        ({"render_mode": "ascii"}, ValueError, "render_mode"),
+        pytest.param(
+            {"render_mode": "ascii"},
+            ValueError,
+            "render_mode",
+            marks=pytest.mark.filterwarnings("ignore:.*render_mode"),
+        ),
         ({"reward_weights": {"speed": 1.0}}, ValueError, "progress"),
         ({"scenario": "paper_1", "n_obstacles": 6}, ValueError, "fixed scene"),
         ({"robot": "fast"}, TypeError, "DifferentialDriveRobot"),
@@ -245,7 +250,7 @@ def test_vector_envs(mode: str) -> None:
         assert len({observations["obstacles"][i].tobytes() for i in range(4)}) == 4
         for _ in range(30):
             observations, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
-        assert rewards.shape == (4,) and terminated.dtype == bool
+        assert rewards.shape == (4,) and terminated.dtype == bool and truncated.dtype == bool
         assert "is_success" in infos
     finally:
         envs.close()

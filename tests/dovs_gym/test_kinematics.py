@@ -17,7 +17,7 @@ Motion = dict[str, NDArray[np.float64]]
 
 
 def integrate(motion: Motion) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Return the positions (x, y) [m] of many motions at their times, by one DOP853 integration of all of them.
+    """Return the positions (x, y) [m] of many motions at their times, by one DOP853 integration of all.
 
     Each motion runs in the normalised time s = u / t in [0, 1], so all of them end together.
     """
@@ -37,7 +37,7 @@ def integrate(motion: Motion) -> tuple[NDArray[np.float64], NDArray[np.float64]]
 
 
 def random_motion(rng: np.random.Generator, count: int, **fixed: NDArray[np.float64] | float) -> Motion:
-    """Return ``count`` random motions in the ranges the robot uses, with the arguments in ``fixed`` imposed."""
+    """Return ``count`` random motions in the robot's ranges, with the arguments in ``fixed`` imposed."""
     motion = {
         "x": rng.uniform(-5.0, 5.0, count),
         "y": rng.uniform(-5.0, 5.0, count),
@@ -142,7 +142,7 @@ def test_straight_line_is_exact() -> None:
 def test_uniform_arc_is_a_circle(w: float) -> None:
     t = np.linspace(0.0, 20.0, 41)
     x0, y0, theta0, v0 = 0.5, 1.5, -1.0, 0.6
-    x, y, theta, *_ = propagate(x0, y0, theta0, v0, w, 0.0, 0.0, t)
+    x, y, *_ = propagate(x0, y0, theta0, v0, w, 0.0, 0.0, t)
     radius = v0 / w
     np.testing.assert_allclose(x, x0 + radius * (np.sin(theta0 + w * t) - np.sin(theta0)), atol=1e-12)
     np.testing.assert_allclose(y, y0 - radius * (np.cos(theta0 + w * t) - np.cos(theta0)), atol=1e-12)
@@ -177,7 +177,9 @@ def test_broadcasting_and_types() -> None:
 
 
 accel_w = st.one_of(
-    st.floats(-2.0, 2.0), st.sampled_from([0.0, 1e-12, -1e-12, 1e-8, -1e-8, 1e-4, -1e-4]), st.floats(-1e-6, 1e-6)
+    st.floats(-2.0, 2.0),
+    st.sampled_from([0.0, 1e-12, -1e-12, 1e-8, -1e-8, 1e-4, -1e-4]),
+    st.floats(-1e-6, 1e-6),
 )
 accel_v = st.one_of(st.floats(-0.5, 0.5), st.just(0.0))
 omega = st.one_of(st.floats(-3.2, 3.2), st.just(0.0), st.floats(-1e-6, 1e-6))
@@ -217,7 +219,7 @@ def test_two_stretches_chain_into_one(
 def test_rigid_motions_and_mirror(
     x: float, y: float, theta: float, v: float, w: float, dv: float, dw: float, t: float
 ) -> None:
-    """The motion from any pose is the rotated, shifted motion from the origin; turning the other way mirrors it."""
+    """The motion from any pose is the rotated, shifted one from the origin; turning the other way mirrors."""
     moved = propagate(x, y, theta, v, w, dv, dw, t)
     local = propagate(0.0, 0.0, 0.0, v, w, dv, dw, t)
     c, s = np.cos(theta), np.sin(theta)

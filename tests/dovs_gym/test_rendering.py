@@ -26,9 +26,7 @@ def headless(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def square(cx: float, cy: float, half: float) -> NDArray[np.float64]:
     """Return the counter-clockwise corners [m] of an axis-aligned square."""
-    return np.array(
-        [[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half], [cx - half, cy + half]]
-    )
+    return np.array([[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half], [cx - half, cy + half]])
 
 
 def make_frame(
@@ -70,9 +68,7 @@ def to_px(points: ArrayLike) -> NDArray[np.float64]:
     return world_to_pixels(points, BOUNDS, SIZE)
 
 
-def pixel(
-    image: NDArray[np.uint8], xy: tuple[float, float], offset: tuple[float, float] = (0.0, 0.0)
-) -> tuple:
+def pixel(image: NDArray[np.uint8], xy: tuple[float, float], offset: tuple[float, float] = (0.0, 0.0)) -> tuple:
     """Return the colour of the pixel at the world point ``xy + offset`` [m]."""
     col, row = np.rint(to_px(np.add(xy, offset))).astype(int)
     return tuple(int(c) for c in image[row, col])
@@ -181,9 +177,7 @@ def test_plot_episode_writes_a_png(tmp_path: Path) -> None:
     from dovs_gym.plotting import plot_episode
 
     frames = [
-        make_frame(
-            robot_xy=(-3.0 + 0.2 * k, -2.0 + 0.1 * k), time=0.25 * k, shift=0.05 * k, collision=k == 19
-        )
+        make_frame(robot_xy=(-3.0 + 0.2 * k, -2.0 + 0.1 * k), time=0.25 * k, shift=0.05 * k, collision=k == 19)
         for k in range(20)
     ]
     out = tmp_path / "episode.png"

@@ -7,7 +7,7 @@ import pytest
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.dovs.model import DOVS, arc_points, compute_dovs
+from planners.dovs.model import compute_dovs
 
 ROBOT = DifferentialDriveRobot()
 HORIZON = 5.0  # [s]
@@ -121,9 +121,7 @@ def brute_force_clearance(
     return gap
 
 
-def error_rates(
-    n_scenes: int, n_velocities: int, seed: int, n_obstacles: int = 12
-) -> tuple[float, float, int, int]:
+def error_rates(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int = 12) -> tuple[float, float, int, int]:
     """Return the rates of false free and false colliding velocities of `DOVS.collides` on random scenes.
 
     Returns:
