@@ -2,7 +2,8 @@
 
 The bare world holds the command (it sets the robot's velocity along its heading each substep and lets pymunk
 integrate, with no wheel limits and no exact contact), runs the same substeps and builds the same observation:
-the floor that any pymunk-backed env of this kind stands on. Only the step calls are timed (resets are not).
+the floor that any pymunk-backed env of this kind stands on. Only the step calls are timed (resets are not); each
+rate is the best of a few runs, as timeit does, since other load on the machine only ever slows a run down.
 
     python benchmarks/env_step.py [--steps 20000] [--scenario crossing]
 """
@@ -75,6 +76,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="steps timed per configuration")
     parser.add_argument("--scenario", default="crossing")
+    parser.add_argument("--repeats", type=int, default=3, help="best of this many runs per configuration")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     # Random actions held for a few steps: the wheels spend most of the time accelerating.
@@ -85,9 +87,9 @@ def main() -> None:
     for n in (5, 10, 20, 50):
         raw = DynamicObstaclesEnv(scenario=args.scenario, n_obstacles=n)
         made = gym.make(dovs_gym.ENV_ID, scenario=args.scenario, n_obstacles=n)
-        env_rate = time_env(raw, actions)
-        made_rate = time_env(made, actions)
-        bare_rate = time_bare(raw, actions)
+        env_rate = max(time_env(raw, actions) for _ in range(args.repeats))
+        made_rate = max(time_env(made, actions) for _ in range(args.repeats))
+        bare_rate = max(time_bare(raw, actions) for _ in range(args.repeats))
         print(f"| {n} | {env_rate:,.0f} | {made_rate:,.0f} | {bare_rate:,.0f} | {bare_rate / env_rate:.2f} |")
 
 

@@ -107,36 +107,29 @@ def _separating_axis_exists(a: FloatArray, b: FloatArray) -> bool:
     return False
 
 
-def first_contact_fraction(q0: FloatArray, q1: FloatArray, polygon: FloatArray, radius: float) -> float | None:
-    """Return the first fraction s in [0, 1] at which a disc moving from q0 to q1 touches a convex polygon.
+def first_contact_fraction(q0: FloatArray, q1: FloatArray, polygon: FloatArray, radius: float) -> FloatArray:
+    """Return, for each segment, the first fraction s in [0, 1] at which a disc moving along it touches a convex
+    polygon, inf where it stays clear.
 
-    The disc's centre moves on the segment ``q0 + s (q1 - q0)``; it touches the polygon where its centre enters
-    the polygon grown by ``radius``: the exact Minkowski sum, whose boundary is the edges offset outward by
-    ``radius`` joined by circular arcs around the vertices. Returns None if the disc stays clear.
+    The disc's centre moves on ``q0 + s (q1 - q0)``; it touches the polygon where its centre enters the polygon
+    grown by ``radius``: the exact Minkowski sum, whose boundary is the edges offset outward by ``radius`` joined
+    by circular arcs around the vertices.
 
     Args:
-        q0, q1: ``(2,)`` start and end of the centre's motion, relative to the polygon [m].
+        q0, q1: ``(K, 2)`` starts and ends of the centre's motions, relative to the polygon [m].
         polygon: ``(V, 2)`` counter-clockwise convex polygon (padding with repeated vertices allowed) [m].
         radius: the disc's radius [m].
     """
-    if point_polygon_distance(q0, polygon) <= radius:
-        return 0.0
     d = q1 - q0
-    best = np.inf
-    # Vertex circles: |q0 + s d - p|^2 = r^2.
-    rel = q0 - polygon
-    a = float(d @ d)
-    if a == 0.0:
-        return None
-    b = rel @ d
-    c = np.einsum("ij,ij->i", rel, rel) - radius * radius
+    # Vertex circles: |q0 + s d - p|^2 = r^2, the smaller root.
+    rel = q0[:, None, :] - polygon[None]
+    a = np.einsum("ki,ki->k", d, d)[:, None]
+    b = np.einsum("kvi,ki->kv", rel, d)
+    c = np.einsum("kvi,kvi->kv", rel, rel) - radius * radius
     disc = b * b - a * c
-    ok = disc >= 0.0
-    if np.any(ok):
-        s = (-b[ok] - np.sqrt(disc[ok])) / a
-        s = s[(s >= 0.0) & (s <= 1.0)]
-        if s.size:
-            best = float(s.min())
+    moving = (disc >= 0.0) & (a > 0.0)
+    root = np.divide(-b - np.sqrt(np.maximum(disc, 0.0)), a, out=np.full(b.shape, np.inf), where=moving)
+    best = np.where((root >= 0.0) & (root <= 1.0), root, np.inf).min(axis=1)
     # Offset edges: crossing the line n . q = n . p + r inward, within the edge's extent.
     edges = np.roll(polygon, -1, axis=0) - polygon
     length = np.hypot(edges[:, 0], edges[:, 1])
@@ -144,16 +137,16 @@ def first_contact_fraction(q0: FloatArray, q1: FloatArray, polygon: FloatArray, 
     e = edges[real] / length[real, None]
     n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward normals of a counter-clockwise polygon
     p = polygon[real]
-    height0 = np.einsum("ij,ij->i", q0 - p, n)
-    rate = n @ d
+    height0 = np.einsum("kei,ei->ke", q0[:, None, :] - p[None], n)
+    rate = d @ n.T
     approaching = rate < 0.0
-    s = np.divide(radius - height0, rate, out=np.full(len(p), np.inf), where=approaching)
-    foot = q0 + np.where(approaching, s, 0.0)[:, None] * d - radius * n
-    along = np.einsum("ij,ij->i", foot - p, e)
-    valid = approaching & (s >= 0.0) & (s <= 1.0) & (along >= 0.0) & (along <= length[real])
-    if np.any(valid):
-        best = min(best, float(s[valid].min()))
-    return best if best <= 1.0 else None
+    crossing = np.divide(radius - height0, rate, out=np.full(rate.shape, np.inf), where=approaching)
+    foot = q0[:, None, :] + np.where(approaching, crossing, 0.0)[..., None] * d[:, None, :] - radius * n[None]
+    along = np.einsum("kei,ei->ke", foot - p[None], e)
+    valid = approaching & (crossing >= 0.0) & (crossing <= 1.0) & (along >= 0.0) & (along <= length[real])
+    best = np.minimum(best, np.where(valid, crossing, np.inf).min(axis=1, initial=np.inf))
+    # A start already in contact touches at once.
+    return np.where(point_polygon_distance(q0, polygon) <= radius, 0.0, best)
 
 
 def to_frame(points: FloatArray, origin: tuple[float, float], heading: float) -> FloatArray:

@@ -23,7 +23,7 @@ import pymunk.batch
 from numpy.typing import NDArray
 
 from dovs_gym.geometry import PolygonEdges, first_contact_fraction, pad_polygons, point_polygon_distance
-from dovs_gym.robot import DifferentialDriveRobot, State, WheelSegment, poses_along
+from dovs_gym.robot import DifferentialDriveRobot, Pose, State, WheelSegment, poses_along
 from dovs_gym.scenarios import MAX_VERTICES, Scene
 
 __all__ = ["OBSTACLE", "ROBOT", "StepEvents", "World"]
@@ -154,11 +154,12 @@ class World:
         body = self._robot_body
         previous = start[:3]
         goal_x, goal_y = self.scene.goal
+        # v changes monotonically within a period (each wheel ramps toward an admissible target).
+        speed_bound = max(start[3], end_velocities[0])
         for k, pose in enumerate(poses):
             body.velocity = ((pose[0] - previous[0]) / h, (pose[1] - previous[1]) / h)
             self.space.step(h)
-            t0 = h * k
-            if self._near and self._touches(start, segments, t0, h):
+            if self._near and self._touches(start, segments, h * k, h, (previous, pose), speed_bound):
                 self.collided = True
             elif math.hypot(pose[0] - goal_x, pose[1] - goal_y) <= self.goal_radius:
                 self.reached_goal = True
@@ -183,20 +184,48 @@ class World:
                 break
         return max(v, 0.0), w
 
-    def _touches(self, start: State, segments: list[WheelSegment], t0: float, h: float) -> bool:
-        """Return whether the robot touches a near obstacle during the substep [t0, t0 + h] (times from the
-        start of the period)."""
-        times = [t0 + h * j / _CHORDS_PER_SUBSTEP for j in range(1, _CHORDS_PER_SUBSTEP + 1)]
-        path = np.array(poses_along(start, segments, [t0, *times]))[:, :2]
-        chord_times = np.array([t0, *times])
-        positions = self.obstacle_positions()  # at t0 + h, the end of this substep
-        for index in sorted(self._near):
-            velocity = self.velocities[index]
-            polygon_t0 = self.local_vertices[index] + positions[index] - h * velocity
-            relative = path - (chord_times - t0)[:, None] * velocity
-            for j in range(_CHORDS_PER_SUBSTEP):
-                if first_contact_fraction(relative[j], relative[j + 1], polygon_t0, self.robot.radius) is not None:
-                    return True
+    def _touches(
+        self,
+        start: State,
+        segments: list[WheelSegment],
+        t0: float,
+        h: float,
+        ends: tuple[Pose, Pose],
+        speed_bound: float,
+    ) -> bool:
+        """Return whether the robot touches a near obstacle during the substep [t0, t0 + h].
+
+        Args:
+            start: the robot's state at the start of the period; ``segments`` its tracking stretches.
+            t0: the substep's start, from the start of the period [s]; ``h`` its length [s].
+            ends: the robot's exact poses at t0 and t0 + h.
+            speed_bound: the robot's largest speed over the period [m/s].
+        """
+        near = np.array(sorted(self._near))
+        velocities = self.velocities[near]
+        local = self.local_vertices[near]
+        edges = PolygonEdges(self._local_edges.vectors[near], self._local_edges.inverse_length_sq[near])
+        end_positions = self.obstacle_positions()[near]  # at t0 + h, the end of this substep
+        gaps = [
+            point_polygon_distance(np.array(pose[:2]) - positions, local, edges) - self.robot.radius
+            for pose, positions in zip(ends, (end_positions - h * velocities, end_positions), strict=True)
+        ]
+        if np.any(gaps[1] <= 0.0):
+            return True
+        # The gap shrinks at most as fast as the robot and the obstacle approach each other: where the gaps at
+        # both ends add up to more than that closing over the substep, no contact fits in between.
+        closing = (speed_bound + np.hypot(velocities[:, 0], velocities[:, 1])) * h
+        suspects = np.flatnonzero(gaps[0] + gaps[1] <= closing)
+        if not suspects.size:
+            return False
+        chord_times = t0 + h * np.arange(_CHORDS_PER_SUBSTEP + 1) / _CHORDS_PER_SUBSTEP
+        path = np.array(poses_along(start, segments, list(chord_times)))[:, :2]
+        for i in suspects:
+            # In the frame of the obstacle at t0, where it stands still and the robot's chords move.
+            relative = path - (chord_times - t0)[:, None] * velocities[i]
+            polygon = local[i] + end_positions[i] - h * velocities[i]
+            if np.isfinite(first_contact_fraction(relative[:-1], relative[1:], polygon, self.robot.radius)).any():
+                return True
         return False
 
     # --- reading the world ------------------------------------------------------------------------------------

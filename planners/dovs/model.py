@@ -139,7 +139,7 @@ def _chords(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chords, Float
     inv_width = 1.0 / (B.max(axis=1, keepdims=True) + radius - band_lo)
     slope = np.where(degenerate, 0.0, dA / np.where(dB == 0.0, 1.0, dB))
     edge_ca, edge_cb = A + radius * n_a, B + radius * n_b
-    zeros, ones = np.zeros_like(A), np.ones_like(A)
+    zeros = np.zeros_like(A)
 
     # Front corner: [start, min(end, pi/2)] or, wrapping past 3pi/2, [3pi/2, end]; b = B + r sin(psi) rises.
     wraps = start >= 0.5 * np.pi
@@ -152,27 +152,27 @@ def _chords(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chords, Float
     back_arc = k_hi > k_lo
     back_edge = (n_a < 0.0) & ~degenerate & (dB < 0.0)
 
-    def side(arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: FloatArray):
+    def side(arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: float):
         """Return one side's sorted keys (n, 2V) and parameters (4, n, 2V): corners first, then edges."""
         first = np.concatenate([np.where(arc, arc_start, np.inf), np.where(edge, edge_start, np.inf)], axis=1)
         key = np.where(np.isfinite(first), (first - band_lo) * inv_width, 2.0)
         order = np.argsort(key, axis=1, kind="stable")
-        params = [
-            np.concatenate([c, e], axis=1) for c, e in ((A, edge_ca), (B, edge_cb), (zeros, slope), (sign, zeros))
-        ]
-        return np.take_along_axis(key, order, axis=1), [np.take_along_axis(p, order, axis=1) for p in params]
+        params = np.stack([A, B, zeros, sign + zeros, edge_ca, edge_cb, slope, zeros])
+        params = np.concatenate([params[:4], params[4:]], axis=2)
+        return np.take_along_axis(key, order, axis=1), np.take_along_axis(params, order[None], axis=2)
 
-    front_key, front = side(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, ones)
-    back_key, back = side(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -ones)
+    front_key, front = side(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, 1.0)
+    back_key, back = side(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -1.0)
     # The pieces of the chord start wherever a piece of either side does.
     key = np.sort(np.concatenate([front_key, back_key], axis=1), axis=1)
     at_front = np.maximum(np.sum(front_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
     at_back = np.maximum(np.sum(back_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
-    params = [np.take_along_axis(p, at_front, axis=1) for p in front]
-    params += [np.take_along_axis(p, at_back, axis=1) for p in back]
+    params = np.concatenate(
+        [np.take_along_axis(front, at_front[None], axis=2), np.take_along_axis(back, at_back[None], axis=2)]
+    )
     chords = _Chords(
         keys=(key + _KEY_STRIDE * np.arange(n)[:, None]).ravel(),
-        params=np.stack([p.ravel() for p in params]),
+        params=params.reshape(8, -1),
         pieces=4 * V,
     )
     return chords, cone.sum(axis=1)
@@ -346,7 +346,7 @@ def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: flo
     slot = np.flatnonzero(mask > 0.5)
     polygons, velocities = polygons[slot], velocities[slot]
     for name, values in (("obstacles", polygons), ("obstacle_velocities", velocities)):
-        bad = ~np.all(np.isfinite(values.reshape(slot.size, -1)), axis=1)
+        bad = ~np.all(np.isfinite(values), axis=tuple(range(1, values.ndim)))
         if np.any(bad):
             raise ValueError(f"observation: '{name}' of obstacle {slot[bad][0]} holds a non-finite value")
     if slot.size and polygons.shape[1] < 2:
@@ -416,6 +416,8 @@ class DOVS:
         ray: the ray of each DOV interval [-].
         obstacle: the observation slot of the obstacle of each interval [-].
         v1, v2: the interval's lower and upper speed [m/s]; ``v2`` is inf where every faster speed collides.
+            Each ray's circle is followed as far as ``v_adm`` takes the robot within the horizon, so the
+            intervals are exact up to ``v_adm``; above it they only hold what that stretch of circle forbids.
         w1, w2: the matching angular velocities ``v / R`` [rad/s].
         t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
         t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
@@ -643,9 +645,8 @@ def _dov(
     """
     s, half_step, x, y = _paths(kappa, v_adm * horizon, margin)
     samples = s.shape[1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        early = np.where(v_adm[:, None] > 0.0, (s - half_step[:, None]) / v_adm[:, None], 0.0)
-    obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, early, np.full_like(s, horizon), horizon)
+    # Any time within the horizon: the intervals go on past v_adm as far as the sampled circle allows.
+    obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, np.zeros_like(s), np.full_like(s, horizon), horizon)
     ray = point // samples
     lo, hi = _speed_bounds(s.ravel()[point], half_step[ray], t_in, t_out, horizon)
     keep = (t_out >= 0.0) & (lo <= hi)

@@ -34,22 +34,23 @@ def test_point_polygon_distance_matches_pymunk() -> None:
     assert np.any(ours == 0.0) and np.any(ours > 1.0)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_first_contact_fraction_against_dense_sampling(seed: int) -> None:
     rng = np.random.default_rng(seed)
     polygon = random_polygon(rng, CONFIG)
-    q0, q1 = rng.uniform(-1.5, 1.5, (2, 2))
+    q0, q1 = rng.uniform(-1.5, 1.5, (2, 8, 2))
     radius = 0.3
     s = np.linspace(0.0, 1.0, 20001)
-    gaps = point_polygon_distance(q0 + s[:, None] * (q1 - q0), polygon[None]) - radius
     found = first_contact_fraction(q0, q1, polygon, radius)
-    if found is None:
-        assert gaps.min() > -1e-6
-    else:
-        gap_there = point_polygon_distance(q0 + found * (q1 - q0), polygon) - radius
-        assert abs(gap_there) < 1e-9 or (found == 0.0 and gap_there <= 0.0)
-        assert np.all(gaps[s < found - 1e-4] > -1e-6)
+    for k in range(len(q0)):
+        gaps = point_polygon_distance(q0[k] + s[:, None] * (q1[k] - q0[k]), polygon[None]) - radius
+        if np.isinf(found[k]):
+            assert gaps.min() > -1e-6
+        else:
+            gap_there = point_polygon_distance(q0[k] + found[k] * (q1[k] - q0[k]), polygon) - radius
+            assert abs(gap_there) < 1e-9 or (found[k] == 0.0 and gap_there <= 0.0)
+            assert np.all(gaps[s < found[k] - 1e-4] > -1e-6)
 
 
 def test_polygons_overlap_with_gap() -> None:

@@ -7,7 +7,7 @@ import pytest
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.dovs.model import compute_dovs
+from planners.dovs.model import arc_points, compute_dovs
 
 ROBOT = DifferentialDriveRobot()
 HORIZON = 5.0  # [s]
@@ -30,7 +30,7 @@ def observation(
     for i, polygon in enumerate(polygons):
         obstacles[i] = np.concatenate([polygon, np.repeat(polygon[-1:], n_vertices - len(polygon), axis=0)])
     obstacle_velocities = np.zeros((n_slots, 2), np.float32)
-    obstacle_velocities[: len(velocities)] = velocities
+    obstacle_velocities[: len(velocities)] = np.reshape(velocities, (-1, 2))
     mask = np.zeros(n_slots, np.float32)
     mask[: len(polygons)] = 1.0
     return {
@@ -93,7 +93,8 @@ def brute_force_clearance(
     """Return the smallest gap [m] between the robot and any obstacle within ``horizon`` [s], holding each (v, w).
 
     The robot's disc drives its arc and the polygons translate, both sampled every ``dt`` [s]; the gap is the
-    exact distance from the robot's centre to each polygon (0 inside) less the robot's radius.
+    exact distance from the robot's centre to each polygon (0 inside) less the robot's radius, wherever it is
+    under 0.1 m (farther, a lower bound from the polygon's circumscribed circle).
     """
     t = np.arange(0.0, horizon + dt / 2, dt)
     wt = np.outer(w, t)
@@ -107,17 +108,20 @@ def brute_force_clearance(
     ):
         if not real:
             continue
-        # The robot relative to the polygon's initial position.
-        px = (x - velocity[0] * t)[..., None]
-        py = (y - velocity[1] * t)[..., None]
-        a, b = polygon, np.roll(polygon, -1, axis=0)
-        ex, ey = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-        length2 = np.maximum(ex * ex + ey * ey, 1e-18)
-        qx, qy = px - a[:, 0], py - a[:, 1]
-        along = np.clip((qx * ex + qy * ey) / length2, 0.0, 1.0)
-        distance = np.hypot(qx - along * ex, qy - along * ey).min(axis=-1)
-        inside = np.all(ex * qy - ey * qx >= 0.0, axis=-1)
-        gap = np.minimum(gap, np.where(inside, 0.0, distance).min(axis=1) - ROBOT.radius)
+        # The robot relative to the polygon's initial position, exactly only where it comes near.
+        px, py = x - velocity[0] * t, y - velocity[1] * t
+        centre = polygon.mean(axis=0)
+        circumradius = np.max(np.hypot(*(polygon - centre).T))
+        far = np.hypot(px - centre[0], py - centre[1]) - circumradius - ROBOT.radius
+        near = far < 0.1
+        qx, qy = px[near][:, None] - polygon[:, 0], py[near][:, None] - polygon[:, 1]
+        edge = np.roll(polygon, -1, axis=0) - polygon
+        length2 = np.maximum(np.sum(edge * edge, axis=1), 1e-18)
+        along = np.clip((qx * edge[:, 0] + qy * edge[:, 1]) / length2, 0.0, 1.0)
+        distance = np.hypot(qx - along * edge[:, 0], qy - along * edge[:, 1]).min(axis=1)
+        inside = np.all(edge[:, 0] * qy - edge[:, 1] * qx >= 0.0, axis=1)
+        far[near] = np.where(inside, 0.0, distance) - ROBOT.radius
+        gap = np.minimum(gap, far.min(axis=1))
     return gap
 
 
@@ -146,10 +150,10 @@ def error_rates(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int = 
 
 
 def test_collides_matches_brute_force_at_12_obstacles() -> None:
-    false_free, false_colliding, contacts, clear = error_rates(n_scenes=12, n_velocities=300, seed=1)
-    assert contacts > 500 and clear > 500  # both kinds are well represented
-    assert false_free == 0.0
-    assert false_colliding < 0.02
+    false_free, false_colliding, contacts, clear = error_rates(n_scenes=30, n_velocities=300, seed=1)
+    assert contacts > 2000 and clear > 1000  # both kinds are well represented
+    assert false_free == 0.0  # the model is conservative by construction
+    assert false_colliding < 0.01  # a velocity called colliding comes within 2 * margin (3 cm) of an obstacle
 
 
 @pytest.mark.slow
@@ -163,7 +167,7 @@ def test_sampled_rays_match_brute_force() -> None:
     """The per-ray intervals (for plotting and the planner's rays) are as right as the queries."""
     rng = np.random.default_rng(3)
     false_free = false_colliding = contacts = clear = 0
-    for _ in range(4):
+    for _ in range(8):
         obs = random_scene(rng)
         model = compute_dovs(obs, ROBOT, HORIZON)
         ray = rng.integers(0, model.alpha.size, 400)
@@ -294,3 +298,119 @@ def test_a_circle_that_crosses_a_band_twice_keeps_the_gap() -> None:
     said = np.asarray(model.collides(v, np.zeros_like(v)))
     assert not np.any((gap <= 0.0) & ~said)
     assert not np.any((gap > CLEAR) & said)
+
+
+def test_nothing_collides_without_obstacles() -> None:
+    v, w = admissible_velocities(np.random.default_rng(1), 100)
+    empty = observation([], [])
+    masked = observation([square((1.0, 0.0), 0.3)], [(-0.5, 0.0)])
+    masked["obstacle_mask"][:] = 0.0
+    for obs in (empty, masked):
+        model = compute_dovs(obs, ROBOT, HORIZON)
+        assert not np.any(model.collides(v, w))
+        assert np.all(np.isinf(model.time_to_collision(v, w)))
+        assert model.ray.size == 0 and model.obstacle_order.size == 0
+        assert np.all(model.free(v, w))
+
+
+def test_a_zero_horizon_counts_only_a_contact_now() -> None:
+    near = compute_dovs(observation([square((1.0, 0.0), 0.3)], [(-0.5, 0.0)]), ROBOT, 0.0)
+    assert not near.collides(ROBOT.v_max, 0.0) and not near.collides(0.0, 0.0)
+    touching = compute_dovs(observation([square((0.5, 0.0), 0.3)], [(0.0, 0.0)]), ROBOT, 0.0)
+    assert touching.collides(0.0, 0.0) and touching.collides(ROBOT.v_max, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda obs: obs["obstacles"].__setitem__((0, 1, 0), np.nan), "'obstacles' of obstacle 0"),
+        (lambda obs: obs["obstacle_velocities"].__setitem__((0, 1), np.inf), "'obstacle_velocities' of obstacle 0"),
+        (lambda obs: obs["obstacle_mask"].__setitem__(0, np.nan), "'obstacle_mask'"),
+        (lambda obs: obs.pop("obstacles"), "missing key 'obstacles'"),
+        (lambda obs: obs.__setitem__("obstacles", obs["obstacles"][None]), "3 dimensions"),
+        (lambda obs: obs.__setitem__("obstacle_mask", np.ones(3, np.float32)), "must be (N, V, 2)"),
+        (lambda obs: obs["obstacles"].__setitem__(0, 0.0), "all its vertices at one point"),
+        (lambda obs: obs["obstacles"].__setitem__((0, 0), [1.1, 1.1]), "not a convex polygon"),
+    ],
+)
+def test_bad_observations_raise_clear_errors(change, message: str) -> None:
+    obs = observation([square((1.0, 1.0), 0.3)], [(0.1, 0.0)])
+    change(obs)
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        compute_dovs(obs, ROBOT, HORIZON)
+
+
+def test_nan_in_an_empty_slot_is_ignored() -> None:
+    obs = observation([square((1.0, 1.0), 0.3)], [(0.1, 0.0)], n_slots=2)
+    obs["obstacles"][1] = np.nan
+    assert not compute_dovs(obs, ROBOT, HORIZON).collides(0.0, 0.0)
+
+
+@pytest.mark.parametrize("horizon", [-1.0, np.inf, np.nan])
+def test_bad_horizons_raise(horizon: float) -> None:
+    with pytest.raises(ValueError, match="horizon"):
+        compute_dovs(observation([], []), ROBOT, horizon)
+
+
+def test_bad_queries_raise() -> None:
+    model = compute_dovs(observation([square((2.0, 0.0), 0.3)], [(0.0, 0.0)]), ROBOT, HORIZON)
+    with pytest.raises(ValueError, match="finite"):
+        model.collides(np.nan, 0.0)
+    with pytest.raises(ValueError, match="v must be >= 0"):
+        model.collides(-0.1, 0.0)
+
+
+def test_clockwise_and_padded_polygons_give_the_same_model() -> None:
+    rng = np.random.default_rng(4)
+    obs = random_scene(rng)
+    v, w = admissible_velocities(rng, 500)
+    expected = compute_dovs(obs, ROBOT, HORIZON).time_to_collision(v, w)
+    reversed_obs = dict(obs)
+    reversed_obs["obstacles"] = obs["obstacles"][:, ::-1].copy()  # clockwise, padding first
+    padded = observation([], [])
+    padded.update(obstacles=np.concatenate([obs["obstacles"], obs["obstacles"][:, -1:]], axis=1))
+    padded.update(obstacle_velocities=obs["obstacle_velocities"], obstacle_mask=obs["obstacle_mask"])
+    for other in (reversed_obs, padded):
+        assert np.allclose(compute_dovs(other, ROBOT, HORIZON).time_to_collision(v, w), expected)
+
+
+def test_dynamic_window_and_grid_agree_with_collides() -> None:
+    model = compute_dovs(random_scene(np.random.default_rng(5)), ROBOT, HORIZON)
+    v, w, free = model.dynamic_window(0.3, 0.5, dt=0.2)
+    assert v.size == 7 * 15
+    assert np.all(np.abs(v - 0.3) <= ROBOT.a_v * 0.2 + 1e-12) and np.all(np.abs(w - 0.5) <= ROBOT.a_w * 0.2 + 1e-12)
+    assert np.array_equal(free, ~model.collides(v, w))
+    v_cells, w_cells, colliding, admissible = model.grid(20, 40)
+    assert colliding.shape == admissible.shape == (20, 40)
+    vv, ww = np.meshgrid(v_cells, w_cells, indexing="ij")
+    assert np.array_equal(colliding, model.collides(vv, ww))
+    assert np.array_equal(admissible, model.admissible(vv, ww))
+    assert np.array_equal(model.free(vv, ww), admissible & ~colliding)
+
+
+def test_intervals_are_ordered_by_ray_then_time_to_collision() -> None:
+    model = compute_dovs(random_scene(np.random.default_rng(6)), ROBOT, HORIZON)
+    assert model.ray.size > 0
+    assert np.all(np.diff(model.ray) >= 0)
+    same_ray = np.diff(model.ray) == 0
+    assert np.all(np.diff(model.ttc)[same_ray] >= 0.0)
+    assert np.all(np.diff(model.obstacle_ttc) >= 0.0)
+    for slot, ttc in zip(model.obstacle_order, model.obstacle_ttc, strict=True):
+        assert ttc == model.ttc[model.obstacle == slot].min()
+    assert np.all(model.v1 <= model.v2)
+    # w = v / R on each interval's ray.
+    R = model.R[model.ray]
+    finite = np.isfinite(R) & (R != 0) & np.isfinite(model.v2)
+    assert np.allclose(model.w2[finite] * R[finite], model.v2[finite])
+
+
+def test_arc_points_lie_on_the_circle() -> None:
+    s = np.linspace(0.0, 10.0, 50)
+    for kappa in (-3.0, -0.5, 1e-9, 0.0, 0.2, 4.0):
+        x, y = arc_points(kappa, s)
+        if kappa == 0.0:
+            assert np.allclose(x, s) and np.allclose(y, 0.0)
+        else:
+            assert np.allclose(np.hypot(x, y - 1.0 / kappa), abs(1.0 / kappa))
+        step = np.hypot(np.diff(x), np.diff(y))
+        assert np.all(step <= np.diff(s) + 1e-12)  # chords no longer than arcs

@@ -1,0 +1,188 @@
+"""The compound trajectories of Section V-C: sequences of stretches of constant accelerations.
+
+Each stretch holds a linear acceleration ``dv`` [m/s^2] and an angular acceleration ``dw`` [rad/s^2] for a
+duration [s]; the paper names its kinds by what they hold (Appendix B-D):
+
+==========  ====================================  =============
+kind        name                                  accelerations
+==========  ====================================  =============
+``Cl``      clothoid                              ``dv = 0``
+``ACl``     anti-clothoid                         ``dw = 0``
+``C_ac``    arc of circle with accelerations      any
+``C_un``    uniform arc (at constant velocity)    ``dv = dw = 0``
+``S``       straight line (entered with w = 0)    ``dv = dw = 0``
+==========  ====================================  =============
+
+Situation S1 chains Cl-C_ac-C_un-Cl-S, S2 ACl-Cl-C_ac-C_un. The velocities are continuous across stretches, so
+the curvature ``w / v`` is too. The motion along each stretch is the closed form `propagate` (re-exported here
+from `dovs_gym.kinematics`: the simulator and the planner share one implementation).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dovs_gym.kinematics import propagate
+
+__all__ = ["Stretch", "StretchKind", "Trajectory", "propagate"]
+
+FloatArray = NDArray[np.float64]
+State = tuple[float, float, float, float, float]
+StateArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+class StretchKind(StrEnum):
+    """The paper's kinds of stretch."""
+
+    CLOTHOID = "Cl"
+    ANTI_CLOTHOID = "ACl"
+    ARC_ACCELERATED = "C_ac"
+    ARC_UNIFORM = "C_un"
+    STRAIGHT = "S"
+
+
+# The accelerations each kind holds at zero: (dv, dw).
+_HELD_AT_ZERO = {
+    StretchKind.CLOTHOID: (True, False),
+    StretchKind.ANTI_CLOTHOID: (False, True),
+    StretchKind.ARC_ACCELERATED: (False, False),
+    StretchKind.ARC_UNIFORM: (True, True),
+    StretchKind.STRAIGHT: (True, True),
+}
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """A stretch of a trajectory along which the accelerations are constant.
+
+    Args:
+        kind: the paper's kind (Cl, ACl, C_ac, C_un, S); it must agree with the accelerations, see the table
+            of the module's docstring.
+        dv: linear acceleration [m/s^2].
+        dw: angular acceleration [rad/s^2].
+        duration: length of the stretch [s], >= 0.
+    """
+
+    kind: StretchKind
+    dv: float
+    dw: float
+    duration: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, StretchKind):
+            raise ValueError(f"Stretch.kind must be a StretchKind, got {self.kind!r}")
+        for name in ("dv", "dw", "duration"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"Stretch.{name} must be finite, got {getattr(self, name)!r}")
+        if self.duration < 0.0:
+            raise ValueError(f"Stretch.duration must be >= 0 [s], got {self.duration!r}")
+        no_dv, no_dw = _HELD_AT_ZERO[self.kind]
+        if (no_dv and self.dv != 0.0) or (no_dw and self.dw != 0.0):
+            needs = " and ".join(name + " = 0" for name, held in (("dv", no_dv), ("dw", no_dw)) if held)
+            raise ValueError(f"a {self.kind.value} stretch needs {needs}, got dv={self.dv!r}, dw={self.dw!r}")
+
+
+class Trajectory:
+    """A compound trajectory: an initial state and the stretches driven from it, one after another.
+
+    The state at the start of each stretch is the end of the one before, by `propagate`. `evaluate` and
+    `curvature` take any array of times [s] and are vectorised over it: one `propagate` call for all of them.
+
+    Args:
+        start: the initial state (x [m], y [m], theta [rad], v [m/s], w [rad/s]).
+        stretches: the stretches, in order; may be empty (the trajectory stays at ``start``).
+    """
+
+    def __init__(self, start: Sequence[float], stretches: Sequence[Stretch]) -> None:
+        initial = np.asarray(start, dtype=np.float64)
+        if initial.shape != (5,) or not np.all(np.isfinite(initial)):
+            raise ValueError(f"Trajectory start must be 5 finite numbers (x, y, theta, v, w), got {start!r}")
+        if not all(isinstance(stretch, Stretch) for stretch in stretches):
+            raise ValueError("Trajectory stretches must all be Stretch instances")
+        self._stretches = tuple(stretches)
+        durations = np.array([stretch.duration for stretch in self._stretches], dtype=np.float64)
+        dv = np.array([stretch.dv for stretch in self._stretches], dtype=np.float64)
+        dw = np.array([stretch.dw for stretch in self._stretches], dtype=np.float64)
+        states = np.empty((len(self._stretches) + 1, 5))
+        states[0] = initial
+        for i in range(len(self._stretches)):
+            x, y, theta, v, w = states[i]
+            states[i + 1] = propagate(x, y, theta, v, w, dv[i], dw[i], durations[i])
+        self._states = states
+        self._start_times = np.concatenate(([0.0], np.cumsum(durations)))
+        # What `evaluate` looks up: per stretch its start time, start state, dv and dw, and a last row that holds
+        # the end state, so that the end time gives it exactly.
+        self._table = np.zeros((len(self._stretches) + 1, 8))
+        self._table[:, 0] = self._start_times
+        self._table[:, 1:6] = states
+        self._table[:-1, 6] = dv
+        self._table[:-1, 7] = dw
+
+    @property
+    def stretches(self) -> tuple[Stretch, ...]:
+        """The stretches, in order."""
+        return self._stretches
+
+    @property
+    def total_duration(self) -> float:
+        """The sum of the stretches' durations [s]."""
+        return float(self._start_times[-1])
+
+    @property
+    def start_times(self) -> FloatArray:
+        """The time at which each stretch starts, then the end time, shape (len(stretches) + 1,) [s]."""
+        return self._start_times.copy()
+
+    @property
+    def start_states(self) -> FloatArray:
+        """The state (x, y, theta, v, w) at the start of each stretch, then the end state, shape
+        (len(stretches) + 1, 5) [m, m, rad, m/s, rad/s]."""
+        return self._states.copy()
+
+    @property
+    def end_state(self) -> State:
+        """The state (x [m], y [m], theta [rad], v [m/s], w [rad/s]) at the end of the last stretch."""
+        x, y, theta, v, w = (float(value) for value in self._states[-1])
+        return x, y, theta, v, w
+
+    def evaluate(self, t: ArrayLike) -> StateArrays:
+        """Return the state (x, y, theta, v, w) [m, m, rad, m/s, rad/s] at times ``t`` [s], each of the
+        shape of ``t``; times are clamped into [0, total_duration].
+
+        At a boundary between two stretches the state is the next stretch's start state.
+        """
+        return self._evaluate(t)[0]
+
+    def curvature(self, t: ArrayLike) -> FloatArray:
+        """Return the curvature w / v [1/m] at times ``t`` [s] (clamped as in `evaluate`).
+
+        Where v = 0 it is the limit along the stretch: +-inf turning on the spot (w != 0), dw / dv starting
+        from rest, and 0 standing still.
+        """
+        (_, _, _, v, w), rows = self._evaluate(t)
+        dv, dw = rows[..., 6], rows[..., 7]
+        moving = v != 0.0
+        return np.select(
+            [moving, w != 0.0, dv != 0.0, dw != 0.0],
+            [
+                w / np.where(moving, v, 1.0),
+                np.copysign(np.inf, w),
+                dw / np.where(dv != 0.0, dv, 1.0),
+                np.copysign(np.inf, dw),
+            ],
+            default=0.0,
+        )
+
+    def _evaluate(self, t: ArrayLike) -> tuple[StateArrays, FloatArray]:
+        """Return the state at times ``t`` [s] (clamped into [0, total_duration]) and the row of the table of the
+        stretch each falls in (start time, start state, dv, dw), along a last axis."""
+        times = np.clip(np.asarray(t, dtype=np.float64), 0.0, self._start_times[-1])
+        rows = self._table[np.searchsorted(self._start_times, times, side="right") - 1]
+        start_time, x, y, theta, v, w, dv, dw = np.moveaxis(rows, -1, 0)
+        return propagate(x, y, theta, v, w, dv, dw, times - start_time), rows
