@@ -1,4 +1,4 @@
-"""The ``dovs-gym`` command: ``dovs-gym demo`` (more commands join as the project grows)."""
+"""The ``dovs-gym`` command: ``evaluate`` (score a policy on seeded episodes) and ``demo``."""
 
 from __future__ import annotations
 
@@ -50,6 +50,33 @@ def demo(args: argparse.Namespace) -> None:
     print(f"wrote {out / 'episode.png'} and {out / 'velocities.png'}")
 
 
+def evaluate(args: argparse.Namespace) -> None:
+    """Score a policy on seeded episodes, print the metrics and optionally write them as JSON and CSV."""
+    from dovs_gym.evaluation import evaluate as run
+
+    env_kwargs = {} if args.obstacle_speed is None else {"obstacle_speed": tuple(args.obstacle_speed)}
+    try:
+        result = run(
+            args.policy,
+            scenario=args.scenario,
+            n_obstacles=args.n_obstacles,
+            episodes=args.episodes,
+            seed=args.seed,
+            jobs=args.jobs,
+            env_kwargs=env_kwargs,
+            progress=not args.quiet,
+        )
+    except (ValueError, TypeError) as error:
+        raise SystemExit(f"dovs-gym evaluate: {error}") from error
+    print(result.table())
+    if args.json:
+        result.write_json(args.json)
+        print(f"wrote {args.json}")
+    if args.csv:
+        result.write_csv(args.csv)
+        print(f"wrote {args.csv}")
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and run the command."""
     parser = argparse.ArgumentParser(prog="dovs-gym", description="dovs-gym: planners among moving obstacles")
@@ -61,6 +88,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_demo.add_argument("--seed", type=int, default=0)
     run_demo.add_argument("--out", default="demo", help="folder for the pictures")
     run_demo.set_defaults(run=demo)
+    run_evaluate = commands.add_parser("evaluate", help="score a policy on seeded episodes")
+    run_evaluate.add_argument("--policy", required=True, help="dovs, dwa, vo, goal, or a trained agent's .zip")
+    run_evaluate.add_argument("--scenario", default="crossing", help=f"one of {', '.join(sorted(SCENARIOS))}")
+    run_evaluate.add_argument("--n-obstacles", type=int, default=None, help="moving obstacles")
+    run_evaluate.add_argument("--obstacle-speed", type=float, nargs=2, metavar=("LO", "HI"), help="[m/s]")
+    run_evaluate.add_argument("--episodes", type=int, default=100)
+    run_evaluate.add_argument("--seed", type=int, default=0, help="the first episode's seed")
+    run_evaluate.add_argument("--jobs", type=int, default=1, help="worker processes")
+    run_evaluate.add_argument("--json", help="write the metrics and per-episode records here")
+    run_evaluate.add_argument("--csv", help="write the per-episode records here")
+    run_evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
+    run_evaluate.set_defaults(run=evaluate)
     args = parser.parse_args(argv)
     args.run(args)
 

@@ -36,17 +36,18 @@ __all__ = ["propagate"]
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
-# Below |q| = |dw| t^2 / 2 = _Q_FRESNEL the series in q converges in at most 10 terms; above it the Fresnel
-# form loses at most ~1e-13 relative to cancellation.
+# Below |q| = |dw| t^2 / 2 = _Q_FRESNEL the series in q need at most _Q_TERMS terms (q^10 / 10! < 3e-20);
+# above it the Fresnel form loses at most ~1e-13 relative to cancellation.
 _Q_FRESNEL = 0.05
+_Q_TERMS = 10
 # _Q_LIMITS[n]: the largest |q| for which the terms q^j / j! with j > n are below 1e-17 (n + 1 terms suffice).
-_Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(10)]
-_Q_POWER = np.arange(len(_Q_LIMITS), dtype=np.float64)
-_Q_COEF = 1j**_Q_POWER / np.array([math.factorial(n) for n in range(len(_Q_LIMITS))])
+_Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(_Q_TERMS)]
+_Q_COEF = np.array([1j**n / math.factorial(n) for n in range(_Q_TERMS)])
 
-# Below |phi| = |w0 t| = _PHI_SERIES the moments are power series in phi, of which 19 terms reach 1e-18.
+# Below |phi| = |w0 t| = _PHI_SERIES the arc's moments are power series in phi, of which _PHI_TERMS terms reach
+# 1e-18.
 _PHI_SERIES = 1.0
-_PHI_POWER = np.arange(19, dtype=np.float64)
+_PHI_TERMS = 19
 
 
 def _double_series_coef() -> FloatArray:
@@ -55,22 +56,29 @@ def _double_series_coef() -> FloatArray:
     Term (n, k) of S_j is (i q)^n / n! (i phi)^k / k! / (2n + k + j + 1); the parts are Re S0, Im S0, Re S1,
     Im S1.
     """
-    coef = np.empty((len(_PHI_POWER), len(_Q_POWER), 4))
-    for k in range(len(_PHI_POWER)):
-        for n in range(len(_Q_POWER)):
+    coef = np.empty((_PHI_TERMS, _Q_TERMS, 4))
+    for k in range(_PHI_TERMS):
+        for n in range(_Q_TERMS):
             unit = 1j ** (n + k) / (math.factorial(n) * math.factorial(k))
             for j in range(2):
                 term = unit / (2 * n + k + j + 1)
                 coef[k, n, 2 * j : 2 * j + 2] = term.real, term.imag
-    return coef.reshape(len(_PHI_POWER), -1)
+    return coef.reshape(_PHI_TERMS, -1)
 
 
 _DOUBLE_SERIES_COEF = _double_series_coef()
 
 # Fresnel tails above _XI_ASYMPTOTIC come from their asymptotic series, 20 terms of which reach 1e-18.
 _XI_ASYMPTOTIC = 6.0
-_TAIL_POWER = np.arange(1, 21, dtype=np.float64)
-_TAIL_COEF = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n for n in range(1, 21)])
+_TAIL_COEF = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n if n else 0.0 for n in range(21)])
+
+
+def _powers(x: FloatArray, count: int) -> FloatArray:
+    """Return x^0, ..., x^(count - 1) along a new last axis (a running product: ``**`` is slow here)."""
+    power = np.empty((*x.shape, count))
+    power[..., 0] = 1.0
+    power[..., 1:] = x[..., None]
+    return np.multiply.accumulate(power, axis=-1, out=power)
 
 
 def propagate(
@@ -125,13 +133,13 @@ def _by_regime(motion: tuple[FloatArray, ...]) -> ComplexArray:
     """
     q, phi = motion[-2:]
     shape = np.broadcast_shapes(*(a.shape for a in motion))
+    motion = tuple(a if a.shape == shape else np.broadcast_to(a, shape) for a in motion)
     near = np.abs(q) < _Q_FRESNEL
     short = near & (np.abs(phi) < _PHI_SERIES)
     dz = np.empty(shape, dtype=np.complex128)
     for form, mask in ((_double_series, short), (_arc_series, near & ~short), (_fresnel, ~near)):
-        mask = np.broadcast_to(mask, shape)
         if mask.any():
-            dz[mask] = form(*(np.broadcast_to(a, shape)[mask] for a in motion))
+            dz[mask] = form(*(a[mask] for a in motion))
     return dz
 
 
@@ -150,10 +158,13 @@ def _double_series(
 
     z - z0 = exp(i theta0) (v0 t S0 + dv t^2 S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
     """
-    partial = (phi[..., None] ** _PHI_POWER @ _DOUBLE_SERIES_COEF).reshape((*phi.shape, len(_Q_POWER), 4))
-    sums = (q[..., None, None] ** _Q_POWER @ partial).view(np.complex128)
+    if q.any():
+        partial = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF).reshape((*phi.shape, _Q_TERMS, 4))
+        sums = (_powers(q[..., None], _Q_TERMS) @ partial)[..., 0, :].view(np.complex128)
+    else:  # only the terms n = 0 are left
+        sums = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF[:, :4]).view(np.complex128)
     turn = np.exp(1j * theta)
-    return (turn * v * t) * sums[..., 0, 0] + (turn * dv * t * t) * sums[..., 0, 1]
+    return (turn * v * t) * sums[..., 0] + (turn * dv * t * t) * sums[..., 1]
 
 
 def _arc_series(
@@ -182,7 +193,7 @@ def _arc_series(
         if m:
             previous = (turn - m * previous) * inverse
         moments[..., m // 2, m % 2] = previous
-    sums = np.sum(moments * (q[..., None] ** _Q_POWER[:terms] * _Q_COEF[:terms])[..., None], axis=-2)
+    sums = np.sum(moments * (_powers(q, terms) * _Q_COEF[:terms])[..., None], axis=-2)
     return np.exp(1j * theta) * t * (v * sums[..., 0] + dv * t * sums[..., 1])
 
 
@@ -208,23 +219,25 @@ def _fresnel(
                  + (sg0 - sg1) xi0 (1 + i s) / 2 e^{i theta_c}
 
     and z - z0 = v0 I0 + dv I1. The terms in theta_c are there only when w changes sign, where w0^2 / |dw| is
-    at most |dw| t^2.
+    at most |dw| t^2. The arguments are 1-d arrays of one length.
     """
     s = np.sign(dw)
     root = np.sqrt(np.pi * np.abs(dw))
     k = root / np.pi
-    xi0 = s * w / root
     kt = k * t
-    xi1 = xi0 + kt
-    tail0, rest0 = _fresnel_tails(xi0, s)
-    tail1, rest1 = _fresnel_tails(xi1, s)
-    sign0 = np.where(xi0 < 0.0, -1.0, 1.0)
-    sign1 = np.where(xi1 < 0.0, -1.0, 1.0)
-    start = np.exp(1j * theta)
-    end = np.exp(1j * (theta + phi + q))
-    vertex = 0.5 * (1.0 + 1j * s) * np.exp(1j * (theta - 0.5 * w * w / dw))
-    k_i0 = sign0 * tail0 * start - sign1 * tail1 * end + (sign1 - sign0) * vertex
-    k2_i1 = end * (rest1 - sign1 * kt * tail1) - start * rest0 + (sign0 - sign1) * xi0 * vertex
+    xi0 = s * w / root
+    xi = np.stack((xi0, xi0 + kt))
+    tail, rest = _fresnel_tails(xi, s)
+    sign = np.where(xi < 0.0, -1.0, 1.0)
+    turn = np.exp(1j * np.stack((theta, theta + phi + q)))
+    signed = sign * tail * turn
+    k_i0 = signed[0] - signed[1]
+    k2_i1 = turn[1] * rest[1] - kt * signed[1] - turn[0] * rest[0]
+    crossing = sign[0] != sign[1]
+    if crossing.any():
+        vertex = (0.5 * (sign[1] - sign[0])) * (1.0 + 1j * s) * np.exp(1j * (theta - 0.5 * w * w / dw))
+        k_i0 += vertex
+        k2_i1 -= xi0 * vertex
     return (v * k_i0 + dv * k2_i1 / k) / k
 
 
@@ -233,16 +246,17 @@ def _fresnel_tails(xi: FloatArray, s: FloatArray) -> tuple[ComplexArray, Complex
     R = 1 / (i s pi) + x T at x = |xi|.
 
     Below _XI_ASYMPTOTIC they come from scipy's Fresnel integrals, above it from the asymptotic series
-    T = (i s / (pi x)) (1 + P), R = (i s / pi) P, P = sum_{n>=1} (2n - 1)!! (-i s / (pi x^2))^n.
+    T = (i s / (pi x)) (1 + P), R = (i s / pi) P, P = sum_{n=1}^{20} (2n - 1)!! (-i s / (pi x^2))^n.
     """
     x = np.abs(xi)
     sine, cosine = fresnel(x)
-    tail = np.exp(-0.5j * np.pi * x * x) * ((0.5 - cosine) + 1j * (0.5 - sine))
-    rest = x * tail - 1j / np.pi
+    tail = np.exp((-0.5j * np.pi) * s * x * x) * ((0.5 - cosine) + 1j * s * (0.5 - sine))
+    rest = x * tail - (1j / np.pi) * s
     large = x >= _XI_ASYMPTOTIC
     if large.any():
         x_large = np.where(large, x, _XI_ASYMPTOTIC)
-        series = (1.0 / (np.pi * x_large * x_large))[..., None] ** _TAIL_POWER @ _TAIL_COEF
-        tail = np.where(large, 1j * (1.0 + series) / (np.pi * x_large), tail)
-        rest = np.where(large, 1j * series / np.pi, rest)
-    return tail.real + 1j * s * tail.imag, rest.real + 1j * s * rest.imag
+        series = _powers(1.0 / (np.pi * x_large * x_large), len(_TAIL_COEF)) @ _TAIL_COEF
+        series = series.real + 1j * s * series.imag
+        tail = np.where(large, (1j / np.pi) * s * (1.0 + series) / x_large, tail)
+        rest = np.where(large, (1j / np.pi) * s * series, rest)
+    return tail, rest

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -216,16 +217,16 @@ def _occupancy(
     x: FloatArray,
     y: FloatArray,
     half_step: FloatArray,
-    early: FloatArray,
-    late: FloatArray,
     horizon: float,
+    passing: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
     """Return when each obstacle covers the points (x, y) [m] (K, M) sampled along K paths, where it may matter.
 
-    A point matters to an obstacle if it lies in its band and the obstacle may cover it between ``early`` and
-    ``late`` [s] (K, M), the times the robot may pass there. Blocks of ``_BLOCK`` successive points are first
-    tested by their middle point against the box of the band and of where the obstacle goes within ``horizon``
-    [s], grown by the block's reach along the path (``_BLOCK * half_step`` [m], (K,)).
+    A point matters to an obstacle if it lies in its band and the obstacle may cover it within ``horizon`` [s]
+    or, where ``passing`` gives the earliest and the latest times [s] (K, M) at which the robot may pass there,
+    between them. Blocks of ``_BLOCK`` successive points are first tested by their middle point against the box
+    of the band and of where the obstacle goes within the horizon, grown by the block's reach along the path
+    (``_BLOCK * half_step`` [m], (K,)).
 
     Returns:
         obstacle, point: the index of the obstacle (into ``obstacles``) and of the point (into the flattened
@@ -253,11 +254,12 @@ def _occupancy(
     b = n_hat[obstacle, 0, None] * px + n_hat[obstacle, 1, None] * py
     lo_b, hi_b = obstacles.band_lo[obstacle, None], obstacles.band_hi[obstacle, None]
     u = speed[obstacle, None]
+    early, late = (0.0, horizon) if passing is None else (passing[0].ravel()[point], passing[1].ravel()[point])
     keep = (
         (b >= lo_b)
         & (b <= hi_b)
-        & (a - obstacles.back[obstacle, None] >= u * early.ravel()[point])  # not gone before the robot comes
-        & (a - obstacles.front[obstacle, None] <= u * late.ravel()[point])  # not still to come after it has gone
+        & (a - obstacles.back[obstacle, None] >= u * early)  # not gone before the robot comes
+        & (a - obstacles.front[obstacle, None] <= u * late)  # not still to come after it has gone
     )
     b_norm = np.clip(((b - lo_b) / (hi_b - lo_b))[keep], 0.0, 1.0)
     obstacle = np.broadcast_to(obstacle[:, None], keep.shape)[keep]
@@ -514,7 +516,9 @@ class DOVS:
         robot = self.robot
         v_range = np.clip([v - robot.a_v * dt, v + robot.a_v * dt], 0.0, robot.v_max)
         w_range = np.clip([w - robot.a_w * dt, w + robot.a_w * dt], -robot.w_max, robot.w_max)
-        vv, ww = np.meshgrid(np.linspace(*v_range, n_v), np.linspace(*w_range, n_w), indexing="ij")
+        vv, ww = np.meshgrid(
+            np.linspace(v_range[0], v_range[1], n_v), np.linspace(w_range[0], w_range[1], n_w), indexing="ij"
+        )
         keep = np.asarray(self.admissible(vv, ww))
         vv, ww = vv[keep], ww[keep]
         return vv, ww, ~np.asarray(self.collides(vv, ww), dtype=bool)
@@ -566,7 +570,7 @@ class DOVS:
         with np.errstate(divide="ignore", invalid="ignore"):
             early = np.where(moving, (s - half_step[:, None]) / v[:, None], 0.0)
             late = np.where(moving, np.minimum((s + half_step[:, None]) / v[:, None], self.horizon), self.horizon)
-        _, point, t_in, t_out = _occupancy(self._obstacles, x, y, half_step, early, late, self.horizon)
+        _, point, t_in, t_out = _occupancy(self._obstacles, x, y, half_step, self.horizon, (early, late))
         query = point // s.shape[1]
         lo, hi = _speed_bounds(s.ravel()[point], half_step[query], t_in, t_out, self.horizon)
         speed = v[query]
@@ -617,27 +621,15 @@ def compute_dovs(
     with np.errstate(divide="ignore"):
         R = np.where(kappa != 0.0, 1.0 / kappa, np.where(v_adm > 0.0, np.inf, 0.0))
     dov = _dov(obstacles, kappa, v_adm, float(horizon), float(margin))
-    return DOVS(robot, float(horizon), float(margin), alpha, R, v_adm, *dov, _obstacles=obstacles)
+    return DOVS(robot, float(horizon), float(margin), alpha, R, v_adm, _obstacles=obstacles, **dov)
 
 
 def _dov(
     obstacles: _Obstacles, kappa: FloatArray, v_adm: FloatArray, horizon: float, margin: float
-) -> tuple[
-    IntArray,
-    IntArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    IntArray,
-    FloatArray,
-]:
+) -> dict[str, NDArray[Any]]:
     """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] up to their speeds ``v_adm`` [m/s].
+
+    The result holds the `DOVS` fields of the intervals (``ray`` ... ``obstacle_ttc``), by name.
 
     Each ray's circle is sampled up to where its fastest admissible speed gets within the horizon; every run of
     samples along which an obstacle covers the path in time gives one interval [v1, v2]: the lowest and the
@@ -646,11 +638,12 @@ def _dov(
     s, half_step, x, y = _paths(kappa, v_adm * horizon, margin)
     samples = s.shape[1]
     # Any time within the horizon: the intervals go on past v_adm as far as the sampled circle allows.
-    obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, np.zeros_like(s), np.full_like(s, horizon), horizon)
+    obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, horizon)
     ray = point // samples
     lo, hi = _speed_bounds(s.ravel()[point], half_step[ray], t_in, t_out, horizon)
     keep = (t_out >= 0.0) & (lo <= hi)
-    obstacle, point, ray, lo, hi, t_in, t_out = (arr[keep] for arr in (obstacle, point, ray, lo, hi, t_in, t_out))
+    obstacle, point, ray = obstacle[keep], point[keep], ray[keep]
+    lo, hi, t_in, t_out = lo[keep], hi[keep], t_in[keep], t_out[keep]
     # A run: consecutive samples of one ray for one obstacle (the flat index steps by one within a ray).
     flat = obstacle * s.size + point
     start = np.ones(flat.size, dtype=bool)
@@ -678,21 +671,21 @@ def _dov(
     np.minimum.at(obstacle_ttc, obstacle[first], ttc)
     hit = np.flatnonzero(np.isfinite(obstacle_ttc))
     by_time = hit[np.argsort(obstacle_ttc[hit], kind="stable")]
-    return (
-        ray_run[order],
-        slot_run[order],
-        v1[order],
-        v2[order],
-        w1[order],
-        w2[order],
-        np.minimum(t_out[at1], horizon)[order],
-        np.maximum(t_in[at2], 0.0)[order],
-        Pc1[order],
-        Pc2[order],
-        ttc[order],
-        obstacles.slot[by_time],
-        obstacle_ttc[by_time],
-    )
+    return {
+        "ray": ray_run[order],
+        "obstacle": slot_run[order],
+        "v1": v1[order],
+        "v2": v2[order],
+        "w1": w1[order],
+        "w2": w2[order],
+        "t1": np.minimum(t_out[at1], horizon)[order],
+        "t2": np.maximum(t_in[at2], 0.0)[order],
+        "Pc1": Pc1[order],
+        "Pc2": Pc2[order],
+        "ttc": ttc[order],
+        "obstacle_order": obstacles.slot[by_time],
+        "obstacle_ttc": obstacle_ttc[by_time],
+    }
 
 
 def _first_where(condition: BoolArray, run: IntArray, runs: int) -> IntArray:

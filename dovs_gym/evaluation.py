@@ -1,0 +1,320 @@
+"""The evaluation harness: seeded episodes of any policy, their records and the metrics every table reports.
+
+A policy is anything with the stable-baselines3 ``predict(observation, state, episode_start, deterministic)``
+signature that takes the env's raw observation: the planners, and trained agents loaded with their observation
+wrappers. Episode ``i`` of an evaluation seeded ``K`` is ``reset(seed=K + i)``, so the outcomes are a function of
+the seeds alone, whatever the number of worker processes; only the measured decision times vary.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from dovs_gym import ENV_ID
+
+__all__ = [
+    "PLANNER_NAMES",
+    "EpisodeRecord",
+    "Evaluation",
+    "Policy",
+    "evaluate",
+    "make_policy",
+    "run_episode",
+    "summarize",
+]
+
+PLANNER_NAMES = ("dovs", "dwa", "vo", "goal")
+"""The planners `make_policy` knows by name; any other policy is the path of a trained agent (``.zip``)."""
+
+
+class Policy(Protocol):
+    """What the harness evaluates: the stable-baselines3 predict signature on the env's raw observation."""
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]: ...
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """One episode's outcome.
+
+    Attributes:
+        seed: the episode's reset seed.
+        outcome: ``"success"``, ``"collision"`` or ``"timeout"``.
+        time: the episode's duration [s].
+        path_length: the distance the robot drove [m].
+        min_clearance: the smallest gap between the robot and any obstacle [m], 0 on contact.
+        steps: the number of decisions.
+        decision_ms_mean: the policy's mean time per decision [ms].
+        decision_ms_max: the policy's longest decision [ms].
+        decision_ms: every decision's time [ms] (kept for the aggregate percentiles, not written to files).
+    """
+
+    seed: int
+    outcome: str
+    time: float
+    path_length: float
+    min_clearance: float
+    steps: int
+    decision_ms_mean: float
+    decision_ms_max: float
+    decision_ms: tuple[float, ...] = field(default=(), repr=False)
+
+    def row(self) -> dict[str, Any]:
+        """Return the record as a flat dict, without the per-decision times."""
+        data = asdict(self)
+        del data["decision_ms"]
+        return data
+
+
+def run_episode(policy: Policy, env: gym.Env[Any, Any], seed: int) -> EpisodeRecord:
+    """Return the record of one episode of ``policy`` on ``env`` reset with ``seed``.
+
+    The policy's own time per decision is measured around ``predict`` alone, apart from the simulation.
+    """
+    observation, info = env.reset(seed=seed)
+    decisions: list[float] = []
+    path_length = 0.0
+    min_clearance = info["clearance"]
+    x, y = info["robot_pose"][:2]
+    while True:
+        start = time.perf_counter()
+        action, _ = policy.predict(observation, episode_start=np.array([not decisions]), deterministic=True)
+        decisions.append(1e3 * (time.perf_counter() - start))
+        observation, _, terminated, truncated, info = env.step(action)
+        x_new, y_new = info["robot_pose"][:2]
+        path_length += math.hypot(x_new - x, y_new - y)
+        x, y = x_new, y_new
+        min_clearance = min(min_clearance, info["clearance"])
+        if terminated or truncated:
+            break
+    if info["collision"]:
+        outcome, min_clearance = "collision", 0.0
+    else:
+        outcome = "success" if info["is_success"] else "timeout"
+    return EpisodeRecord(
+        seed=seed,
+        outcome=outcome,
+        time=float(info["time"]),
+        path_length=path_length,
+        min_clearance=max(float(min_clearance), 0.0),
+        steps=len(decisions),
+        decision_ms_mean=float(np.mean(decisions)),
+        decision_ms_max=float(np.max(decisions)),
+        decision_ms=tuple(decisions),
+    )
+
+
+def summarize(records: list[EpisodeRecord]) -> dict[str, float]:
+    """Return the contract's metrics of a set of episodes.
+
+    ``time_to_goal`` and ``path_length`` are means over the successful episodes (NaN if none succeeded),
+    ``min_clearance`` the mean over episodes of each one's smallest gap [m], and the decision times the median
+    and 95th percentile over every decision of every episode [ms].
+    """
+    if not records:
+        raise ValueError("no episodes to summarize")
+    n = len(records)
+    successes = [r for r in records if r.outcome == "success"]
+    decisions = np.concatenate([np.asarray(r.decision_ms) for r in records])
+    return {
+        "success_rate": len(successes) / n,
+        "collision_rate": sum(r.outcome == "collision" for r in records) / n,
+        "timeout_rate": sum(r.outcome == "timeout" for r in records) / n,
+        "time_to_goal": float(np.mean([r.time for r in successes])) if successes else math.nan,
+        "path_length": float(np.mean([r.path_length for r in successes])) if successes else math.nan,
+        "min_clearance": float(np.mean([r.min_clearance for r in records])),
+        "decision_ms_median": float(np.median(decisions)),
+        "decision_ms_p95": float(np.percentile(decisions, 95)),
+    }
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The result of an evaluation: what was run, each episode's record, and the metrics."""
+
+    policy: str
+    scenario: str
+    n_obstacles: int
+    episodes: int
+    seed: int
+    env_kwargs: dict[str, Any]
+    records: list[EpisodeRecord]
+
+    @property
+    def metrics(self) -> dict[str, float]:
+        """The contract's metrics over the records (`summarize`)."""
+        return summarize(self.records)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the JSON document of the contract, with the per-episode records."""
+        return {
+            "policy": self.policy,
+            "scenario": self.scenario,
+            "n_obstacles": self.n_obstacles,
+            "episodes": self.episodes,
+            "seed": self.seed,
+            "env_kwargs": self.env_kwargs,
+            # JSON has no NaN: a metric without data (no success to time) is null.
+            "metrics": {name: None if math.isnan(value) else value for name, value in self.metrics.items()},
+            "records": [record.row() for record in self.records],
+        }
+
+    def write_json(self, path: str | os.PathLike[str]) -> None:
+        """Write the evaluation as JSON, atomically (a reader never sees a half-written file)."""
+        _write_atomically(path, lambda f: json.dump(self.to_dict(), f, indent=2, allow_nan=False))
+
+    def write_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write one row per episode as CSV, atomically."""
+
+        def write(f: Any) -> None:
+            writer = csv.DictWriter(f, fieldnames=list(self.records[0].row()))
+            writer.writeheader()
+            writer.writerows(record.row() for record in self.records)
+
+        _write_atomically(path, write)
+
+    def table(self) -> str:
+        """Return the metrics as a small aligned text table."""
+        lines = [f"{self.policy} on {self.scenario} with {self.n_obstacles} obstacles, {self.episodes} episodes"]
+        for name, value in self.metrics.items():
+            lines.append(f"  {name:20s} {value:10.4g}")
+        return "\n".join(lines)
+
+
+def _write_atomically(path: str | os.PathLike[str], write: Callable[[Any], None]) -> None:
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", dir=target.parent, suffix=".tmp", delete=False, newline="") as f:
+        write(f)
+    os.replace(f.name, target)
+
+
+# --- policies ---------------------------------------------------------------------------------------------------
+
+
+def make_policy(policy: str, env: gym.Env[Any, Any]) -> Policy:
+    """Return the policy named ``policy`` for ``env``: a planner name or the path of a trained agent's ``.zip``.
+
+    Raises:
+        ValueError: an unknown name, or a path that does not exist or is not a ``.zip``.
+    """
+    import planners
+
+    factories: dict[str, Callable[[gym.Env[Any, Any]], Policy]] = {
+        name: getattr(planners, cls).from_env
+        for name, cls in zip(
+            PLANNER_NAMES, ("DOVSPlanner", "DWAPlanner", "VelocityObstaclePlanner", "GoalSeeker"), strict=True
+        )
+        if hasattr(planners, cls)
+    }
+    if policy in factories:
+        return factories[policy](env)
+    path = Path(policy)
+    if path.suffix != ".zip":
+        known = ", ".join(factories)
+        raise ValueError(f"unknown policy {policy!r}: give one of {known}, or the path of a trained agent (.zip)")
+    if not path.is_file():
+        raise ValueError(f"no trained agent at {policy!r}: the file does not exist")
+    from train.agent import load_agent
+
+    return load_agent(path, env)
+
+
+# --- running many episodes ----------------------------------------------------------------------------------------
+
+_worker: tuple[Policy, gym.Env[Any, Any]] | None = None
+
+
+def _start_worker(policy: str | Policy, env_kwargs: dict[str, Any]) -> None:
+    global _worker
+    env = gym.make(ENV_ID, **env_kwargs)
+    _worker = (make_policy(policy, env) if isinstance(policy, str) else policy, env)
+
+
+def _run_seed(seed: int) -> EpisodeRecord:
+    assert _worker is not None, "the worker was not started"
+    return run_episode(*_worker, seed)
+
+
+def evaluate(
+    policy: str | Policy,
+    *,
+    scenario: str = "crossing",
+    n_obstacles: int | None = None,
+    episodes: int = 100,
+    seed: int = 0,
+    jobs: int = 1,
+    env_kwargs: Mapping[str, Any] | None = None,
+    progress: bool = False,
+) -> Evaluation:
+    """Return the evaluation of ``policy`` on episodes seeded ``seed``, ``seed + 1``, ..., ``seed + episodes - 1``.
+
+    Args:
+        policy: a planner name (`PLANNER_NAMES`), a trained agent's ``.zip`` path, or a policy object (it must
+            pickle for ``jobs > 1``).
+        scenario: the scenario's name.
+        n_obstacles: the moving obstacles (None: the scenario's default).
+        episodes: how many episodes.
+        seed: the first episode's seed.
+        jobs: worker processes (1 runs in this process).
+        env_kwargs: more arguments of the env (``obstacle_speed``, ``n_static``, ...).
+        progress: show a progress bar.
+    """
+    if not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
+    if not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    kwargs = {**(env_kwargs or {}), "scenario": scenario, "n_obstacles": n_obstacles}
+    probe = gym.make(ENV_ID, **kwargs)  # fails here, with the env's message, on a bad argument
+    unwrapped = probe.unwrapped
+    n_moving = unwrapped.config.n_moving  # type: ignore[attr-defined]
+    if isinstance(policy, str):
+        make_policy(policy, probe)  # fails here on an unknown policy, before any worker starts
+    seeds = list(range(seed, seed + episodes))
+    records = list(_progress(_records(policy, kwargs, seeds, jobs), episodes, progress))
+    name = policy if isinstance(policy, str) else type(policy).__name__
+    return Evaluation(name, scenario, n_moving, episodes, seed, dict(env_kwargs or {}), records)
+
+
+def _records(policy: str | Policy, kwargs: dict[str, Any], seeds: list[int], jobs: int) -> Iterator[EpisodeRecord]:
+    """Yield the episodes' records in seed order."""
+    if jobs == 1:
+        _start_worker(policy, kwargs)
+        yield from map(_run_seed, seeds)
+        return
+    context = get_context("spawn")  # no fork of a parent that may hold torch's threads
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_start_worker, initargs=(policy, kwargs)) as pool:
+        yield from pool.map(_run_seed, seeds, chunksize=max(1, len(seeds) // (8 * jobs)))
+
+
+def _progress(records: Iterator[EpisodeRecord], total: int, show: bool) -> Iterator[EpisodeRecord]:
+    if not show:
+        yield from records
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=total, unit="episode") as bar:
+        for record in records:
+            bar.update()
+            bar.set_postfix_str(record.outcome)
+            yield record
