@@ -6,20 +6,32 @@ The robot's motion equations (the paper's Appendix A) are
     theta(t) = theta0 + int_0^t w(u) du,
 
 and with constant accelerations ``dv``, ``dw`` the velocities are ``v(t) = v0 + dv t``,
-``w(t) = w0 + dw t`` and the heading is ``theta(t) = theta0 + w0 t + q`` with ``q = dw t^2 / 2``. Writing the
-position as the complex number ``z = x + i y``, the displacement is
-``z(t) - z0 = int_0^t (v0 + dv u) exp(i theta(u)) du``. Two closed forms cover every case of the paper's
-Appendix B-D, each where it is accurate:
+``w(t) = w0 + dw t`` and the heading is ``theta(t) = theta0 + phi + q`` with ``phi = w0 t`` and
+``q = dw t^2 / 2``. Writing the position as the complex number ``z = x + i y``, the displacement is
 
-* ``|q| < 0.05`` (the anti-clothoid ACl, the uniform arc C_un, the straight line S, and clothoids Cl or arcs
-  with acceleration C_ac over short times or with small ``dw``): ``exp(i q (u/t)^2)`` is expanded in powers of
-  ``q``, which leaves the moments ``E_m(phi) = int_0^1 s^m exp(i phi s) ds`` of the arc, ``phi = w0 t``.
-  They are a power series for ``|phi| < 1`` (no division by a small ``w0``) and the recurrence
-  ``E_m = (exp(i phi) - m E_{m-1}) / (i phi)`` above it. With ``dw = 0`` only the first term is left: the
-  closed forms of ACl (``dv != 0``), C_un (``w0 != 0``) and S.
-* ``|q| >= 0.05`` (Cl and C_ac): completing the square in ``theta`` turns the integrals into Fresnel
-  integrals. They are written through the Fresnel tail ``int_xi^inf exp(i pi u^2 / 2) du``, so the phase
-  ``w0^2 / (2 dw)``, huge for small ``dw``, never appears on its own and nothing is divided by ``dw`` alone.
+    z(t) - z0 = int_0^t (v0 + dv u) exp(i theta(u)) du = t exp(i theta0) (v0 S0 + dv t S1),
+    S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
+
+The paper's kinds of stretch (Appendix B-D) are the cases of these integrals: the clothoid Cl (``dv = 0``),
+the anti-clothoid ACl (``dw = 0``), the arc with both accelerations C_ac, the uniform arc C_un
+(``dv = dw = 0``) and the straight line S (``w0 = dw = 0``). Each element is computed by the form that is
+accurate for its ``(q, phi)``, whatever the kind:
+
+* ``|q| < 0.05`` and ``|phi| < 1``: ``S_j`` as a double power series in ``q`` and ``phi``. This covers short
+  times (one env step) and every seam where the closed forms divide by a small ``w0`` or ``dw``.
+* ``|q| < 0.05`` and ``|phi| >= 1``: ``exp(i q s^2)`` expanded in powers of ``q`` leaves the moments
+  ``E_m(phi) = int_0^1 s^m exp(i phi s) ds`` of the arc, by the recurrence
+  ``E_m = (exp(i phi) - m E_{m-1}) / (i phi)``. With ``dw = 0`` only the first term is left: the closed forms
+  of ACl, ``z = z0 + exp(i theta0) [((v0 + dv t) e^{i phi} - v0) / (i w0) + dv (e^{i phi} - 1) / w0^2]``,
+  and of C_un (``dv = 0``).
+* ``|q| >= 0.05`` (Cl and C_ac): completing the square, ``theta(u) = theta_c + s pi xi(u)^2 / 2`` with
+  ``s = sign(dw)``, ``xi(u) = s (w0 + dw u) / sqrt(pi |dw|)`` and ``theta_c = theta0 - w0^2 / (2 dw)``, turns
+  ``int exp(i theta)`` into Fresnel integrals, and ``u exp(i theta) = [(w0 + dw u) - w0] exp(i theta) / dw``
+  turns ``int u exp(i theta)`` into them and ``exp(i theta)`` itself. They are written through the Fresnel
+  tails ``int_xi^inf exp(i pi u^2 / 2) du``, so that the phase ``w0^2 / (2 dw)``, huge for small ``dw``,
+  never appears alone and the ``1 / dw`` of the second integral cancels analytically.
+
+Against DOP853 integration the positions agree to a few 1e-12 m over 30 s in every regime and at every seam.
 """
 
 from __future__ import annotations
@@ -156,15 +168,14 @@ def _double_series(
     """Return the displacement x + i y [m] as a double power series in q and phi, for |q| < _Q_FRESNEL and
     |phi| < _PHI_SERIES.
 
-    z - z0 = exp(i theta0) (v0 t S0 + dv t^2 S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
+    z - z0 = t exp(i theta0) (v0 S0 + dv t S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
     """
     if q.any():
         partial = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF).reshape((*phi.shape, _Q_TERMS, 4))
         sums = (_powers(q[..., None], _Q_TERMS) @ partial)[..., 0, :].view(np.complex128)
     else:  # only the terms n = 0 are left
         sums = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF[:, :4]).view(np.complex128)
-    turn = np.exp(1j * theta)
-    return (turn * v * t) * sums[..., 0] + (turn * dv * t * t) * sums[..., 1]
+    return (v * sums[..., 0] + (dv * t) * sums[..., 1]) * (np.exp(1j * theta) * t)
 
 
 def _arc_series(

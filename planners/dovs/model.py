@@ -28,6 +28,7 @@ band already holds the robot, or one that will sweep over the robot where it sta
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -194,22 +195,41 @@ def _chord(chords: _Chords, obstacle: IntArray, b_norm: FloatArray, b: FloatArra
     return front, back
 
 
-def _paths(
-    kappa: FloatArray, s_end: FloatArray, margin: float
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Return samples of the robot's circles of curvature ``kappa`` [1/m] (K,) from s = 0 to ``s_end`` [m] (K,).
+def _sample_count(s_top: float, margin: float) -> int:
+    """Return how many samples, a whole number of blocks, keep steps up to ``s_top`` [m] within ``2 * margin``."""
+    return _BLOCK * (math.ceil(s_top / (2.0 * margin)) // _BLOCK + 1)
 
-    The samples, a whole number of blocks of ``_BLOCK`` per circle, are evenly spaced at most ``2 * margin``
-    apart, so that each stands for the stretch of circle within half a step of it.
+
+def _paths(kappa: FloatArray, s_end: FloatArray, samples: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Return ``samples`` evenly spaced samples of the circles of curvature ``kappa`` [1/m] (K,) up to ``s_end``.
+
+    Each sample stands for the stretch of circle within half a step of it.
 
     Returns:
-        s: arc lengths (K, M) [m]; half_step: half the step of each circle (K,) [m]; x, y: the points (K, M) [m].
+        s: arc lengths (K, M) [m] from 0 to ``s_end`` [m] (K,); half_step: half each circle's step (K,) [m];
+        x, y: the points (K, M) [m].
     """
-    steps = math.ceil(float(s_end.max(initial=0.0)) / (2.0 * margin))
-    samples = _BLOCK * (steps // _BLOCK + 1)
     s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
     x, y = arc_points(kappa[:, None], s)
     return s, 0.5 * s_end / (samples - 1), x, y
+
+
+@functools.lru_cache(maxsize=16)
+def _uniform_rays(
+    n_rays: int, robot: DifferentialDriveRobot, horizon: float, margin: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Return the ``n_rays`` rays uniform in angle [rad] with their samples (`_paths`), the same every call.
+
+    Returns:
+        The rays' angles and `_paths` of their circles up to their admissible speeds' reach in ``horizon`` [s],
+        all read-only.
+    """
+    alpha = np.unique(np.append(np.linspace(0.0, np.pi, n_rays), 0.5 * np.pi))
+    samples = _sample_count(robot.v_max * horizon, margin)
+    arrays = (alpha, *_paths(_curvature(alpha), _admissible_speed(alpha, robot) * horizon, samples))
+    for array in arrays:
+        array.setflags(write=False)
+    return arrays
 
 
 def _occupancy(
@@ -564,7 +584,8 @@ class DOVS:
         """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
         with np.errstate(divide="ignore", invalid="ignore"):
             kappa = np.where(v > 0.0, w / v, 0.0)
-        s, half_step, x, y = _paths(kappa, v * self.horizon, self.margin)
+        s_end = v * self.horizon
+        s, half_step, x, y = _paths(kappa, s_end, _sample_count(float(s_end.max(initial=0.0)), self.margin))
         # The robot passes each sample's stretch of circle between early and late [s]; standing, all along.
         moving = v[:, None] > 0.0
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -613,29 +634,40 @@ def compute_dovs(
     if n_rays < 2:
         raise ValueError(f"compute_dovs: n_rays must be >= 2, got {n_rays}")
     obstacles = _obstacles(observation, robot.radius + margin, float(horizon))
+    horizon, margin = float(horizon), float(margin)
+    uniform, *uniform_paths = _uniform_rays(n_rays, robot, horizon, margin)
     critical, reach = _critical_curvatures(obstacles)
-    critical = np.arctan2(1.0, critical)[reach <= _admissible_speed(np.arctan2(1.0, critical), robot) * horizon]
-    alpha = np.unique(np.concatenate([np.linspace(0.0, np.pi, n_rays), [0.5 * np.pi], critical]))
+    critical = np.arctan2(1.0, critical)
+    critical = np.setdiff1d(critical[reach <= _admissible_speed(critical, robot) * horizon], uniform)
+    critical_paths = _paths(
+        _curvature(critical), _admissible_speed(critical, robot) * horizon, uniform_paths[0].shape[1]
+    )
+    order = np.argsort(np.concatenate([uniform, critical]), kind="stable")
+    alpha = np.concatenate([uniform, critical])[order]
+    s, half_step, x, y = (np.concatenate([u, c])[order] for u, c in zip(uniform_paths, critical_paths, strict=True))
     v_adm = _admissible_speed(alpha, robot)
     kappa = _curvature(alpha)
     with np.errstate(divide="ignore"):
         R = np.where(kappa != 0.0, 1.0 / kappa, np.where(v_adm > 0.0, np.inf, 0.0))
-    dov = _dov(obstacles, kappa, v_adm, float(horizon), float(margin))
-    return DOVS(robot, float(horizon), float(margin), alpha, R, v_adm, _obstacles=obstacles, **dov)
+    dov = _dov(obstacles, kappa, s, half_step, x, y, horizon)
+    return DOVS(robot, horizon, margin, alpha, R, v_adm, _obstacles=obstacles, **dov)
 
 
 def _dov(
-    obstacles: _Obstacles, kappa: FloatArray, v_adm: FloatArray, horizon: float, margin: float
+    obstacles: _Obstacles,
+    kappa: FloatArray,
+    s: FloatArray,
+    half_step: FloatArray,
+    x: FloatArray,
+    y: FloatArray,
+    horizon: float,
 ) -> dict[str, NDArray[Any]]:
-    """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] up to their speeds ``v_adm`` [m/s].
+    """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] sampled as `_paths` gives them.
 
-    The result holds the `DOVS` fields of the intervals (``ray`` ... ``obstacle_ttc``), by name.
-
-    Each ray's circle is sampled up to where its fastest admissible speed gets within the horizon; every run of
-    samples along which an obstacle covers the path in time gives one interval [v1, v2]: the lowest and the
-    highest speed over its samples.
+    The result holds the `DOVS` fields of the intervals (``ray`` ... ``obstacle_ttc``), by name. Every run of
+    samples along which an obstacle covers the path within the horizon [s] gives one interval [v1, v2]: the
+    lowest and the highest speed over its samples.
     """
-    s, half_step, x, y = _paths(kappa, v_adm * horizon, margin)
     samples = s.shape[1]
     # Any time within the horizon: the intervals go on past v_adm as far as the sampled circle allows.
     obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, horizon)

@@ -1,0 +1,121 @@
+"""The evaluation harness: metrics by hand, seeds, workers, files and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import dovs_gym
+from dovs_gym.cli import main
+from dovs_gym.evaluation import EpisodeRecord, evaluate, make_policy, run_episode, summarize
+from planners import GoalSeeker
+
+
+def record(
+    seed: int, outcome: str, time: float, length: float, clearance: float, ms: tuple[float, ...]
+) -> EpisodeRecord:
+    return EpisodeRecord(seed, outcome, time, length, clearance, len(ms), float(np.mean(ms)), max(ms), ms)
+
+
+def test_metrics_of_hand_made_episodes() -> None:
+    records = [
+        record(0, "success", 12.0, 8.5, 0.40, (1.0, 2.0)),
+        record(1, "success", 14.0, 9.5, 0.20, (3.0,)),
+        record(2, "collision", 3.0, 2.0, 0.0, (4.0, 5.0)),
+        record(3, "timeout", 50.0, 1.0, 1.00, (6.0, 7.0, 8.0, 9.0, 10.0)),
+    ]
+    metrics = summarize(records)
+    assert metrics["success_rate"] == 0.5
+    assert metrics["collision_rate"] == 0.25
+    assert metrics["timeout_rate"] == 0.25
+    assert metrics["time_to_goal"] == 13.0  # successes only
+    assert metrics["path_length"] == 9.0
+    assert metrics["min_clearance"] == pytest.approx((0.4 + 0.2 + 0.0 + 1.0) / 4)
+    # Every decision of every episode: 1..10 ms.
+    assert metrics["decision_ms_median"] == 5.5
+    assert metrics["decision_ms_p95"] == pytest.approx(np.percentile(np.arange(1, 11), 95))
+
+
+def test_no_success_means_no_time_to_goal() -> None:
+    metrics = summarize([record(0, "collision", 3.0, 2.0, 0.0, (1.0,))])
+    assert math.isnan(metrics["time_to_goal"]) and math.isnan(metrics["path_length"])
+
+
+def test_run_episode_measures_the_episode() -> None:
+    env = gym.make(dovs_gym.ENV_ID, n_obstacles=0)
+    episode = run_episode(GoalSeeker.from_env(env), env, seed=0)
+    assert episode.outcome == "success"
+    assert episode.path_length == pytest.approx(8.0 - 0.3, abs=0.05)  # straight to the goal's edge
+    assert episode.time == pytest.approx(episode.steps * 0.2)
+    assert math.isinf(episode.min_clearance)
+    assert len(episode.decision_ms) == episode.steps and episode.decision_ms_max >= episode.decision_ms_mean > 0
+
+
+def test_same_seeds_same_outcomes_with_one_and_two_jobs() -> None:
+    one = evaluate("goal", scenario="mixed", episodes=8, seed=5, jobs=1)
+    two = evaluate("goal", scenario="mixed", episodes=8, seed=5, jobs=2)
+    assert [r.seed for r in one.records] == list(range(5, 13))
+    assert [r.row() | {"decision_ms_mean": 0, "decision_ms_max": 0} for r in one.records] == [
+        r.row() | {"decision_ms_mean": 0, "decision_ms_max": 0} for r in two.records
+    ]
+
+
+def test_cli_writes_the_contract_json_and_csv(tmp_path: pytest.TempPathFactory) -> None:
+    out = tmp_path / "goal.json"  # type: ignore[operator]
+    rows = tmp_path / "goal.csv"  # type: ignore[operator]
+    argv = ["evaluate", "--policy", "goal", "--scenario", "crossing", "--n-obstacles", "3"]
+    main(
+        [
+            *argv,
+            "--obstacle-speed",
+            "0.2",
+            "0.4",
+            "--episodes",
+            "4",
+            "--seed",
+            "2",
+            "--quiet",
+            "--json",
+            str(out),
+            "--csv",
+            str(rows),
+        ]
+    )
+    document = json.loads(out.read_text())
+    assert {"policy", "scenario", "n_obstacles", "episodes", "seed", "metrics"} <= set(document)
+    assert (document["policy"], document["n_obstacles"], document["episodes"], document["seed"]) == ("goal", 3, 4, 2)
+    assert set(document["metrics"]) >= {
+        "success_rate",
+        "collision_rate",
+        "timeout_rate",
+        "time_to_goal",
+        "path_length",
+        "min_clearance",
+        "decision_ms_median",
+        "decision_ms_p95",
+    }
+    assert document["env_kwargs"] == {"obstacle_speed": [0.2, 0.4]}
+    assert len(rows.read_text().splitlines()) == 5
+
+
+@pytest.mark.parametrize(
+    ("policy", "message"),
+    [("walk", "unknown policy 'walk'"), ("missing/agent.zip", "does not exist"), ("agent.pkl", "unknown policy")],
+)
+def test_bad_policy_is_a_clear_error(policy: str, message: str) -> None:
+    env = gym.make(dovs_gym.ENV_ID)
+    with pytest.raises(ValueError, match=message):
+        make_policy(policy, env)
+    with pytest.raises(SystemExit, match=message):
+        main(["evaluate", "--policy", policy, "--episodes", "1", "--quiet"])
+
+
+def test_bad_scenario_and_counts_fail_before_any_episode() -> None:
+    with pytest.raises(SystemExit, match="known scenarios"):
+        main(["evaluate", "--policy", "goal", "--scenario", "mall", "--quiet"])
+    with pytest.raises(ValueError, match="episodes"):
+        evaluate("goal", episodes=0)
