@@ -116,7 +116,7 @@ def propagate(
         w: initial angular velocity w0 [rad/s].
         dv: linear acceleration [m/s^2].
         dw: angular acceleration [rad/s^2].
-        t: time since the initial state [s].
+        t: time since the initial state [s] (either sign).
     """
     x, y, theta, v, w, dv, dw, t = (np.asarray(a, dtype=np.float64) for a in (x, y, theta, v, w, dv, dw, t))
     q = 0.5 * dw * t * t
@@ -144,12 +144,17 @@ def _by_regime(motion: tuple[FloatArray, ...]) -> ComplexArray:
         motion: (theta0, v0, w0, dv, dw, t, q, phi), as the forms take them.
     """
     q, phi = motion[-2:]
-    shape = np.broadcast_shapes(*(a.shape for a in motion))
-    motion = tuple(a if a.shape == shape else np.broadcast_to(a, shape) for a in motion)
     near = np.abs(q) < _Q_FRESNEL
     short = near & (np.abs(phi) < _PHI_SERIES)
+    forms = ((_double_series, short), (_arc_series, near & ~short), (_fresnel, ~near))
+    for form, mask in forms:
+        if mask.all():
+            return form(*motion)
+    shape = np.broadcast_shapes(*(a.shape for a in motion))
+    motion = tuple(a if a.shape == shape else np.broadcast_to(a, shape) for a in motion)
     dz = np.empty(shape, dtype=np.complex128)
-    for form, mask in ((_double_series, short), (_arc_series, near & ~short), (_fresnel, ~near)):
+    for form, mask in forms:
+        mask = mask if mask.shape == shape else np.broadcast_to(mask, shape)
         if mask.any():
             dz[mask] = form(*(a[mask] for a in motion))
     return dz
@@ -175,6 +180,12 @@ def _double_series(
         sums = (_powers(q[..., None], _Q_TERMS) @ partial)[..., 0, :].view(np.complex128)
     else:  # only the terms n = 0 are left
         sums = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF[:, :4]).view(np.complex128)
+    return _from_sums(theta, v, dv, t, sums)
+
+
+def _from_sums(theta: FloatArray, v: FloatArray, dv: FloatArray, t: FloatArray, sums: ComplexArray) -> ComplexArray:
+    """Return the displacement z - z0 = t exp(i theta0) (v0 S0 + dv t S1) [m] from sums = (S0, S1) along a
+    last axis."""
     return (v * sums[..., 0] + (dv * t) * sums[..., 1]) * (np.exp(1j * theta) * t)
 
 
@@ -199,13 +210,12 @@ def _arc_series(
     turn = np.exp(1j * phi)
     inverse = -1j / phi
     moments = np.empty((*phi.shape, terms, 2), dtype=np.complex128)
-    previous = (turn - 1.0) * inverse
-    for m in range(2 * terms):
-        if m:
-            previous = (turn - m * previous) * inverse
+    moments[..., 0, 0] = previous = (turn - 1.0) * inverse
+    for m in range(1, 2 * terms):
+        previous = (turn - m * previous) * inverse
         moments[..., m // 2, m % 2] = previous
     sums = np.sum(moments * (_powers(q, terms) * _Q_COEF[:terms])[..., None], axis=-2)
-    return np.exp(1j * theta) * t * (v * sums[..., 0] + dv * t * sums[..., 1])
+    return _from_sums(theta, v, dv, t, sums)
 
 
 def _fresnel(
@@ -230,17 +240,18 @@ def _fresnel(
                  + (sg0 - sg1) xi0 (1 + i s) / 2 e^{i theta_c}
 
     and z - z0 = v0 I0 + dv I1. The terms in theta_c are there only when w changes sign, where w0^2 / |dw| is
-    at most |dw| t^2. The arguments are 1-d arrays of one length.
+    at most |dw| t^2.
     """
     s = np.sign(dw)
     root = np.sqrt(np.pi * np.abs(dw))
     k = root / np.pi
     kt = k * t
     xi0 = s * w / root
-    xi = np.stack((xi0, xi0 + kt))
+    # The two ends u = 0 and u = t along a first axis.
+    xi = xi0 + np.stack((np.zeros_like(kt), kt))
     tail, rest = _fresnel_tails(xi, s)
     sign = np.where(xi < 0.0, -1.0, 1.0)
-    turn = np.exp(1j * np.stack((theta, theta + phi + q)))
+    turn = np.exp(1j * (theta + np.stack((np.zeros_like(phi), phi + q))))
     signed = sign * tail * turn
     k_i0 = signed[0] - signed[1]
     k2_i1 = turn[1] * rest[1] - kt * signed[1] - turn[0] * rest[0]

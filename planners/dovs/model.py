@@ -45,7 +45,8 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
 
-_KEY_STRIDE = 4.0  # spacing of the obstacles' blocks of normalised chain keys (each lies in [0, 2])
+_KEY_STRIDE = 4.0  # spacing of the obstacles' blocks of normalised chord keys (each lies in [-1, 2])
+_CREEP = 1e-9  # the speed a static obstacle is given [m/s], so that it needs no case apart (5 nm in 5 s)
 _BLOCK = 8  # path samples per block, the unit of the first, coarse test against each obstacle
 _QUERY_POINTS = 2_000_000  # obstacle x path-sample points evaluated at once by the queries
 
@@ -79,8 +80,7 @@ class _Chords:
     """
 
     keys: FloatArray
-    params: FloatArray  # (8, pieces * n)
-    pieces: int  # per obstacle
+    params: FloatArray  # (8, pieces)
 
 
 @dataclass(frozen=True)
@@ -90,10 +90,12 @@ class _Obstacles:
     Attributes:
         slot: index of each obstacle in the observation [-].
         u_hat, n_hat: (n, 2) the unit vectors along each obstacle's velocity (x if static) and to its left.
-        speed: |u| [m/s], 0 for a static obstacle.
+        speed: |u| [m/s]; a static obstacle creeps along x at ``_CREEP``, covering what it covers from long
+            before the horizon to long after.
         radius: the grown radius, robot radius + margin [m].
         back, front: the along extent of the grown polygon now, its back's smallest a and its front's largest [m].
         band_lo, band_hi: the collision band, the across extent of the grown polygon [m].
+        inv_width: 1 / the band's width [1/m].
         chords: the grown polygons' chords along their velocities.
     """
 
@@ -106,6 +108,7 @@ class _Obstacles:
     front: FloatArray
     band_lo: FloatArray
     band_hi: FloatArray
+    inv_width: FloatArray
     chords: _Chords
 
 
@@ -165,8 +168,10 @@ def _chords(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chords, Float
 
     front_key, front = side(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, 1.0)
     back_key, back = side(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -1.0)
-    # The pieces of the chord start wherever a piece of either side does.
+    # The pieces of the chord start wherever a piece of either side does; the first one from below the band,
+    # so that rounding at its edge cannot fall into the obstacle before.
     key = np.sort(np.concatenate([front_key, back_key], axis=1), axis=1)
+    key[:, 0] = -1.0
     at_front = np.maximum(np.sum(front_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
     at_back = np.maximum(np.sum(back_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
     params = np.concatenate(
@@ -175,20 +180,17 @@ def _chords(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chords, Float
     chords = _Chords(
         keys=(key + _KEY_STRIDE * np.arange(n)[:, None]).ravel(),
         params=params.reshape(8, -1),
-        pieces=4 * V,
     )
     return chords, cone.sum(axis=1)
 
 
-def _chord(chords: _Chords, obstacle: IntArray, b_norm: FloatArray, b: FloatArray, radius: float):
-    """Return the along coordinates a [m] of the front and the back of the given obstacles at ``b`` [m].
+def _chord(chords: _Chords, key: FloatArray, b: FloatArray, radius: float) -> tuple[FloatArray, FloatArray]:
+    """Return the along coordinates a [m] of the front and the back of the obstacles at ``b`` [m] in their bands.
 
-    ``b_norm`` is ``b`` normalised to [0, 1] over each obstacle's band.
+    ``key`` is ``b`` normalised over each obstacle's band and shifted to its block, as ``chords.keys``.
     """
-    index = np.searchsorted(chords.keys, _KEY_STRIDE * obstacle + b_norm, side="right") - 1
-    ca, cb, slope, sign, back_ca, back_cb, back_slope, back_sign = np.take(
-        chords.params, np.maximum(index, chords.pieces * obstacle), axis=1
-    )
+    index = np.searchsorted(chords.keys, key, side="right") - 1
+    ca, cb, slope, sign, back_ca, back_cb, back_slope, back_sign = np.take(chords.params, index, axis=1)
     db, back_db = b - cb, b - back_cb
     front = ca + slope * db + sign * np.sqrt(np.maximum(radius * radius - db * db, 0.0))
     back = back_ca + back_slope * back_db + back_sign * np.sqrt(np.maximum(radius * radius - back_db * back_db, 0.0))
@@ -250,9 +252,9 @@ def _occupancy(
 
     Returns:
         obstacle, point: the index of the obstacle (into ``obstacles``) and of the point (into the flattened
-            (K, M)) of each pair that matters, sorted by obstacle, then point.
-        t_in, t_out: the times [s] at which the grown obstacle's front reaches the point and its back leaves it
-            (-inf, +inf where a static obstacle covers it; +inf, -inf where it never does).
+            (K, M)) of each pair where the obstacle covers the point, sorted by obstacle, then point.
+        t_in, t_out: the times [s] at which the grown obstacle's front reaches the point and its back leaves it;
+            only the pairs where that overlaps [0, horizon] are returned.
     """
     M = x.shape[1]
     u_hat, n_hat, speed = obstacles.u_hat, obstacles.n_hat, obstacles.speed
@@ -281,18 +283,14 @@ def _occupancy(
         & (a - obstacles.back[obstacle, None] >= u * early)  # not gone before the robot comes
         & (a - obstacles.front[obstacle, None] <= u * late)  # not still to come after it has gone
     )
-    b_norm = np.clip(((b - lo_b) / (hi_b - lo_b))[keep], 0.0, 1.0)
+    # The keys of the chords' pieces: b normalised over the band, shifted to the obstacle's block. Points off
+    # the band (by less than a block's reach) read a neighbouring piece of their own obstacle, and are dropped.
+    key = (b - lo_b) * obstacles.inv_width[obstacle, None] + _KEY_STRIDE * obstacle[:, None]
+    front, back = _chord(obstacles.chords, key, b, obstacles.radius)
+    t_in, t_out = (a - front) / u, (a - back) / u
+    keep &= (t_in <= horizon) & (t_out >= 0.0)
     obstacle = np.broadcast_to(obstacle[:, None], keep.shape)[keep]
-    point, a, b = point[keep], a[keep], b[keep]
-    front, back = _chord(obstacles.chords, obstacle, b_norm, b, obstacles.radius)
-    to_front, to_back = a - front, a - back
-    speed = speed[obstacle]
-    moving = speed > 0.0
-    inside = (to_front <= 0.0) & (to_back >= 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_in = np.where(moving, to_front / speed, np.where(inside, -np.inf, np.inf))
-        t_out = np.where(moving, to_back / speed, np.where(inside, np.inf, -np.inf))
-    return obstacle, point, t_in, t_out
+    return obstacle, point[keep], t_in[keep], t_out[keep]
 
 
 def _speed_bounds(
@@ -300,15 +298,16 @@ def _speed_bounds(
 ) -> tuple[FloatArray, FloatArray]:
     """Return the speeds [m/s] that meet an obstacle covering the path at ``s`` [m] during [t_in, t_out] [s].
 
-    The sample stands for the path within ``half_step`` [m] of it and only contacts up to ``horizon`` [s] count,
-    so the bounds are ``[(s - half_step) / min(t_out, horizon), (s + half_step) / t_in]``: the lower +inf where
-    the contact would come too late, the upper +inf where the obstacle is already there.
+    The sample stands for the path within ``half_step`` [m] of it and only contacts up to ``horizon`` [s] count
+    (the interval overlaps [0, horizon]), so the bounds are
+    ``[(s - half_step) / min(t_out, horizon), (s + half_step) / t_in]``, the upper +inf where the obstacle is
+    already there.
     """
     s_lo = np.maximum(s - half_step, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lo = np.where(s_lo > 0.0, s_lo / np.minimum(t_out, horizon), 0.0)
+    with np.errstate(divide="ignore", over="ignore"):
+        lo = s_lo / np.maximum(np.minimum(t_out, horizon), 1e-300)
         hi = np.where(t_in > 0.0, (s + half_step) / t_in, np.inf)
-    return np.where(t_in <= horizon, lo, np.inf), hi
+    return lo, hi
 
 
 def _curvature(alpha: FloatArray) -> FloatArray:
@@ -339,7 +338,7 @@ def _critical_curvatures(obstacles: _Obstacles) -> tuple[FloatArray, FloatArray]
     Returns:
         The curvatures and the arc lengths [m] from the robot to the tangent points.
     """
-    moving = obstacles.speed > 0.0
+    moving = obstacles.speed > _CREEP
     c = np.tile(np.concatenate([obstacles.band_lo[moving], obstacles.band_hi[moving]]), 2)
     n_hat = np.tile(obstacles.n_hat[moving], (4, 1))
     half = c.size // 2
@@ -392,7 +391,7 @@ def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: flo
     bad = np.abs(turn - 2.0 * np.pi) > 1e-6
     if np.any(bad):
         raise ValueError(f"observation: obstacle {slot[bad][0]} is not a convex polygon")
-    speed = np.where(moving, speed, 0.0)
+    speed = np.where(moving, speed, _CREEP)
     return _Obstacles(
         slot=slot,
         u_hat=u_hat,
@@ -403,6 +402,7 @@ def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: flo
         front=A.max(axis=1, initial=-np.inf) + radius,
         band_lo=B.min(axis=1, initial=np.inf) - radius,
         band_hi=B.max(axis=1, initial=-np.inf) + radius,
+        inv_width=1.0 / (B.max(axis=1, initial=-np.inf) - B.min(axis=1, initial=np.inf) + 2.0 * radius),
         chords=chords,
     )
 
@@ -417,7 +417,7 @@ def _field(observation: Mapping[str, ArrayLike], name: str, ndim: int) -> FloatA
     return value
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DOVS:
     """The Dynamic Object Velocity Space: the velocities (v, w) that, held, meet an obstacle within the horizon.
 
@@ -595,7 +595,7 @@ class DOVS:
         query = point // s.shape[1]
         lo, hi = _speed_bounds(s.ravel()[point], half_step[query], t_in, t_out, self.horizon)
         speed = v[query]
-        hit = (speed >= lo) & (speed <= hi) & (t_out >= 0.0)
+        hit = (speed >= lo) & (speed <= hi)
         query = query[hit]
         with np.errstate(divide="ignore", invalid="ignore"):
             reach = np.where(speed[hit] > 0.0, (s.ravel()[point[hit]] - half_step[query]) / speed[hit], 0.0)
@@ -673,9 +673,6 @@ def _dov(
     obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, horizon)
     ray = point // samples
     lo, hi = _speed_bounds(s.ravel()[point], half_step[ray], t_in, t_out, horizon)
-    keep = (t_out >= 0.0) & (lo <= hi)
-    obstacle, point, ray = obstacle[keep], point[keep], ray[keep]
-    lo, hi, t_in, t_out = lo[keep], hi[keep], t_in[keep], t_out[keep]
     # A run: consecutive samples of one ray for one obstacle (the flat index steps by one within a ray).
     flat = obstacle * s.size + point
     start = np.ones(flat.size, dtype=bool)

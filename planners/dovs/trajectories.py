@@ -116,13 +116,13 @@ class Trajectory:
             states[i + 1] = propagate(x, y, theta, v, w, dv[i], dw[i], durations[i])
         self._states = states
         self._start_times = np.concatenate(([0.0], np.cumsum(durations)))
-        # What `evaluate` looks up: per stretch its start time, start state, dv and dw, and a last row that holds
-        # the end state, so that the end time gives it exactly.
-        self._table = np.zeros((len(self._stretches) + 1, 8))
-        self._table[:, 0] = self._start_times
-        self._table[:, 1:6] = states
-        self._table[:-1, 6] = dv
-        self._table[:-1, 7] = dw
+        # What `evaluate` looks up, one column per stretch: its start time, start state, dv and dw; a last
+        # column holds the end state, so that the end time gives it exactly.
+        self._table = np.zeros((8, len(self._stretches) + 1))
+        self._table[0] = self._start_times
+        self._table[1:6] = states.T
+        self._table[6, :-1] = dv
+        self._table[7, :-1] = dw
 
     @property
     def stretches(self) -> tuple[Stretch, ...]:
@@ -166,7 +166,7 @@ class Trajectory:
         from rest, and 0 standing still.
         """
         (_, _, _, v, w), rows = self._evaluate(t)
-        dv, dw = rows[..., 6], rows[..., 7]
+        dv, dw = rows[6], rows[7]
         moving = v != 0.0
         return np.select(
             [moving, w != 0.0, dv != 0.0, dw != 0.0],
@@ -180,9 +180,9 @@ class Trajectory:
         )
 
     def _evaluate(self, t: ArrayLike) -> tuple[StateArrays, FloatArray]:
-        """Return the state at times ``t`` [s] (clamped into [0, total_duration]) and the row of the table of the
-        stretch each falls in (start time, start state, dv, dw), along a last axis."""
+        """Return the state at times ``t`` [s] (clamped into [0, total_duration]) and the column of the table
+        of the stretch each falls in (start time, start state, dv, dw), along a first axis."""
         times = np.clip(np.asarray(t, dtype=np.float64), 0.0, self._start_times[-1])
-        rows = self._table[np.searchsorted(self._start_times, times, side="right") - 1]
-        start_time, x, y, theta, v, w, dv, dw = np.moveaxis(rows, -1, 0)
+        rows = self._table[:, np.searchsorted(self._start_times, times, side="right") - 1]
+        start_time, x, y, theta, v, w, dv, dw = rows
         return propagate(x, y, theta, v, w, dv, dw, times - start_time), rows

@@ -414,3 +414,15 @@ def test_arc_points_lie_on_the_circle() -> None:
             assert np.allclose(np.hypot(x, y - 1.0 / kappa), abs(1.0 / kappa))
         step = np.hypot(np.diff(x), np.diff(y))
         assert np.all(step <= np.diff(s) + 1e-12)  # chords no longer than arcs
+
+
+@pytest.mark.parametrize(("gap", "collides"), [(0.04, False), (-0.01, True)])
+def test_corners_are_rounded_not_sharp(gap: float, collides: bool) -> None:
+    """A diamond's corner `gap` [m] clear of the straight path: sharp offset corners would reach 12 cm further."""
+    half = 0.3
+    centre = (2.5, ROBOT.radius + gap + half)
+    diamond = np.array([[0.0, -half], [half, 0.0], [0.0, half], [-half, 0.0]]) + centre
+    obs = observation([diamond], [(0.0, 0.0)])
+    assert compute_dovs(obs, ROBOT, HORIZON).collides(ROBOT.v_max, 0.0) is collides
+    straight = brute_force_clearance(obs, np.array([ROBOT.v_max]), np.zeros(1))
+    assert straight[0] == pytest.approx(gap, abs=1e-5)  # float32 vertices

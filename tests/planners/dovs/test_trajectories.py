@@ -78,7 +78,7 @@ def test_propagate_is_the_simulators() -> None:
 def test_chained_stretches_match_one_integration(build: type[Trajectory]) -> None:
     trajectory = build()
     t = np.linspace(0.0, trajectory.total_duration, 97)
-    np.testing.assert_allclose(np.array(trajectory.evaluate(t)), integrate(trajectory, t), rtol=0, atol=1e-8)
+    np.testing.assert_allclose(np.array(trajectory.evaluate(t)), integrate(trajectory, t), rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("build", [s1_trajectory, s2_trajectory])

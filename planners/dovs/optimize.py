@@ -1,0 +1,144 @@
+"""Section VI of the paper: the stretch times of a trajectory to the goal, optimised under every constraint.
+
+The vector of unknowns is ``t``, the durations of the trajectory's stretches; their accelerations stay those of
+the seed. The problem:
+
+- minimise the time to the goal, ``sum(t)``,
+- (1), (2): the trajectory ends at the goal, ``x_k = x_goal``, ``y_k = y_goal``;
+- (3), (4): continuity: the velocities are continuous by construction (each stretch starts where the last
+  ended), and the last clothoid ends with ``w = 0`` to enter the final straight line;
+- (5): the differential-drive limits ``v +- w b / 2 <= v_max`` at every stretch's end (the wheel speeds are
+  linear within a stretch, so the ends decide);
+- (6): ``v >= 0`` at every stretch's end;
+- (7): ``t >= 0``, as bounds;
+- (8): the clearance to every moving obstacle, the polygon at its predicted place: the robot's gap is at least
+  ``safety`` at sample times over the planning horizon.
+
+scipy's SLSQP solves it from the seed (or the previous period's solution), with finite-difference gradients
+computed for all unknowns in one vectorised evaluation of the trajectory family.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from dovs_gym.robot import DifferentialDriveRobot
+from planners.dovs.trajectories import Stretch, Trajectory, propagate
+from planners.rollout import ObstacleSet, rollout_gaps
+
+__all__ = ["OptimizationResult", "optimize"]
+
+FloatArray = NDArray[np.float64]
+
+_STEP = 1e-6  # [s] the finite-difference step of the durations
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """The optimised trajectory, and whether the solver met every constraint."""
+
+    trajectory: Trajectory
+    success: bool
+    iterations: int
+    message: str
+
+
+class _Family:
+    """Trajectories with fixed stretch accelerations and variable durations, evaluated many at a time."""
+
+    def __init__(self, start: FloatArray, seed: Trajectory, times: FloatArray) -> None:
+        self.start = start
+        self.dv = np.array([s.dv for s in seed.stretches])
+        self.dw = np.array([s.dw for s in seed.stretches])
+        self.times = times
+
+    def evaluate(self, durations: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Return, for each row of ``durations`` (M, K) [s], the states at the stretches' ends (M, K, 5) and the
+        positions (M, T, 2) [m] at the sample times (clamped to each trajectory's end)."""
+        m, k = durations.shape
+        states = np.empty((m, k + 1, 5))
+        states[:, 0] = self.start
+        for j in range(k):
+            states[:, j + 1] = np.stack(propagate(*states[:, j].T, self.dv[j], self.dw[j], durations[:, j]), axis=-1)
+        starts = np.concatenate([np.zeros((m, 1)), np.cumsum(durations, axis=1)], axis=1)
+        t = np.minimum(self.times[None, :], starts[:, -1:])
+        index = np.clip((t[:, :, None] >= starts[:, None, 1:]).sum(axis=-1), 0, k - 1)
+        rows = np.arange(m)[:, None]
+        origin = states[rows, index]
+        x, y, *_ = propagate(*np.moveaxis(origin, -1, 0), self.dv[index], self.dw[index], t - starts[rows, index])
+        return states[:, 1:], np.stack([x, y], axis=-1)
+
+
+def optimize(
+    seed: Trajectory,
+    goal: tuple[float, float],
+    obstacles: ObstacleSet,
+    robot: DifferentialDriveRobot,
+    horizon: float,
+    safety: float,
+    warm_start: FloatArray | None = None,
+    max_iterations: int = 15,
+    sample_period: float = 0.1,
+) -> OptimizationResult:
+    """Return the trajectory of the seed's kinds whose stretch times minimise the time to ``goal``.
+
+    Args:
+        seed: the seed trajectory (S1, ending with a clothoid to w = 0 and a straight line).
+        goal: the goal in the robot frame [m].
+        obstacles: the obstacles now, moving at their observed velocities.
+        robot: the robot's limits.
+        horizon: the clearance is required up to this time [s].
+        safety: the least gap to an obstacle [m].
+        warm_start: durations to start from instead of the seed's (the previous period's solution) [s].
+        max_iterations: SLSQP's iteration limit.
+        sample_period: the clearance's sample spacing [s].
+    """
+    start = seed.start_states[0]
+    times = np.arange(sample_period, horizon + 1e-9, sample_period)
+    family = _Family(start, seed, times)
+    k = len(seed.stretches)
+    x0 = np.array([s.duration for s in seed.stretches]) if warm_start is None else np.maximum(warm_start, 0.0)
+    half_base = 0.5 * robot.wheel_base
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+
+    def values(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The equality and inequality constraints at x and at x + _STEP e_j, rows 0 and 1..k."""
+        key = x.tobytes()
+        if key not in cache:
+            variants = np.vstack([x, x + _STEP * np.eye(k)])
+            ends, points = family.evaluate(variants)
+            last = ends[:, -1]
+            equal = np.stack([last[:, 0] - goal[0], last[:, 1] - goal[1], last[:, 4]], axis=1)
+            v, w = ends[..., 3], ends[..., 4]
+            limits = np.concatenate([robot.v_max - v - w * half_base, robot.v_max - v + w * half_base, v], axis=1)
+            clearance = rollout_gaps(points, times, obstacles, robot.radius, cap=1.0) - safety
+            cache.clear()
+            cache[key] = (equal, np.concatenate([limits, clearance], axis=1))
+        return cache[key]
+
+    def jacobian(rows: FloatArray) -> FloatArray:
+        return ((rows[1:] - rows[0]) / _STEP).T
+
+    result = minimize(
+        lambda x: float(np.sum(x)),
+        x0,
+        jac=lambda x: np.ones(k),
+        method="SLSQP",
+        bounds=[(0.0, None)] * k,
+        constraints=[
+            {"type": "eq", "fun": lambda x: values(x)[0][0], "jac": lambda x: jacobian(values(x)[0])},
+            {"type": "ineq", "fun": lambda x: values(x)[1][0], "jac": lambda x: jacobian(values(x)[1])},
+        ],
+        options={"maxiter": max_iterations, "ftol": 1e-3},
+    )
+    durations = np.maximum(result.x, 0.0)
+    equal, inequal = values(durations)
+    feasible = bool(np.abs(equal[0]).max() < 0.05 and inequal[0].min() > -1e-3)
+    stretches = [
+        Stretch(s.kind, s.dv, s.dw, float(t)) for s, t in zip(seed.stretches, durations, strict=True)
+    ]
+    return OptimizationResult(Trajectory(start, stretches), feasible, int(result.nit), str(result.message))

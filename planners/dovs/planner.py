@@ -1,0 +1,237 @@
+"""DOVSPlanner: the robocentric motion planner of the paper's Table I, as a policy of the env.
+
+Every control period, from the observation alone:
+
+1. ``map_obj``, ``merge_obj``: the DOVS of the obstacles (`compute_dovs`), obstacles ordered by time to collision;
+2. ``goal_map``: R_goal, the circle through the (sub)goal;
+3. ``detect_obj``: S1 if the upper velocities near R_goal are free, else S2;
+4. S1: the free upper velocities V3 nearest R_goal; S2: ``new_goal``, the circles R_new-goal with a velocity under
+   the obstacles' DOV;
+5. ``generate_traj``: the seed for each candidate in turn, nearest R_goal first, until one keeps clear of every
+   obstacle over the horizon (their polygons moved at their observed velocities);
+6. ``optimize``: the stretch times to the goal under every constraint of Section VI (S1), warm-started from the
+   previous period's solution;
+7. apply the velocity the trajectory has one period ahead, and plan again next period.
+
+When no candidate keeps clear, it falls back on the free velocity of the dynamic window that best faces the goal,
+else on the window's velocity with the latest collision, else it brakes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dovs_gym.robot import DifferentialDriveRobot
+from planners.base import Observation, Planner
+from planners.dovs.model import DOVS, compute_dovs
+from planners.dovs.optimize import optimize
+from planners.dovs.seed import generate_traj
+from planners.dovs.strategy import (
+    Situation,
+    Target,
+    alpha_of_radius,
+    detect_obj,
+    goal_map,
+    new_goal,
+    upper_velocities,
+)
+from planners.dovs.trajectories import StretchKind, Trajectory
+from planners.rollout import ObstacleSet, rollout_gaps
+
+__all__ = ["DOVSPlanner", "Plan"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What the planner decided in one period, for pictures and debugging.
+
+    Attributes:
+        dovs: the model of the period.
+        R_goal: the goal's circle [m].
+        situation: S1 or S2 (None when the goal is reached).
+        target: the chosen target velocity and its circle (None on a fallback).
+        seed: the seed trajectory of the target.
+        trajectory: the trajectory the command comes from (the optimised one where the optimiser succeeded).
+        optimized: whether ``trajectory`` is the optimiser's.
+        fallback: None, or how the command was chosen when no candidate kept clear: ``"window"``,
+            ``"safest"`` or ``"brake"``.
+        command: the commanded (v [m/s], w [rad/s]).
+    """
+
+    dovs: DOVS | None
+    R_goal: float
+    situation: Situation | None
+    target: Target | None
+    seed: Trajectory | None
+    trajectory: Trajectory | None
+    optimized: bool
+    fallback: str | None
+    command: tuple[float, float]
+
+
+@dataclass
+class _WarmStart:
+    """The previous period's optimised durations, and the kinds and accelerations they belong to."""
+
+    signature: tuple[tuple[StretchKind, float, float], ...] = ()
+    durations: FloatArray = field(default_factory=lambda: np.zeros(0))
+
+
+class DOVSPlanner(Planner):
+    """The robocentric DOVS motion planner (Table I of the paper).
+
+    Args:
+        robot: the robot's specification.
+        dt: the control period [s].
+        horizon: the model's and the clearance check's time horizon [s].
+        safety: the least gap the planned trajectory keeps to every obstacle [m].
+        optimize_trajectory: solve Section VI's problem (else apply the seed).
+        max_candidates: the most target velocities tried per situation each period.
+        goal_tolerance: the goal counts as reached this close [m] (the planner then stops).
+    """
+
+    def __init__(
+        self,
+        robot: DifferentialDriveRobot,
+        dt: float,
+        horizon: float = 5.0,
+        safety: float = 0.05,
+        optimize_trajectory: bool = True,
+        max_candidates: int = 8,
+        goal_tolerance: float = 0.05,
+    ) -> None:
+        super().__init__(robot, dt)
+        if not (math.isfinite(horizon) and horizon > 0.0):
+            raise ValueError(f"horizon must be a finite number > 0 [s], got {horizon}")
+        if not (math.isfinite(safety) and safety >= 0.0):
+            raise ValueError(f"safety must be a finite number >= 0 [m], got {safety}")
+        if max_candidates < 1:
+            raise ValueError(f"max_candidates must be >= 1, got {max_candidates}")
+        self.horizon = horizon
+        self.safety = safety
+        self.optimize_trajectory = optimize_trajectory
+        self.max_candidates = max_candidates
+        self.goal_tolerance = goal_tolerance
+        self.last_plan: Plan | None = None
+        self._warm = _WarmStart()
+
+    def reset(self) -> None:
+        """Forget the warm start (a new episode)."""
+        self._warm = _WarmStart()
+        self.last_plan = None
+
+    def predict(
+        self,
+        observation: Observation,
+        state: tuple[NDArray[np.generic], ...] | None = None,
+        episode_start: NDArray[np.bool_] | None = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], tuple[NDArray[np.generic], ...] | None]:
+        """Return the action(s) for one or a batch of observations; an episode start resets the warm start."""
+        if episode_start is not None and np.any(episode_start):
+            self.reset()
+        return super().predict(observation, state, episode_start, deterministic)
+
+    def act(self, observation: Observation) -> NDArray[np.float32]:
+        """Return the action of one period for one observation."""
+        plan = self.plan(observation)
+        self.last_plan = plan
+        return self.robot.command_to_action(*plan.command)
+
+    # --- Table I ----------------------------------------------------------------------------------------------
+
+    def plan(self, observation: Observation) -> Plan:
+        """Return the plan of one period (Table I) for one observation."""
+        v0, w0 = (float(c) for c in observation["velocity"])
+        goal = (float(observation["goal"][0]), float(observation["goal"][1]))
+        r_goal = goal_map(goal)
+        if math.hypot(*goal) <= self.goal_tolerance:
+            return Plan(None, r_goal, None, None, None, None, False, None, (0.0, 0.0))
+        dovs = compute_dovs(observation, self.robot, self.horizon)
+        obstacles = ObstacleSet.from_observation(observation).reachable(
+            self.robot.radius + self.safety, self.robot.v_max, self.horizon
+        )
+        alpha_goal = _goal_alpha(goal, r_goal)
+        state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
+        situation = detect_obj(dovs, alpha_goal)
+        tries = [(situation, upper_velocities(dovs, alpha_goal) if situation is Situation.S1 else [])]
+        tries.append((Situation.S2, new_goal(dovs, alpha_goal)))
+        for trial_situation, targets in tries:
+            for target in targets[: self.max_candidates]:
+                seed = generate_traj(state, target, trial_situation, goal, self.robot, self.horizon)
+                if self._keeps_clear(seed, obstacles):
+                    trajectory, optimized = self._optimized(seed, goal, obstacles)
+                    command = _command(trajectory, self.dt)
+                    return Plan(dovs, r_goal, trial_situation, target, seed, trajectory, optimized, None, command)
+        self._warm = _WarmStart()
+        fallback, command = self._fallback(dovs, goal, v0, w0)
+        return Plan(dovs, r_goal, situation, None, None, None, False, fallback, command)
+
+    def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
+        """Return whether the trajectory keeps the safety gap to every obstacle over the horizon."""
+        if not len(obstacles):
+            return True
+        times = np.arange(0.1, self.horizon + 1e-9, 0.1)
+        x, y, *_ = trajectory.evaluate(times)
+        gaps = rollout_gaps(np.stack([x, y], axis=-1), times, obstacles, self.robot.radius, cap=1.0)
+        return bool(gaps.min() >= self.safety)
+
+    def _optimized(
+        self, seed: Trajectory, goal: tuple[float, float], obstacles: ObstacleSet
+    ) -> tuple[Trajectory, bool]:
+        """Return the optimised trajectory when the seed reaches the goal and the optimiser succeeds, else the
+        seed; keep the solution as the next period's warm start."""
+        reaches_goal = seed.stretches[-1].kind is StretchKind.STRAIGHT
+        if not (self.optimize_trajectory and reaches_goal):
+            self._warm = _WarmStart()
+            return seed, False
+        signature = tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in seed.stretches)
+        warm = self._warm.durations if signature == self._warm.signature else None
+        result = optimize(seed, goal, obstacles, self.robot, self.horizon, self.safety, warm_start=warm)
+        if not result.success:
+            self._warm = _WarmStart()
+            return seed, False
+        # Next period starts dt later: the first stretches are dt shorter.
+        durations = np.array([s.duration for s in result.trajectory.stretches])
+        elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)
+        self._warm = _WarmStart(signature, durations - elapsed)
+        return result.trajectory, True
+
+    def _fallback(self, dovs: DOVS, goal: tuple[float, float], v0: float, w0: float) -> tuple[str, tuple[float, float]]:
+        """Return the fallback and its command: the free window velocity that best faces the goal, else the
+        window's velocity that collides latest, else a brake."""
+        v, w, free = dovs.dynamic_window(v0, w0, self.dt)
+        if not v.size:
+            return "brake", (0.0, 0.0)
+        heading_error = np.abs(_wrap(math.atan2(goal[1], goal[0]) - w * self.dt))
+        if free.any():
+            score = np.where(free, v * np.cos(np.minimum(heading_error, math.pi / 2)), -np.inf)
+            best = int(np.argmax(score))
+            return "window", (float(v[best]), float(w[best]))
+        ttc = np.asarray(dovs.time_to_collision(v, w))
+        best = int(np.argmax(ttc))
+        return "safest", (float(v[best]), float(w[best]))
+
+
+def _goal_alpha(goal: tuple[float, float], r_goal: float) -> float:
+    """Return the ray angle [rad] to aim for: R_goal's, or turning on the spot toward a goal behind."""
+    if goal[0] >= 0.0:
+        return alpha_of_radius(r_goal)
+    return math.pi if goal[1] >= 0.0 else 0.0
+
+
+def _command(trajectory: Trajectory, dt: float) -> tuple[float, float]:
+    """Return the velocity (v [m/s], w [rad/s]) the trajectory has one period ahead."""
+    _, _, _, v, w = trajectory.evaluate(min(dt, trajectory.total_duration))
+    return max(float(v), 0.0), float(w)
+
+
+def _wrap(angle: FloatArray) -> FloatArray:
+    """Return angles wrapped into [-pi, pi) [rad]."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

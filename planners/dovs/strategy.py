@@ -1,0 +1,156 @@
+"""Section V of the paper: the goal mapped into velocity space, and the choice of situation S1 or S2.
+
+A circular path through the robot tangent to its heading, of radius R, is the ray ``v = R w`` of the (w, v)
+plane; we index rays by their angle ``alpha = atan2(v, w)`` in [0, pi] (pi / 2 the straight line, 0 and pi
+turning on the spot to the right and to the left), as the model does.
+
+- `goal_map`: R_goal, the circle through the robot and the (sub)goal.
+- `detect_obj`: S1 when the upper velocities of the rays near R_goal are free (the robot can pass before the
+  obstacles), S2 when they are not (it slows down and lets them pass).
+- `upper_velocities` / `new_goal`: the candidate targets of each situation: for S1 the highest free velocity
+  of each ray (V3), for S2 the fastest velocity under the obstacles' DOV on each ray (R_new-goal and its V4),
+  nearest to R_goal first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dovs_gym.robot import DifferentialDriveRobot
+from planners.dovs.model import DOVS
+
+__all__ = [
+    "Situation",
+    "Target",
+    "alpha_of_radius",
+    "detect_obj",
+    "goal_map",
+    "new_goal",
+    "upper_velocities",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+class Situation(IntEnum):
+    """The paper's two situations."""
+
+    S1 = 1
+    """Upper velocities free: pass before the obstacles."""
+    S2 = 2
+    """Upper velocities not free: slow down and let them pass."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """A velocity to drive toward, on a circle of the model.
+
+    Attributes:
+        alpha: the ray's angle in the (w, v) plane [rad].
+        kappa: the circle's curvature w / v, positive turning left [1/m].
+        v: the target's linear velocity [m/s]; its angular velocity is ``kappa * v``.
+    """
+
+    alpha: float
+    kappa: float
+    v: float
+
+    @property
+    def w(self) -> float:
+        """The target's angular velocity [rad/s]."""
+        return self.kappa * self.v
+
+
+def goal_map(goal: tuple[float, float]) -> float:
+    """Return R_goal [m]: the radius of the circle through the robot, tangent to its heading, through ``goal``.
+
+    ``R = (x^2 + y^2) / (2 y)`` for the goal at (x, y) in the robot frame: positive turning left, inf straight
+    ahead (or straight behind, where no such circle reaches the goal before a full turn).
+    """
+    x, y = goal
+    if y == 0.0:
+        return math.inf
+    return (x * x + y * y) / (2.0 * y)
+
+
+def alpha_of_radius(radius: float) -> float:
+    """Return the angle [rad] of the ray ``v = R w`` in the (w, v) plane, for R [m] (inf: pi / 2)."""
+    return math.atan2(1.0, 1.0 / radius) if radius != 0.0 else (math.pi / 2.0)
+
+
+def curvature_of_alpha(alpha: float) -> float:
+    """Return the curvature w / v [1/m] of the ray at angle ``alpha`` [rad] (0 on the straight line)."""
+    return math.cos(alpha) / math.sin(alpha) if 0.0 < alpha < math.pi else math.copysign(1e9, math.cos(alpha))
+
+
+def admissible_speed(kappa: float, robot: DifferentialDriveRobot) -> float:
+    """Return the largest admissible v [m/s] on the circle of curvature ``kappa`` [1/m]: the diamond's edge."""
+    return robot.v_max / (1.0 + abs(kappa) * 0.5 * robot.wheel_base)
+
+
+def _rays_nearest(dovs: DOVS, alpha_goal: float) -> NDArray[np.int_]:
+    """Return the model's rays sorted by their angle's distance from ``alpha_goal``, nearest first."""
+    return np.argsort(np.abs(dovs.alpha - alpha_goal), kind="stable")
+
+
+def _forbidden(dovs: DOVS) -> dict[int, list[tuple[float, float]]]:
+    """Return, for each ray with any, its merged forbidden speed intervals [m/s] within the admissible set."""
+    if not np.any(dovs.v1 <= np.minimum(dovs.v2, dovs.v_adm[dovs.ray])):
+        return {}
+    ray, lo, hi = dovs.union()
+    intervals: dict[int, list[tuple[float, float]]] = {}
+    for r, a, b in zip(ray.tolist(), lo.tolist(), hi.tolist(), strict=True):
+        intervals.setdefault(r, []).append((a, b))
+    return intervals
+
+
+def upper_velocities(dovs: DOVS, alpha_goal: float, tolerance: float = 1e-6) -> list[Target]:
+    """Return the S1 candidates: on each ray whose highest admissible velocity is free, that velocity (V3),
+    nearest to R_goal first.
+
+    Args:
+        dovs: the model.
+        alpha_goal: the angle of R_goal's ray [rad].
+        tolerance: a forbidden interval ending this close below the top still blocks it [m/s].
+    """
+    forbidden = _forbidden(dovs)
+    targets = []
+    for r in _rays_nearest(dovs, alpha_goal).tolist():
+        top = float(dovs.v_adm[r])
+        if top <= 0.0 or any(hi >= top - tolerance for _, hi in forbidden.get(r, [])):
+            continue
+        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), top))
+    return targets
+
+
+def new_goal(dovs: DOVS, alpha_goal: float, slack: float = 0.05) -> list[Target]:
+    """Return the S2 candidates (R_new-goal): on each ray, the fastest velocity under every forbidden interval,
+    nearest to R_goal first; rays whose slowest speeds are already forbidden give none.
+
+    Args:
+        dovs: the model.
+        alpha_goal: the angle of R_goal's ray [rad].
+        slack: the candidate stays this far below the lowest forbidden speed [m/s].
+    """
+    forbidden = _forbidden(dovs)
+    targets = []
+    for r in _rays_nearest(dovs, alpha_goal).tolist():
+        top = float(dovs.v_adm[r])
+        lows = [lo for lo, _ in forbidden.get(r, [])]
+        speed = min([top, *[lo - slack for lo in lows]])
+        if speed <= 0.0 or not lows:
+            continue  # either nothing is free under the DOV, or the ray is free to the top (an S1 candidate)
+        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), speed))
+    return targets
+
+
+def detect_obj(dovs: DOVS, alpha_goal: float, spread: float = math.radians(20.0)) -> Situation:
+    """Return S1 if some ray within ``spread`` [rad] of R_goal's is free up to its highest admissible velocity,
+    S2 otherwise."""
+    near = [t for t in upper_velocities(dovs, alpha_goal) if abs(t.alpha - alpha_goal) <= spread]
+    return Situation.S1 if near else Situation.S2

@@ -1,0 +1,144 @@
+"""The pieces the sampling planners share: the dynamic window, arc rollouts and their clearance to moving polygons.
+
+Everything is in the robot frame of the observation (origin at the robot's centre, x forward) and assumes, as the
+observation does, that each obstacle keeps its observed velocity: obstacle ``n`` at time ``t`` is its polygon
+moved by ``u_n t``. A robot position ``p`` at time ``t`` is then compared with the polygon as it is now at
+``p - u_n t``, which is how every function here moves obstacles without copying their polygons.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dovs_gym.geometry import PolygonEdges, point_polygon_distance
+from dovs_gym.kinematics import propagate
+from dovs_gym.robot import DifferentialDriveRobot
+from planners.base import Observation
+
+__all__ = [
+    "ObstacleSet",
+    "arc_rollout",
+    "dynamic_window",
+    "first_contact_time",
+    "rollout_gaps",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ObstacleSet:
+    """The real (unmasked) obstacles of one observation, with what the distance queries reuse.
+
+    Attributes:
+        polygons: ``(N, V, 2)`` counter-clockwise polygons, now, in the robot frame [m].
+        velocities: ``(N, 2)`` their velocities over the ground, in the robot frame's axes [m/s].
+        edges: the polygons' edges (`PolygonEdges`).
+        centres: ``(N, 2)`` the centres of their bounding circles (the vertices' mean) [m].
+        radii: ``(N,)`` the radii of their bounding circles about ``centres`` [m].
+    """
+
+    polygons: FloatArray
+    velocities: FloatArray
+    edges: PolygonEdges
+    centres: FloatArray
+    radii: FloatArray
+
+    @classmethod
+    def from_observation(cls, observation: Observation) -> ObstacleSet:
+        """Return the obstacles of an observation whose mask is set (none for an all-masked one)."""
+        real = np.asarray(observation["obstacle_mask"]) > 0.5
+        polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
+        velocities = np.asarray(observation["obstacle_velocities"], dtype=np.float64)[real]
+        centres = polygons.mean(axis=1)
+        radii = np.linalg.norm(polygons - centres[:, None, :], axis=-1).max(axis=1, initial=0.0)
+        return cls(polygons, velocities, PolygonEdges.of(polygons), centres, radii)
+
+    def __len__(self) -> int:
+        return len(self.polygons)
+
+    def subset(self, keep: NDArray[np.bool_]) -> ObstacleSet:
+        """Return the obstacles where ``keep`` (an ``(N,)`` mask) is set."""
+        edges = PolygonEdges(self.edges.vectors[keep], self.edges.inverse_length_sq[keep])
+        return ObstacleSet(self.polygons[keep], self.velocities[keep], edges, self.centres[keep], self.radii[keep])
+
+    def reachable(self, radius: float, speed: float, horizon: float) -> ObstacleSet:
+        """Return the obstacles that a disc of ``radius`` [m], starting at the origin and moving no faster than
+        ``speed`` [m/s], could touch within ``horizon`` [s]: those whose gap now is at most
+        ``radius + (speed + |u_n|) horizon``. The others cannot matter to any rollout of that length."""
+        gaps = point_polygon_distance(np.zeros(2), self.polygons, self.edges)
+        reach = radius + (speed + np.linalg.norm(self.velocities, axis=-1)) * horizon
+        return self.subset(gaps <= reach)
+
+
+def dynamic_window(
+    robot: DifferentialDriveRobot, velocity: tuple[float, float], dt: float, n_v: int, n_w: int
+) -> tuple[FloatArray, FloatArray]:
+    """Return the candidate velocities (v [m/s], w [rad/s]), 1-d, of the dynamic window (Fox et al., 1997).
+
+    The window is the box of velocities reachable in one period ``dt`` [s] from ``velocity`` under the
+    accelerations ``a_v``, ``a_w``: ``[v - a_v dt, v + a_v dt] x [w - a_w dt, w + a_w dt]``, clipped to
+    ``[0, v_max] x [-w_max, w_max]`` and sampled on an ``n_v x n_w`` grid (ends included). Of the grid, only
+    the admissible velocities are kept, those inside the wheel-speed limit ``v + |w| b / 2 <= v_max``; the current
+    velocity (made admissible) is always among the candidates, so the set is never empty.
+    """
+    v0, w0 = robot.admissible(*velocity)
+    v_lo, v_hi = max(0.0, v0 - robot.a_v * dt), min(robot.v_max, v0 + robot.a_v * dt)
+    w_lo, w_hi = max(-robot.w_max, w0 - robot.a_w * dt), min(robot.w_max, w0 + robot.a_w * dt)
+    v, w = np.meshgrid(np.linspace(v_lo, v_hi, n_v), np.linspace(w_lo, w_hi, n_w), indexing="ij")
+    v, w = np.append(v.ravel(), v0), np.append(w.ravel(), w0)
+    inside = v + np.abs(w) * (0.5 * robot.wheel_base) <= robot.wheel_speed_max * (1.0 + 1e-12)
+    return v[inside], w[inside]
+
+
+def arc_rollout(v: FloatArray, w: FloatArray, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Return the robot's poses (x [m], y [m], theta [rad]), each ``(C, T)``, holding each of ``C`` constant
+    velocities (v [m/s], w [rad/s]) from the origin for each of the ``T`` times [s]: exact circular arcs."""
+    x, y, theta, _, _ = propagate(0.0, 0.0, 0.0, v[:, None], w[:, None], 0.0, 0.0, times[None, :])
+    return x, y, theta
+
+
+def rollout_gaps(points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float) -> FloatArray:
+    """Return the robot's gap [m] to the nearest obstacle at each rolled-out position, capped at ``cap``.
+
+    The gap of a position ``p`` at time ``t`` to obstacle ``n`` is the distance from ``p`` to the polygon at its
+    predicted place, ``point_polygon_distance(p - u_n t, polygon_n)``, less the robot's ``radius``; it is
+    negative (down to ``-radius``) where the robot's disc overlaps the obstacle. Only the obstacles whose bounding
+    circle comes within ``cap`` of a position are measured exactly; the others are at least ``cap`` away.
+
+    Args:
+        points: ``(..., T, 2)`` the robot's positions at ``times`` [m].
+        times: ``(T,)`` the times of the positions [s].
+        obstacles: the obstacles, now.
+        radius: the robot's radius [m].
+        cap: the largest gap that matters [m], > 0.
+    """
+    gaps = np.full(points.shape[:-1], cap)
+    if not len(obstacles):
+        return gaps
+    # The position relative to each obstacle's motion, (..., T, N) per coordinate; components, not einsum or
+    # norm: on these small arrays that is several times faster.
+    moved_x = points[..., 0, None] - times[:, None] * obstacles.velocities[:, 0]
+    moved_y = points[..., 1, None] - times[:, None] * obstacles.velocities[:, 1]
+    off_x, off_y = moved_x - obstacles.centres[:, 0], moved_y - obstacles.centres[:, 1]
+    reach = obstacles.radii + radius + cap
+    near = np.nonzero(off_x * off_x + off_y * off_y < reach * reach)
+    if not len(near[0]):
+        return gaps
+    n = near[-1]
+    edges = PolygonEdges(obstacles.edges.vectors[n], obstacles.edges.inverse_length_sq[n])
+    moved = np.stack([moved_x[near], moved_y[near]], axis=-1)
+    exact = np.full(moved_x.shape, cap)
+    exact[near] = np.minimum(point_polygon_distance(moved, obstacles.polygons[n], edges) - radius, cap)
+    return np.asarray(exact.min(axis=-1))
+
+
+def first_contact_time(gaps: FloatArray, times: FloatArray, margin: float = 0.0) -> FloatArray:
+    """Return, for each rollout of ``gaps`` ``(..., T)`` [m], the first of ``times`` [s] at which its gap is at
+    most ``margin`` [m], inf where it stays clear."""
+    touching = gaps <= margin
+    first = np.argmax(touching, axis=-1)
+    return np.where(touching.any(axis=-1), times[first], np.inf)

@@ -1,0 +1,74 @@
+"""``python -m train``: train a stable-baselines3 agent on the dovs_gym env (run from the repository's root)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from train.config import ALGOS
+from train.observations import OBSERVATION_TYPES
+
+
+def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Return the parsed command line."""
+    parser = argparse.ArgumentParser(prog="python -m train", description=__doc__)
+    parser.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
+    parser.add_argument("--scenario", default="crossing")
+    parser.add_argument("--n-obstacles", type=int, default=None, help="moving obstacles (default: the scenario's)")
+    parser.add_argument("--timesteps", type=int, default=None, help="total env steps (default: the file's)")
+    parser.add_argument("--n-envs", type=int, default=None, help="envs stepped together (default: the file's)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, help="the run's folder")
+    parser.add_argument("--obs", default="raw", help=f"observation type: {', '.join(OBSERVATION_TYPES)}")
+    parser.add_argument(
+        "--normalize", action=argparse.BooleanOptionalAction, default=None, help="VecNormalize the observations"
+    )
+    parser.add_argument("--resume", action="store_true", help="continue the run in --out")
+    parser.add_argument("--force", action="store_true", help="replace the run in --out")
+    parser.add_argument("--eval-every", type=int, default=50_000, help="env steps between evaluations (0: none)")
+    parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps between checkpoints")
+    parser.add_argument("--vec-env", default="auto", choices=("auto", "subproc", "dummy"))
+    parser.add_argument("--hyperparams", default=None, help="another hyperparameter file")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Parse the command line and train."""
+    args = parse(argv)
+    from train.run import RunSettings, train
+
+    words = sys.argv[1:] if argv is None else list(argv)
+    settings = RunSettings(
+        algo=args.algo,
+        out=Path(args.out),
+        scenario=args.scenario,
+        n_obstacles=args.n_obstacles,
+        timesteps=args.timesteps,
+        n_envs=args.n_envs,
+        seed=args.seed,
+        obs=args.obs,
+        normalize=args.normalize,
+        resume=args.resume,
+        force=args.force,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        checkpoint_every=args.checkpoint_every,
+        vec_env=args.vec_env,
+        hyperparams=Path(args.hyperparams) if args.hyperparams else None,
+        progress=not args.no_progress,
+        command=shlex.join(["python", "-m", "train", *words]),
+    )
+    try:
+        path = train(settings)
+    except (ValueError, TypeError, FileNotFoundError) as error:
+        raise SystemExit(f"python -m train: {error}") from error
+    print(f"wrote {path} and {path.with_name('config.yml')}")
+
+
+if __name__ == "__main__":
+    main()

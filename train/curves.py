@@ -1,0 +1,41 @@
+"""The learning curve: the harness's success (and collision) rate against env steps, from ``evaluations.csv``."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+__all__ = ["plot_learning_curve", "read_evaluations"]
+
+
+def read_evaluations(csv_path: str | Path) -> dict[str, list[float]]:
+    """Return the columns of an ``evaluations.csv`` written by `train.callbacks.HarnessEvalCallback`."""
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise ValueError(f"{csv_path} holds no evaluations")
+    return {key: [float(row[key]) for row in rows] for key in rows[0]}
+
+
+def plot_learning_curve(csv_path: str | Path, png_path: str | Path, title: str = "") -> None:
+    """Draw success and collision rates against env steps into a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    columns = read_evaluations(csv_path)
+    fig, ax = plt.subplots(figsize=(6.0, 3.6), dpi=100)
+    steps = columns["timesteps"]
+    ax.plot(steps, columns["success_rate"], marker=".", label="success")
+    ax.plot(steps, columns["collision_rate"], marker=".", label="collision", alpha=0.7)
+    ax.plot(steps, columns["timeout_rate"], marker=".", label="timeout", alpha=0.5)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("rate (harness episodes)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="center right")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png_path)
+    plt.close(fig)

@@ -1,0 +1,289 @@
+"""One training run: build the vectorised env, the algorithm and the callbacks, learn, and save what rebuilds it.
+
+A run's folder holds ``model.zip``, ``config.yml`` (everything that rebuilds the run), ``vecnormalize.pkl``
+(with normalisation), ``checkpoints/``, ``tb/`` (TensorBoard), ``evaluations.csv`` and ``learning_curve.png``
+(the harness's rates against env steps).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+
+from dovs_gym import ENV_ID
+from train.callbacks import HarnessEvalCallback
+from train.config import (
+    ALGOS,
+    algorithm_kwargs,
+    check_algo,
+    companion,
+    load_hyperparams,
+    package_versions,
+    read_config,
+    write_config,
+)
+from train.curves import plot_learning_curve
+from train.observations import OBSERVATION_TYPES, LearningObservation, make_observation
+
+__all__ = ["ARTIFACTS", "EVAL_SEED", "RunSettings", "make_venv", "train"]
+
+ARTIFACTS = (
+    "model.zip",
+    "config.yml",
+    "vecnormalize.pkl",
+    "checkpoints",
+    "tb",
+    "evaluations.csv",
+    "learning_curve.png",
+)
+"""What a run writes into its folder (and what ``--force`` removes, nothing else)."""
+
+EVAL_SEED = 1_000_000
+"""The first seed of the evaluation callback's episodes: far from the seeds 0, 1, ... of the reported tables."""
+
+_VEC_ENVS = ("auto", "subproc", "dummy")
+_CHECKPOINT = re.compile(r"model_(\d+)_steps\.zip")
+_IDENTITY = ("algo", "env_kwargs", "observation", "normalize", "n_envs", "seed", "hyperparams")
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What ``python -m train`` was asked for.
+
+    Args:
+        algo: ``ppo``, ``sac`` or ``td3``.
+        out: the run's folder.
+        scenario: the env's scenario.
+        n_obstacles: its moving obstacles (None: the scenario's default).
+        timesteps: total env steps (None: the hyperparameter file's ``n_timesteps``).
+        n_envs: envs stepped together (None: the file's ``n_envs``, else 8).
+        seed: the run's seed (the algorithm's and the envs' first resets).
+        obs: the observation type, ``raw`` or ``dovs``.
+        normalize: observation normalisation (VecNormalize); None: the file's ``normalize``.
+        resume: continue the run in ``out`` from its latest checkpoint up to ``timesteps``.
+        force: replace the run in ``out``.
+        eval_every: env steps between the harness evaluations (0: none) [-].
+        eval_episodes: episodes per evaluation [-].
+        checkpoint_every: env steps between checkpoints [-].
+        vec_env: ``subproc``, ``dummy`` or ``auto`` (subprocesses for n_envs > 1).
+        hyperparams: another hyperparameter file than ``train/hyperparams/ALGO.yml``.
+        progress: show a progress bar.
+        command: the command line, for config.yml.
+    """
+
+    algo: str
+    out: Path
+    scenario: str = "crossing"
+    n_obstacles: int | None = None
+    timesteps: int | None = None
+    n_envs: int | None = None
+    seed: int = 0
+    obs: str = "raw"
+    normalize: bool | None = None
+    resume: bool = False
+    force: bool = False
+    eval_every: int = 50_000
+    eval_episodes: int = 50
+    checkpoint_every: int = 100_000
+    vec_env: str = "auto"
+    hyperparams: Path | None = None
+    progress: bool = True
+    command: str = field(default="")
+
+
+def train(settings: RunSettings) -> Path:
+    """Run the training of ``settings``; return the path of the saved model (``out/model.zip``).
+
+    Raises:
+        ValueError: an unknown algorithm or observation type, a hyperparameter file with an unknown key, bad env
+            arguments, or an output folder that holds another run (without ``resume`` or ``force``), or a
+            resume with other settings than the run's.
+    """
+    check_algo(settings.algo)
+    if settings.obs not in OBSERVATION_TYPES:
+        raise ValueError(f"unknown observation type {settings.obs!r}; known: {', '.join(OBSERVATION_TYPES)}")
+    if settings.vec_env not in _VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {_VEC_ENVS}, got {settings.vec_env!r}")
+    for name in ("eval_every", "eval_episodes", "checkpoint_every"):
+        if getattr(settings, name) < 0:
+            raise ValueError(f"{name} must be >= 0, got {getattr(settings, name)}")
+    key, section = load_hyperparams(settings.algo, settings.scenario, settings.obs, settings.hyperparams)
+    n_envs = settings.n_envs if settings.n_envs is not None else int(section.get("n_envs", 8))
+    timesteps = settings.timesteps if settings.timesteps is not None else int(section.get("n_timesteps", 100_000))
+    if n_envs < 1 or timesteps < 1:
+        raise ValueError(f"n_envs and timesteps must be >= 1, got {n_envs} and {timesteps}")
+    normalize = _normalize_kwargs(settings.normalize, section.get("normalize", False))
+    env_kwargs: dict[str, Any] = {
+        **dict(section.get("env_kwargs") or {}),
+        "scenario": settings.scenario,
+        "n_obstacles": settings.n_obstacles,
+    }
+    probe = gym.make(ENV_ID, **env_kwargs)  # a bad env argument fails here, with the env's message
+    unwrapped: Any = probe.unwrapped
+    env_kwargs["n_obstacles"] = unwrapped.config.n_moving
+    observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"))
+    probe.close()
+    vec_env = settings.vec_env if settings.vec_env != "auto" else "subproc" if n_envs > 1 else "dummy"
+    config: dict[str, Any] = {
+        "algo": settings.algo,
+        "env_id": ENV_ID,
+        "env_kwargs": env_kwargs,
+        "observation": {"type": observation.name, "params": observation.params()},
+        "normalize": normalize,
+        "n_envs": n_envs,
+        "vec_env": vec_env,
+        "seed": settings.seed,
+        "timesteps": timesteps,
+        "hyperparams_file": str(settings.hyperparams or f"train/hyperparams/{settings.algo}.yml"),
+        "hyperparams_key": key,
+        "hyperparams": section,
+        "eval": {"every": settings.eval_every, "episodes": settings.eval_episodes, "seed": EVAL_SEED},
+        "checkpoint_every": settings.checkpoint_every,
+        "versions": package_versions(),
+        "command": settings.command,
+    }
+    out = Path(settings.out)
+    start = _prepare_folder(out, config, settings)
+
+    # One torch thread: the machines have 2 cores, which the env workers need more than the small MLP does.
+    torch.set_num_threads(1)
+    venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env)
+    try:
+        model = _make_model(settings, section, config, venv, start, out)
+        callbacks: list[BaseCallback] = []
+        if settings.checkpoint_every:
+            save_freq = max(settings.checkpoint_every // n_envs, 1)
+            callbacks.append(CheckpointCallback(save_freq, str(out / "checkpoints"), "model", save_vecnormalize=True))
+        if settings.eval_every and settings.eval_episodes:
+            callbacks.append(
+                HarnessEvalCallback(
+                    observation, env_kwargs, settings.eval_every, settings.eval_episodes, EVAL_SEED, out / "evaluations.csv"
+                )
+            )
+        config.update(status="running", trained_timesteps=model.num_timesteps)
+        write_config(out / "config.yml", config)
+        began = time.perf_counter()
+        model.learn(
+            total_timesteps=max(timesteps - model.num_timesteps, 0),
+            callback=callbacks,
+            progress_bar=settings.progress,
+            reset_num_timesteps=start is None,
+            tb_log_name=settings.algo,
+        )
+        wall = time.perf_counter() - began
+        model.save(out / "model.zip")
+        normalizer = model.get_vec_normalize_env()
+        if normalizer is not None:
+            normalizer.save(str(out / "vecnormalize.pkl"))
+    finally:
+        venv.close()
+    config.update(
+        status="done",
+        trained_timesteps=model.num_timesteps,
+        wall_time_s=round(wall + float(config.get("wall_time_s", 0.0)), 1),
+    )
+    write_config(out / "config.yml", config)
+    if (out / "evaluations.csv").is_file():
+        title = f"{settings.algo} on {settings.obs} observations, {settings.scenario}-{env_kwargs['n_obstacles']}"
+        plot_learning_curve(out / "evaluations.csv", out / "learning_curve.png", title)
+    return out / "model.zip"
+
+
+def _normalize_kwargs(flag: bool | None, value: Any) -> dict[str, Any] | bool:
+    """Return VecNormalize's arguments (a mapping) or False; the command line's flag wins over the file."""
+    if flag is False or (flag is None and not value):
+        return False
+    kwargs = dict(value) if isinstance(value, dict) else {}
+    allowed = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon", "norm_obs_keys"}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise ValueError(f"normalize: unknown VecNormalize arguments {unknown}; allowed: {sorted(allowed)}")
+    return {"norm_obs": True, "norm_reward": False, **kwargs}
+
+
+def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) -> Path | None:
+    """Check the output folder; return the checkpoint to resume from (None: a fresh run)."""
+    occupied = [name for name in ARTIFACTS if (out / name).exists()]
+    if settings.resume:
+        if not (out / "config.yml").is_file():
+            raise ValueError(f"--resume: {out} holds no run to resume (no config.yml)")
+        previous = read_config(out / "model.zip")
+        different = [name for name in _IDENTITY if previous.get(name) != config[name]]
+        if different:
+            raise ValueError(f"--resume: the run in {out} has other {different} than asked; resume with its settings")
+        config["wall_time_s"] = previous.get("wall_time_s", 0.0)
+        return _latest_state(out, previous)
+    if occupied:
+        if not settings.force:
+            raise ValueError(
+                f"{out} holds another run ({', '.join(occupied)}): pass --resume to continue it or --force to replace it"
+            )
+        for name in occupied:
+            path = out / name
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    return None
+
+
+def _latest_state(out: Path, config: dict[str, Any]) -> Path:
+    """Return the model file of the run's latest state: its last checkpoint or its final model."""
+    candidates: list[tuple[int, Path]] = []
+    for path in (out / "checkpoints").glob("model_*_steps.zip"):
+        match = _CHECKPOINT.fullmatch(path.name)
+        if match:
+            candidates.append((int(match.group(1)), path))
+    if (out / "model.zip").is_file() and config.get("status") == "done":
+        candidates.append((int(config.get("trained_timesteps", 0)), out / "model.zip"))
+    if not candidates:
+        raise ValueError(f"--resume: {out} holds neither a checkpoint nor a finished model")
+    return max(candidates)[1]
+
+
+def make_venv(env_kwargs: dict[str, Any], observation: Any, n_envs: int, seed: int, kind: str) -> VecEnv:
+    """Return ``n_envs`` Monitor-wrapped envs seeded ``seed``, ``seed + 1``, ..., giving ``observation``.
+
+    ``kind`` is ``subproc`` (one process each) or ``dummy`` (stepped in turn in this process).
+    """
+    wrapper = None if observation.name == "raw" else LearningObservation
+    return make_vec_env(
+        ENV_ID,
+        n_envs=n_envs,
+        seed=seed,
+        env_kwargs=env_kwargs,
+        wrapper_class=wrapper,
+        wrapper_kwargs={"name": observation.name, "params": observation.params()} if wrapper else None,
+        vec_env_cls=SubprocVecEnv if kind == "subproc" else DummyVecEnv,
+    )
+
+
+def _make_model(
+    settings: RunSettings, section: dict[str, Any], config: dict[str, Any], venv: VecEnv, start: Path | None, out: Path
+) -> BaseAlgorithm:
+    algo = ALGOS[settings.algo]
+    normalize = config["normalize"]
+    if start is None:
+        env: VecEnv = venv
+        if normalize:
+            env = VecNormalize(venv, gamma=float(section.get("gamma", 0.99)), **normalize)
+        policy = section.get("policy", "MultiInputPolicy" if settings.obs == "raw" else "MlpPolicy")
+        kwargs = algorithm_kwargs(section, venv.action_space.shape[0])  # type: ignore[index]
+        return algo(policy, env, seed=settings.seed, tensorboard_log=str(out / "tb"), device="cpu", **kwargs)
+    if normalize:
+        stats = (
+            companion(start, "vecnormalize.pkl")
+            if start.name == "model.zip"
+            else start.with_name(start.name.replace("model_", "model_vecnormalize_").replace(".zip", ".pkl"))
+        )
+        venv = VecNormalize.load(str(stats), venv)
+    return algo.load(start, env=venv, tensorboard_log=str(out / "tb"), device="cpu")
