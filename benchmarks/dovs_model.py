@@ -30,7 +30,9 @@ from tests.planners.dovs.test_model import (
     ROBOT,
     admissible_velocities,
     brute_force_clearance,
+    on_rays,
     random_scene,
+    read_off_rays,
 )
 
 OBSTACLE_COUNTS = (5, 12, 25, 50)
@@ -38,32 +40,38 @@ T = TypeVar("T")
 CLEARANCES = (0.0, 0.01, 0.02, 0.03, 0.05)  # thresholds of "clearly free" [m]
 
 
-def timings(call: Callable[[T], object], items: Sequence[T]) -> tuple[float, float]:
-    """Return the median and 95th-percentile wall time [ms] of ``call`` on each of ``items``."""
-    times = []
+def timings(call: Callable[[T], object], items: Sequence[T]) -> tuple[float, float, float]:
+    """Return the median and 95th-percentile wall time and the median CPU time [ms] of ``call`` on ``items``.
+
+    The CPU time (of this process) is the fairer number on a machine shared with other work.
+    """
+    wall, cpu = [], []
     for item in items:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         call(item)
-        times.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(times)), 1e3 * float(np.percentile(times, 95))
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return 1e3 * float(np.median(wall)), 1e3 * float(np.percentile(wall, 95)), 1e3 * float(np.median(cpu))
 
 
 def speed_table(n_scenes: int, seed: int) -> None:
     """Print the build and query times at each obstacle count."""
     rng = np.random.default_rng(seed)
-    print(f"Times [ms] (median / p95) over {n_scenes} scenes, horizon {HORIZON} s:")
-    print(f"{'obstacles':>9}  {'rays':>5}  {'build':>13}  {'window 7x15':>13}  {'grid 20x40':>13}  {'ttc x231':>13}")
+    print(f"Times [ms] over {n_scenes} scenes, horizon {HORIZON} s: wall median / wall p95 / CPU median")
+    columns = ("build", "window 7x15", "grid 20x40", "ttc x231")
+    print(f"{'obstacles':>9}  {'rays':>5}  " + "  ".join(f"{c:>22}" for c in columns))
     for n in OBSTACLE_COUNTS:
         scenes = [random_scene(rng, n) for _ in range(n_scenes)]
         compute_dovs(scenes[0], ROBOT, HORIZON)  # warm-up
         build = timings(lambda scene: compute_dovs(scene, ROBOT, HORIZON), scenes * 5)
         models = [compute_dovs(scene, ROBOT, HORIZON) for scene in scenes]
         v, w = admissible_velocities(rng, 231)
-        window = timings(lambda model: model.dynamic_window(0.35, 0.0, dt=0.2), models)
+        window = timings(lambda model: model.dynamic_window(0.35, 0.0, dt=0.2), models * 3)
         grid = timings(lambda model: model.grid(20, 40), models)
-        ttc = timings(partial(DOVS.time_to_collision, v=v, w=w), models)
+        ttc = timings(partial(DOVS.time_to_collision, v=v, w=w), models * 3)
         rays = int(np.median([m.alpha.size for m in models]))
-        print(f"{n:>9}  {rays:>5}  " + "  ".join(f"{a:6.2f} /{b:6.2f}" for a, b in (build, window, grid, ttc)))
+        cells = "  ".join(f"{a:6.2f} /{b:6.2f} /{c:6.2f}" for a, b, c in (build, window, grid, ttc))
+        print(f"{n:>9}  {rays:>5}  {cells}")
 
 
 def error_table(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int) -> None:
@@ -76,14 +84,10 @@ def error_table(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int) -
         v, w = admissible_velocities(rng, n_velocities)
         gaps.append(brute_force_clearance(obs, v, w))
         said_query.append(np.asarray(model.collides(v, w)))
-        # The same number of velocities on the sampled rays, read off the merged per-ray intervals.
-        ray = rng.integers(0, model.alpha.size, n_velocities)
-        v_ray = rng.uniform(0.0, 1.0, n_velocities) * model.v_adm[ray]
-        w_ray = np.cos(model.alpha[ray]) / np.maximum(np.sin(model.alpha[ray]), 1e-12) * v_ray
+        # As many velocities on the sampled rays, read off the merged per-ray intervals.
+        ray, v_ray, w_ray = on_rays(rng, model, n_velocities)
         gaps.append(brute_force_clearance(obs, v_ray, w_ray))
-        union_ray, lo, hi = model.union()
-        inside = (union_ray[None, :] == ray[:, None]) & (lo <= v_ray[:, None]) & (v_ray[:, None] <= hi)
-        said_ray.append(np.any(inside, axis=1))
+        said_ray.append(read_off_rays(model, ray, v_ray))
     gap_query, gap_ray = np.concatenate(gaps[::2]), np.concatenate(gaps[1::2])
     print(f"\nErrors at {n_obstacles} obstacles, {n_scenes} scenes x {n_velocities} velocities, against brute force:")
     for name, gap, said in (
@@ -91,10 +95,11 @@ def error_table(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int) -
         ("sampled rays", gap_ray, np.concatenate(said_ray)),
     ):
         contact = gap <= 0.0
-        rates = [f"false free {np.mean(~said[contact]):.4%} of {contact.sum()}"]
+        rates = [f"false free {np.sum(~said[contact]) / max(contact.sum(), 1):.4%} of {contact.sum()}"]
         for clearance in CLEARANCES:
             clear = gap > clearance
-            rates.append(f"colliding with > {100 * clearance:.0f} cm {np.mean(said[clear]):.2%} of {clear.sum()}")
+            rate = np.sum(said[clear]) / max(clear.sum(), 1)
+            rates.append(f"colliding with > {100 * clearance:.0f} cm {rate:.2%} of {clear.sum()}")
         print(f"  {name:<15} " + "; ".join(rates))
 
 

@@ -121,11 +121,7 @@ def propagate(
     x, y, theta, v, w, dv, dw, t = (np.asarray(a, dtype=np.float64) for a in (x, y, theta, v, w, dv, dw, t))
     q = 0.5 * dw * t * t
     phi = w * t
-    motion = (theta, v, w, dv, dw, t, q, phi)
-    if abs(q).max(initial=0.0) < _Q_FRESNEL and abs(phi).max(initial=0.0) < _PHI_SERIES:
-        dz = _double_series(*motion)
-    else:
-        dz = _by_regime(motion)
+    dz = _displacement((theta, v, w, dv, dw, t, q, phi))
     state = (x + dz.real, y + dz.imag, theta + phi + q, v + dv * t, w + dw * t)
     # x's part and y's part broadcast every argument between them.
     shape = state[0].shape
@@ -136,7 +132,7 @@ def propagate(
     return full[0], full[1], full[2], full[3], full[4]
 
 
-def _by_regime(motion: tuple[FloatArray, ...]) -> ComplexArray:
+def _displacement(motion: tuple[FloatArray, ...]) -> ComplexArray:
     """Return the displacement x + i y [m], each element by the form accurate for its q = dw t^2 / 2 and
     phi = w0 t.
 
@@ -146,14 +142,17 @@ def _by_regime(motion: tuple[FloatArray, ...]) -> ComplexArray:
     q, phi = motion[-2:]
     near = np.abs(q) < _Q_FRESNEL
     short = near & (np.abs(phi) < _PHI_SERIES)
-    forms = ((_double_series, short), (_arc_series, near & ~short), (_fresnel, ~near))
-    for form, mask in forms:
-        if mask.all():
-            return form(*motion)
+    if short.all():  # the common case: one env step
+        return _double_series(*motion)
+    arc, far = near & ~short, ~near
+    if arc.all():
+        return _arc_series(*motion)
+    if far.all():
+        return _fresnel(*motion)
     shape = np.broadcast_shapes(*(a.shape for a in motion))
     motion = tuple(a if a.shape == shape else np.broadcast_to(a, shape) for a in motion)
     dz = np.empty(shape, dtype=np.complex128)
-    for form, mask in forms:
+    for form, mask in ((_double_series, short), (_arc_series, arc), (_fresnel, far)):
         mask = mask if mask.shape == shape else np.broadcast_to(mask, shape)
         if mask.any():
             dz[mask] = form(*(a[mask] for a in motion))
@@ -251,7 +250,8 @@ def _fresnel(
     xi = xi0 + np.stack((np.zeros_like(kt), kt))
     tail, rest = _fresnel_tails(xi, s)
     sign = np.where(xi < 0.0, -1.0, 1.0)
-    turn = np.exp(1j * (theta + np.stack((np.zeros_like(phi), phi + q))))
+    turned = phi + q
+    turn = np.exp(1j * (theta + np.stack((np.zeros_like(turned), turned))))
     signed = sign * tail * turn
     k_i0 = signed[0] - signed[1]
     k2_i1 = turn[1] * rest[1] - kt * signed[1] - turn[0] * rest[0]

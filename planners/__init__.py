@@ -2,6 +2,8 @@
 ``predict`` signature and seeing only the observation."""
 
 from planners.base import Planner
+from planners.dwa import DWAPlanner
 from planners.goal_seeker import GoalSeeker
+from planners.velocity_obstacle import VelocityObstaclePlanner
 
-__all__ = ["GoalSeeker", "Planner"]
+__all__ = ["DWAPlanner", "GoalSeeker", "Planner", "VelocityObstaclePlanner"]

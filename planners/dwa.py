@@ -17,9 +17,20 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, Planner
 from planners.rollout import ObstacleSet, arc_rollout, dynamic_window, first_contact_time, rollout_gaps
 
-__all__ = ["DWAPlanner", "choose", "dwa_scores"]
+__all__ = ["DWAPlanner", "choose", "dwa_scores", "goal_heading_error"]
 
 FloatArray = NDArray[np.float64]
+
+
+def goal_heading_error(
+    x: FloatArray, y: FloatArray, theta: FloatArray, goal: FloatArray, tolerance: float
+) -> FloatArray:
+    """Return, for each rollout of poses ``(C, T)``, the angle [rad] between the robot's heading at the rollout's
+    end and the goal's bearing from there; 0 for a rollout that passes within ``tolerance`` [m] of the goal (it
+    gets there: what it does after must not count as overshoot)."""
+    error = np.angle(np.exp(1j * (np.arctan2(goal[1] - y[:, -1], goal[0] - x[:, -1]) - theta[:, -1])))
+    reaches = (np.hypot(goal[0] - x, goal[1] - y) <= tolerance).any(axis=-1)
+    return np.where(reaches, 0.0, error)
 
 
 def dwa_scores(
@@ -34,7 +45,7 @@ def dwa_scores(
     normalised to [0, 1].
 
     Args:
-        heading_error: the angle between the robot's heading and the goal's bearing at the rollout's end [rad].
+        heading_error: the angle between the robot's heading and the goal's bearing (`goal_heading_error`) [rad].
         clearance: the smallest gap to an obstacle along the rollout [m].
         v: the candidate's linear velocity [m/s].
         v_max: the robot's largest linear velocity [m/s].
@@ -61,9 +72,11 @@ class DWAPlanner(Planner):
 
     Each velocity (v, w) of the dynamic window is held for ``horizon`` seconds, sampled every ``time_step``, and
     checked against every obstacle moved along its observed velocity. A velocity whose arc comes within
-    ``margin`` of an obstacle within the horizon is inadmissible; the admissible ones are scored by the heading
-    toward the goal at the arc's end, the arc's clearance (capped) and the speed. When none is admissible the
-    robot brakes as hard as it can while turning toward the velocity whose contact comes last.
+    ``margin`` of an obstacle within the horizon is inadmissible: this takes the place of Fox et al.'s braking
+    distance test, since a moving obstacle does not stop when the robot does. The admissible ones are scored by
+    the heading toward the goal at the arc's end (`goal_heading_error`), the arc's clearance (capped) and the
+    speed. When none is admissible the robot brakes as hard as it can while turning as the velocity whose contact
+    comes last does.
 
     Args:
         robot: the robot's specification.
@@ -77,6 +90,7 @@ class DWAPlanner(Planner):
         speed_weight: the weight of the speed term (v / v_max) [-].
         clearance_cap: gaps beyond this are all equally good [m].
         margin: gaps at or below this count as contact: the sampling's and the prediction's allowance [m].
+        goal_tolerance: an arc that passes this close to the goal reaches it, whatever its heading after [m].
     """
 
     def __init__(
@@ -84,7 +98,7 @@ class DWAPlanner(Planner):
         robot: DifferentialDriveRobot,
         dt: float,
         horizon: float = 3.0,
-        time_step: float = 0.15,
+        time_step: float = 0.2,
         n_v: int = 7,
         n_w: int = 13,
         heading_weight: float = 1.0,
@@ -92,9 +106,16 @@ class DWAPlanner(Planner):
         speed_weight: float = 0.5,
         clearance_cap: float = 1.0,
         margin: float = 0.05,
+        goal_tolerance: float = 0.3,
     ) -> None:
         super().__init__(robot, dt)
-        for name, value in (("dt", dt), ("horizon", horizon), ("time_step", time_step), ("clearance_cap", clearance_cap)):
+        for name, value in (
+            ("dt", dt),
+            ("horizon", horizon),
+            ("time_step", time_step),
+            ("clearance_cap", clearance_cap),
+            ("goal_tolerance", goal_tolerance),
+        ):
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"DWAPlanner {name} must be a finite number > 0, got {value!r}")
         for name, count in (("n_v", n_v), ("n_w", n_w)):
@@ -111,7 +132,9 @@ class DWAPlanner(Planner):
         self.weights = weights
         self.clearance_cap = clearance_cap
         self.margin = margin
-        self.times: FloatArray = np.linspace(horizon / math.ceil(horizon / time_step), horizon, math.ceil(horizon / time_step))
+        self.goal_tolerance = goal_tolerance
+        samples = math.ceil(horizon / time_step - 1e-9)
+        self.times: FloatArray = np.linspace(horizon / samples, horizon, samples)
 
     def act(self, observation: Observation) -> NDArray[np.float32]:
         """Return the action of the best admissible velocity of the dynamic window."""
@@ -126,8 +149,7 @@ class DWAPlanner(Planner):
         gaps = rollout_gaps(np.stack([x, y], axis=-1), self.times, obstacles, robot.radius, self.clearance_cap)
         contact_time = first_contact_time(gaps, self.times, self.margin)
         clearance = gaps.min(axis=-1)
-        bearing = np.arctan2(goal[1] - y[:, -1], goal[0] - x[:, -1])
-        heading_error = np.angle(np.exp(1j * (bearing - theta[:, -1])))
+        heading_error = goal_heading_error(x, y, theta, goal, self.goal_tolerance)
         scores = dwa_scores(heading_error, clearance, v, robot.v_max, self.clearance_cap, self.weights)
         best = choose(scores, contact_time, clearance)
         if np.isinf(contact_time[best]):

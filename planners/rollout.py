@@ -88,8 +88,8 @@ def dynamic_window(
     v0, w0 = robot.admissible(*velocity)
     v_lo, v_hi = max(0.0, v0 - robot.a_v * dt), min(robot.v_max, v0 + robot.a_v * dt)
     w_lo, w_hi = max(-robot.w_max, w0 - robot.a_w * dt), min(robot.w_max, w0 + robot.a_w * dt)
-    v, w = np.meshgrid(np.linspace(v_lo, v_hi, n_v), np.linspace(w_lo, w_hi, n_w), indexing="ij")
-    v, w = np.append(v.ravel(), v0), np.append(w.ravel(), w0)
+    grid_v, grid_w = np.meshgrid(np.linspace(v_lo, v_hi, n_v), np.linspace(w_lo, w_hi, n_w), indexing="ij")
+    v, w = np.append(grid_v.ravel(), v0), np.append(grid_w.ravel(), w0)
     inside = v + np.abs(w) * (0.5 * robot.wheel_base) <= robot.wheel_speed_max * (1.0 + 1e-12)
     return v[inside], w[inside]
 
@@ -101,7 +101,9 @@ def arc_rollout(v: FloatArray, w: FloatArray, times: FloatArray) -> tuple[FloatA
     return x, y, theta
 
 
-def rollout_gaps(points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float) -> FloatArray:
+def rollout_gaps(
+    points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float
+) -> FloatArray:
     """Return the robot's gap [m] to the nearest obstacle at each rolled-out position, capped at ``cap``.
 
     The gap of a position ``p`` at time ``t`` to obstacle ``n`` is the distance from ``p`` to the polygon at its

@@ -46,18 +46,24 @@ def contact_times(velocities: FloatArray, obstacles: ObstacleSet, radius: float,
     within its bounding circle grown by ``radius``; the others cannot touch it.
     """
     times = np.full(len(velocities), np.inf)
-    for polygon, u, centre, bound in zip(
-        obstacles.polygons, obstacles.velocities, obstacles.centres, obstacles.radii, strict=True
-    ):
-        ends = (velocities - u) * tau
-        # The closest approach of each relative segment to the bounding circle's centre.
-        length_sq = np.einsum("ki,ki->k", ends, ends)
-        along = np.divide(ends @ centre, length_sq, out=np.zeros_like(length_sq), where=length_sq > 0.0)
-        closest = np.clip(along, 0.0, 1.0)[:, None] * ends
-        near = np.nonzero(np.linalg.norm(closest - centre, axis=-1) <= bound + radius)[0]
-        if len(near):
-            fraction = first_contact_fraction(np.zeros((len(near), 2)), ends[near], polygon, radius)
-            times[near] = np.minimum(times[near], fraction * tau)
+    if not len(obstacles):
+        return times
+    # The relative segments' ends (K, N) per coordinate, and each one's closest approach to each obstacle's
+    # bounding circle; components rather than einsum: several times faster on these small arrays.
+    end_x = (velocities[:, 0, None] - obstacles.velocities[:, 0]) * tau
+    end_y = (velocities[:, 1, None] - obstacles.velocities[:, 1]) * tau
+    centre_x, centre_y = obstacles.centres[:, 0], obstacles.centres[:, 1]
+    length_sq = end_x * end_x + end_y * end_y
+    along = np.divide(end_x * centre_x + end_y * centre_y, length_sq, out=np.zeros_like(length_sq), where=length_sq > 0)
+    np.clip(along, 0.0, 1.0, out=along)
+    off_x, off_y = along * end_x - centre_x, along * end_y - centre_y
+    reach = obstacles.radii + radius
+    near = off_x * off_x + off_y * off_y <= reach * reach
+    for n in np.nonzero(near.any(axis=0))[0]:
+        k = np.nonzero(near[:, n])[0]
+        ends = np.stack([end_x[k, n], end_y[k, n]], axis=-1)
+        fraction = first_contact_fraction(np.zeros_like(ends), ends, obstacles.polygons[n], radius)
+        times[k] = np.minimum(times[k], fraction * tau)
     return times
 
 
@@ -116,10 +122,10 @@ class VelocityObstaclePlanner(Planner):
         self,
         robot: DifferentialDriveRobot,
         dt: float,
-        tau: float = 3.0,
+        tau: float = 5.0,
         n_speeds: int = 6,
         n_headings: int = 36,
-        margin: float = 0.1,
+        margin: float = 0.15,
         heading_gain: float = 2.0,
     ) -> None:
         super().__init__(robot, dt)

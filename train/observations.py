@@ -76,7 +76,7 @@ class DOVSGridObservation:
 
     | part | size | meaning | unit |
     |---|---|---|---|
-    | grid | ``n_v * n_w`` | 1.0 where holding the cell centre's (v, w) collides within ``horizon``, row-major over v | - |
+    | grid | ``n_v * n_w`` | 1.0 where holding the cell centre's (v, w) collides within ``horizon`` (row-major) | - |
     | goal distance | 1 | distance from the robot's centre to the goal | m |
     | goal angle | 1 | bearing of the goal in the robot frame, atan2(y, x) | rad |
     | velocity | 2 | the robot's current (v, w) | m/s, rad/s |
@@ -127,7 +127,9 @@ class DOVSGridObservation:
         """Return the Box of the flat vector, with finite bounds."""
         cells = self.n_v * self.n_w
         low = np.concatenate([np.zeros(cells), [0.0, -math.pi, 0.0, -self.robot.w_max]])
-        high = np.concatenate([np.ones(cells), [GOAL_LIMIT * math.sqrt(2.0), math.pi, self.robot.v_max, self.robot.w_max]])
+        high = np.concatenate(
+            [np.ones(cells), [GOAL_LIMIT * math.sqrt(2.0), math.pi, self.robot.v_max, self.robot.w_max]]
+        )
         return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     def observe(self, observation: Mapping[str, NDArray[np.float32]]) -> NDArray[np.float32]:

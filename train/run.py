@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from dovs_gym import ENV_ID
+from dovs_gym.scenarios import SCENARIOS
 from train.callbacks import HarnessEvalCallback
 from train.config import (
     ALGOS,
@@ -118,6 +120,8 @@ def train(settings: RunSettings) -> Path:
     for name in ("eval_every", "eval_episodes", "checkpoint_every"):
         if getattr(settings, name) < 0:
             raise ValueError(f"{name} must be >= 0, got {getattr(settings, name)}")
+    if settings.scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {settings.scenario!r}; known scenarios: {', '.join(SCENARIOS)}")
     key, section = load_hyperparams(settings.algo, settings.scenario, settings.obs, settings.hyperparams)
     n_envs = settings.n_envs if settings.n_envs is not None else int(section.get("n_envs", 8))
     timesteps = settings.timesteps if settings.timesteps is not None else int(section.get("n_timesteps", 100_000))
@@ -168,19 +172,29 @@ def train(settings: RunSettings) -> Path:
         if settings.eval_every and settings.eval_episodes:
             callbacks.append(
                 HarnessEvalCallback(
-                    observation, env_kwargs, settings.eval_every, settings.eval_episodes, EVAL_SEED, out / "evaluations.csv"
+                    observation,
+                    env_kwargs,
+                    settings.eval_every,
+                    settings.eval_episodes,
+                    EVAL_SEED,
+                    out / "evaluations.csv",
                 )
             )
         config.update(status="running", trained_timesteps=model.num_timesteps)
         write_config(out / "config.yml", config)
         began = time.perf_counter()
-        model.learn(
-            total_timesteps=max(timesteps - model.num_timesteps, 0),
-            callback=callbacks,
-            progress_bar=settings.progress,
-            reset_num_timesteps=start is None,
-            tb_log_name=settings.algo,
-        )
+        status = "done"
+        try:
+            model.learn(
+                total_timesteps=max(timesteps - model.num_timesteps, 0),
+                callback=callbacks,
+                progress_bar=settings.progress,
+                reset_num_timesteps=start is None,
+                tb_log_name=settings.algo,
+            )
+        except KeyboardInterrupt:
+            # Ctrl-C (SIGINT) stops the run early but keeps it: the model as it stands is saved like a finished one.
+            status = "interrupted"
         wall = time.perf_counter() - began
         model.save(out / "model.zip")
         normalizer = model.get_vec_normalize_env()
@@ -189,7 +203,7 @@ def train(settings: RunSettings) -> Path:
     finally:
         venv.close()
     config.update(
-        status="done",
+        status=status,
         trained_timesteps=model.num_timesteps,
         wall_time_s=round(wall + float(config.get("wall_time_s", 0.0)), 1),
     )
@@ -227,7 +241,8 @@ def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) ->
     if occupied:
         if not settings.force:
             raise ValueError(
-                f"{out} holds another run ({', '.join(occupied)}): pass --resume to continue it or --force to replace it"
+                f"{out} holds another run ({', '.join(occupied)}): "
+                "pass --resume to continue it or --force to replace it"
             )
         for name in occupied:
             path = out / name
@@ -243,11 +258,17 @@ def _latest_state(out: Path, config: dict[str, Any]) -> Path:
         match = _CHECKPOINT.fullmatch(path.name)
         if match:
             candidates.append((int(match.group(1)), path))
-    if (out / "model.zip").is_file() and config.get("status") == "done":
+    if (out / "model.zip").is_file() and config.get("status") in ("done", "interrupted"):
         candidates.append((int(config.get("trained_timesteps", 0)), out / "model.zip"))
     if not candidates:
         raise ValueError(f"--resume: {out} holds neither a checkpoint nor a finished model")
     return max(candidates)[1]
+
+
+def _make_env(**kwargs: Any) -> gym.Env[Any, Any]:
+    """Return the env. Passed by reference, so that a worker process imports this module, and so dovs_gym, which
+    registers the env (a worker's ``__main__`` need not have imported it)."""
+    return gym.make(ENV_ID, **kwargs)
 
 
 def make_venv(env_kwargs: dict[str, Any], observation: Any, n_envs: int, seed: int, kind: str) -> VecEnv:
@@ -255,9 +276,9 @@ def make_venv(env_kwargs: dict[str, Any], observation: Any, n_envs: int, seed: i
 
     ``kind`` is ``subproc`` (one process each) or ``dummy`` (stepped in turn in this process).
     """
-    wrapper = None if observation.name == "raw" else LearningObservation
+    wrapper: Callable[..., gym.Env[Any, Any]] | None = None if observation.name == "raw" else LearningObservation
     return make_vec_env(
-        ENV_ID,
+        _make_env,
         n_envs=n_envs,
         seed=seed,
         env_kwargs=env_kwargs,

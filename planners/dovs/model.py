@@ -24,6 +24,13 @@ free), and a velocity called colliding comes within ``2 * margin`` of an obstacl
 
 Static obstacles (zero velocity) forbid every velocity that reaches them within the horizon; an obstacle whose
 band already holds the robot, or one that will sweep over the robot where it stands, forbids even ``v = 0``.
+
+How it is computed: each grown polygon becomes, in its own frame (a along its velocity, b across), a table of the
+pieces of its chord along a: at each b both ends are an offset edge or a rounded corner, so ``t_in`` and
+``t_out`` of any point are closed forms. The rays kept for plotting and for reading the model per path are
+uniform in ``alpha`` plus the critical ones whose circles are tangent to a band's edge; the queries sample the
+queried velocity's own circle, up to where it takes the robot within the horizon. All of it is vectorised over
+obstacles x samples, after a coarse test of blocks of samples against each obstacle's band.
 """
 
 from __future__ import annotations
@@ -157,7 +164,9 @@ def _chords(A: FloatArray, B: FloatArray, radius: float) -> tuple[_Chords, Float
     back_arc = k_hi > k_lo
     back_edge = (n_a < 0.0) & ~degenerate & (dB < 0.0)
 
-    def side(arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: float):
+    def side(
+        arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: float
+    ) -> tuple[FloatArray, FloatArray]:
         """Return one side's sorted keys (n, 2V) and parameters (4, n, 2V): corners first, then edges."""
         first = np.concatenate([np.where(arc, arc_start, np.inf), np.where(edge, edge_start, np.inf)], axis=1)
         key = np.where(np.isfinite(first), (first - band_lo) * inv_width, 2.0)
@@ -189,7 +198,7 @@ def _chord(chords: _Chords, key: FloatArray, b: FloatArray, radius: float) -> tu
 
     ``key`` is ``b`` normalised over each obstacle's band and shifted to its block, as ``chords.keys``.
     """
-    index = np.searchsorted(chords.keys, key, side="right") - 1
+    index = (np.searchsorted(chords.keys, key.T, side="right") - 1).T  # in block order, the faster
     ca, cb, slope, sign, back_ca, back_cb, back_slope, back_sign = np.take(chords.params, index, axis=1)
     db, back_db = b - cb, b - back_cb
     front = ca + slope * db + sign * np.sqrt(np.maximum(radius * radius - db * db, 0.0))
@@ -197,100 +206,119 @@ def _chord(chords: _Chords, key: FloatArray, b: FloatArray, radius: float) -> tu
     return front, back
 
 
-def _sample_count(s_top: float, margin: float) -> int:
-    """Return how many samples, a whole number of blocks, keep steps up to ``s_top`` [m] within ``2 * margin``."""
-    return _BLOCK * (math.ceil(s_top / (2.0 * margin)) // _BLOCK + 1)
+@dataclass(frozen=True)
+class _Paths:
+    """Samples of K circles of the robot, each a whole number of blocks of ``_BLOCK`` samples, laid end to end.
 
+    Each circle's samples run evenly from s = 0 to its end, at most ``2 * margin`` apart, and each stands for the
+    stretch of circle within half a step of it.
 
-def _paths(kappa: FloatArray, s_end: FloatArray, samples: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Return ``samples`` evenly spaced samples of the circles of curvature ``kappa`` [1/m] (K,) up to ``s_end``.
-
-    Each sample stands for the stretch of circle within half a step of it.
-
-    Returns:
-        s: arc lengths (K, M) [m] from 0 to ``s_end`` [m] (K,); half_step: half each circle's step (K,) [m];
-        x, y: the points (K, M) [m].
+    Attributes:
+        s: arc length of each sample along its circle (P,) [m].
+        x, y: the samples' points (P,) [m].
+        path: the circle of each block (P / _BLOCK,) [-].
+        half_step: half the step of each circle (K,) [m].
     """
-    s = s_end[:, None] * np.linspace(0.0, 1.0, samples)
-    x, y = arc_points(kappa[:, None], s)
-    return s, 0.5 * s_end / (samples - 1), x, y
+
+    s: FloatArray
+    x: FloatArray
+    y: FloatArray
+    path: IntArray
+    half_step: FloatArray
+
+    @staticmethod
+    def sample(kappa: FloatArray, s_end: FloatArray, margin: float) -> _Paths:
+        """Return the samples of the circles of curvature ``kappa`` [1/m] (K,) up to ``s_end`` [m] (K,)."""
+        samples = _BLOCK * (np.ceil(s_end / (2.0 * margin)).astype(np.intp) // _BLOCK + 1)
+        first = np.cumsum(samples) - samples
+        of_point = np.repeat(np.arange(kappa.size), samples)
+        step = s_end / (samples - 1)
+        s = (np.arange(of_point.size) - first[of_point]) * step[of_point]
+        x, y = arc_points(kappa[of_point], s)
+        return _Paths(s, x, y, np.repeat(np.arange(kappa.size), samples // _BLOCK), 0.5 * step)
+
+    def join(self, other: _Paths) -> _Paths:
+        """Return these circles followed by ``other``'s."""
+        return _Paths(
+            np.concatenate([self.s, other.s]),
+            np.concatenate([self.x, other.x]),
+            np.concatenate([self.y, other.y]),
+            np.concatenate([self.path, other.path + self.half_step.size]),
+            np.concatenate([self.half_step, other.half_step]),
+        )
 
 
 @functools.lru_cache(maxsize=16)
 def _uniform_rays(
     n_rays: int, robot: DifferentialDriveRobot, horizon: float, margin: float
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Return the ``n_rays`` rays uniform in angle [rad] with their samples (`_paths`), the same every call.
+) -> tuple[FloatArray, _Paths]:
+    """Return the ``n_rays`` ray angles [rad] uniform over [0, pi] (and pi / 2) and their circles' samples.
 
-    Returns:
-        The rays' angles and `_paths` of their circles up to their admissible speeds' reach in ``horizon`` [s],
-        all read-only.
+    Each circle is sampled as far as the ray's largest admissible speed takes the robot within ``horizon`` [s].
+    The same every call, so kept, read-only.
     """
     alpha = np.unique(np.append(np.linspace(0.0, np.pi, n_rays), 0.5 * np.pi))
-    samples = _sample_count(robot.v_max * horizon, margin)
-    arrays = (alpha, *_paths(_curvature(alpha), _admissible_speed(alpha, robot) * horizon, samples))
-    for array in arrays:
+    paths = _Paths.sample(_curvature(alpha), _admissible_speed(alpha, robot) * horizon, margin)
+    for array in (alpha, paths.s, paths.x, paths.y, paths.path, paths.half_step):
         array.setflags(write=False)
-    return arrays
+    return alpha, paths
 
 
 def _occupancy(
-    obstacles: _Obstacles,
-    x: FloatArray,
-    y: FloatArray,
-    half_step: FloatArray,
-    horizon: float,
-    passing: tuple[FloatArray, FloatArray] | None = None,
+    obstacles: _Obstacles, paths: _Paths, horizon: float, robot_speed: FloatArray | None = None
 ) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
-    """Return when each obstacle covers the points (x, y) [m] (K, M) sampled along K paths, where it may matter.
+    """Return when each obstacle covers the samples of the robot's circles.
 
-    A point matters to an obstacle if it lies in its band and the obstacle may cover it within ``horizon`` [s]
-    or, where ``passing`` gives the earliest and the latest times [s] (K, M) at which the robot may pass there,
-    between them. Blocks of ``_BLOCK`` successive points are first tested by their middle point against the box
-    of the band and of where the obstacle goes within the horizon, grown by the block's reach along the path
-    (``_BLOCK * half_step`` [m], (K,)).
+    A sample matters to an obstacle if it lies in the obstacle's band and the obstacle covers it within
+    ``horizon`` [s] or, given the speed at which the robot drives each circle (``robot_speed`` [m/s] (K,)),
+    while the robot passes there. Blocks of ``_BLOCK`` samples are first tested by their middle one, with the
+    block's reach.
 
     Returns:
-        obstacle, point: the index of the obstacle (into ``obstacles``) and of the point (into the flattened
-            (K, M)) of each pair where the obstacle covers the point, sorted by obstacle, then point.
-        t_in, t_out: the times [s] at which the grown obstacle's front reaches the point and its back leaves it;
-            only the pairs where that overlaps [0, horizon] are returned.
+        obstacle, point: the index of the obstacle (into ``obstacles``) and of the sample (into ``paths``) of each
+            pair that matters, sorted by obstacle, then sample.
+        t_in, t_out: the times [s] at which the grown obstacle's front reaches the sample and its back leaves it.
     """
-    M = x.shape[1]
     u_hat, n_hat, speed = obstacles.u_hat, obstacles.n_hat, obstacles.speed
-    mx, my = x[None, :, _BLOCK // 2 :: _BLOCK], y[None, :, _BLOCK // 2 :: _BLOCK]
-    a = u_hat[:, 0, None, None] * mx + u_hat[:, 1, None, None] * my
-    b = n_hat[:, 0, None, None] * mx + n_hat[:, 1, None, None] * my
-    reach = (_BLOCK * half_step)[None, :, None]
+    mx, my = paths.x[_BLOCK // 2 :: _BLOCK], paths.y[_BLOCK // 2 :: _BLOCK]
+    a = u_hat[:, 0, None] * mx + u_hat[:, 1, None] * my
+    b = n_hat[:, 0, None] * mx + n_hat[:, 1, None] * my
+    half_step = paths.half_step[paths.path]
+    reach = _BLOCK * half_step
+    early: FloatArray | float = 0.0
+    late: FloatArray | float = horizon
+    if robot_speed is not None:  # the robot passes the block between early and late [s]; standing, all along
+        v = robot_speed[paths.path]
+        inv_speed = np.divide(1.0, v, out=np.zeros_like(v), where=v > 0.0)
+        mid, stretch = paths.s[_BLOCK // 2 :: _BLOCK], reach + half_step  # and the stretches the samples stand for
+        early = (mid - stretch) * inv_speed
+        late = np.minimum((mid + stretch) * inv_speed + horizon * (v == 0.0), horizon)
+    # Neither gone before the robot comes, nor still to come after it has gone.
+    u = speed[:, None]
     near = (
-        (a >= obstacles.back[:, None, None] - reach)
-        & (a <= (obstacles.front + speed * horizon)[:, None, None] + reach)
-        & (b >= obstacles.band_lo[:, None, None] - reach)
-        & (b <= obstacles.band_hi[:, None, None] + reach)
+        (a + reach - obstacles.back[:, None] >= u * early)
+        & (a - reach - obstacles.front[:, None] <= u * late)
+        & (b >= obstacles.band_lo[:, None] - reach)
+        & (b <= obstacles.band_hi[:, None] + reach)
     )
-    obstacle, path, block = np.nonzero(near)
-    # The blocks' points, (blocks, _BLOCK), each row against its block's obstacle.
-    point = (path * M + block * _BLOCK)[:, None] + np.arange(_BLOCK)
-    px, py = x.ravel()[point], y.ravel()[point]
-    a = u_hat[obstacle, 0, None] * px + u_hat[obstacle, 1, None] * py
-    b = n_hat[obstacle, 0, None] * px + n_hat[obstacle, 1, None] * py
-    lo_b, hi_b = obstacles.band_lo[obstacle, None], obstacles.band_hi[obstacle, None]
-    u = speed[obstacle, None]
-    early, late = (0.0, horizon) if passing is None else (passing[0].ravel()[point], passing[1].ravel()[point])
-    keep = (
-        (b >= lo_b)
-        & (b <= hi_b)
-        & (a - obstacles.back[obstacle, None] >= u * early)  # not gone before the robot comes
-        & (a - obstacles.front[obstacle, None] <= u * late)  # not still to come after it has gone
-    )
-    # The keys of the chords' pieces: b normalised over the band, shifted to the obstacle's block. Points off
-    # the band (by less than a block's reach) read a neighbouring piece of their own obstacle, and are dropped.
-    key = (b - lo_b) * obstacles.inv_width[obstacle, None] + _KEY_STRIDE * obstacle[:, None]
+    obstacle, block = np.nonzero(near)
+    # The blocks' samples, (_BLOCK, blocks): each column against its block's obstacle.
+    point = block * _BLOCK + np.arange(_BLOCK)[:, None]
+    px, py = paths.x[point], paths.y[point]
+    a = u_hat[obstacle, 0] * px + u_hat[obstacle, 1] * py
+    b = n_hat[obstacle, 0] * px + n_hat[obstacle, 1] * py
+    lo_b = obstacles.band_lo[obstacle]
+    # The keys of the chords' pieces: b normalised over the band, shifted to the obstacle's block. Samples off
+    # the band (within a block's reach of it) read some piece or other, and are dropped.
+    key = (b - lo_b) * obstacles.inv_width[obstacle] + _KEY_STRIDE * obstacle
     front, back = _chord(obstacles.chords, key, b, obstacles.radius)
+    u = speed[obstacle]
     t_in, t_out = (a - front) / u, (a - back) / u
-    keep &= (t_in <= horizon) & (t_out >= 0.0)
-    obstacle = np.broadcast_to(obstacle[:, None], keep.shape)[keep]
-    return obstacle, point[keep], t_in[keep], t_out[keep]
+    keep = (b >= lo_b) & (b <= obstacles.band_hi[obstacle]) & (t_in <= horizon) & (t_out >= 0.0)
+    # In the order of the blocks (obstacle, then sample).
+    kept_block, offset = np.nonzero(keep.T)
+    kept = offset * keep.shape[1] + kept_block
+    return obstacle[kept_block], point.ravel()[kept], t_in.ravel()[kept], t_out.ravel()[kept]
 
 
 def _speed_bounds(
@@ -352,7 +380,7 @@ def _critical_curvatures(obstacles: _Obstacles) -> tuple[FloatArray, FloatArray]
     return kappa[finite], s[finite]
 
 
-def _obstacles(observation: Mapping[str, ArrayLike], radius: float, horizon: float) -> _Obstacles:
+def _obstacles(observation: Mapping[str, ArrayLike], radius: float) -> _Obstacles:
     """Return the real obstacles of ``observation``, validated, grown by ``radius`` [m], in their own frames."""
     polygons = _field(observation, "obstacles", 3)
     velocities = _field(observation, "obstacle_velocities", 2)
@@ -432,7 +460,7 @@ class DOVS:
         horizon: contacts later than this are not collisions [s].
         margin: the certified margin: no colliding velocity is called free, and one called colliding comes
             within ``2 * margin`` of an obstacle [m].
-        alpha: angle of each sampled ray in the (w, v) plane, ascending in (0, pi) plus the ends [rad].
+        alpha: angle of each sampled ray in the (w, v) plane, ascending over [0, pi] [rad].
         R: radius of each ray's circle, v / w (inf on the straight line, 0 turning on the spot) [m].
         v_adm: the largest admissible speed on each ray (the diamond's edge) [m/s].
         ray: the ray of each DOV interval [-].
@@ -444,7 +472,7 @@ class DOVS:
         t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
         t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
         Pc1, Pc2: the points of the robot's circle where v1 and v2 are decided, (n, 2) [m].
-        ttc: the earliest time any speed of the interval meets its obstacle [s].
+        ttc: the earliest time any admissible speed of the interval meets its obstacle [s].
         obstacle_order: the observation slots of the obstacles that forbid any velocity, soonest first [-].
         obstacle_ttc: the earliest time to collision of each of those [s].
     """
@@ -584,23 +612,17 @@ class DOVS:
         """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
         with np.errstate(divide="ignore", invalid="ignore"):
             kappa = np.where(v > 0.0, w / v, 0.0)
-        s_end = v * self.horizon
-        s, half_step, x, y = _paths(kappa, s_end, _sample_count(float(s_end.max(initial=0.0)), self.margin))
-        # The robot passes each sample's stretch of circle between early and late [s]; standing, all along.
-        moving = v[:, None] > 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            early = np.where(moving, (s - half_step[:, None]) / v[:, None], 0.0)
-            late = np.where(moving, np.minimum((s + half_step[:, None]) / v[:, None], self.horizon), self.horizon)
-        _, point, t_in, t_out = _occupancy(self._obstacles, x, y, half_step, self.horizon, (early, late))
-        query = point // s.shape[1]
-        lo, hi = _speed_bounds(s.ravel()[point], half_step[query], t_in, t_out, self.horizon)
+        paths = _Paths.sample(kappa, v * self.horizon, self.margin)
+        _, point, t_in, t_out = _occupancy(self._obstacles, paths, self.horizon, v)
+        query = paths.path[point // _BLOCK]
+        s, half_step = paths.s[point], paths.half_step[query]
+        lo, hi = _speed_bounds(s, half_step, t_in, t_out, self.horizon)
         speed = v[query]
-        hit = (speed >= lo) & (speed <= hi)
-        query = query[hit]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            reach = np.where(speed[hit] > 0.0, (s.ravel()[point[hit]] - half_step[query]) / speed[hit], 0.0)
+        hit = np.flatnonzero((speed >= lo) & (speed <= hi))
+        query, speed = query[hit], speed[hit]
+        reach = np.divide(s[hit] - half_step[hit], speed, out=np.zeros_like(speed), where=speed > 0.0)
         time = np.full(v.size, np.inf)
-        np.minimum.at(time, query, np.maximum.reduce([t_in[hit], reach, np.zeros_like(reach)]))
+        np.minimum.at(time, query, np.maximum(np.maximum(t_in[hit], reach), 0.0))
         return time
 
 
@@ -633,56 +655,55 @@ def compute_dovs(
         raise ValueError(f"compute_dovs: margin must be a finite number > 0 [m], got {margin!r}")
     if n_rays < 2:
         raise ValueError(f"compute_dovs: n_rays must be >= 2, got {n_rays}")
-    obstacles = _obstacles(observation, robot.radius + margin, float(horizon))
+    obstacles = _obstacles(observation, robot.radius + margin)
     horizon, margin = float(horizon), float(margin)
-    uniform, *uniform_paths = _uniform_rays(n_rays, robot, horizon, margin)
+    uniform, uniform_paths = _uniform_rays(n_rays, robot, horizon, margin)
     critical, reach = _critical_curvatures(obstacles)
     critical = np.arctan2(1.0, critical)
     critical = np.setdiff1d(critical[reach <= _admissible_speed(critical, robot) * horizon], uniform)
-    critical_paths = _paths(
-        _curvature(critical), _admissible_speed(critical, robot) * horizon, uniform_paths[0].shape[1]
+    paths = uniform_paths.join(
+        _Paths.sample(_curvature(critical), _admissible_speed(critical, robot) * horizon, margin)
     )
-    order = np.argsort(np.concatenate([uniform, critical]), kind="stable")
-    alpha = np.concatenate([uniform, critical])[order]
-    s, half_step, x, y = (np.concatenate([u, c])[order] for u, c in zip(uniform_paths, critical_paths, strict=True))
+    # The rays in the order of the paths, and each one's rank among them by angle.
+    alpha = np.concatenate([uniform, critical])
+    rank = np.empty(alpha.size, dtype=np.intp)
+    rank[np.argsort(alpha, kind="stable")] = np.arange(alpha.size)
+    dov = _dov(obstacles, paths, _curvature(alpha), _admissible_speed(alpha, robot), rank, horizon)
+    alpha = np.sort(alpha)
     v_adm = _admissible_speed(alpha, robot)
     kappa = _curvature(alpha)
     with np.errstate(divide="ignore"):
         R = np.where(kappa != 0.0, 1.0 / kappa, np.where(v_adm > 0.0, np.inf, 0.0))
-    dov = _dov(obstacles, kappa, s, half_step, x, y, horizon)
     return DOVS(robot, horizon, margin, alpha, R, v_adm, _obstacles=obstacles, **dov)
 
 
 def _dov(
-    obstacles: _Obstacles,
-    kappa: FloatArray,
-    s: FloatArray,
-    half_step: FloatArray,
-    x: FloatArray,
-    y: FloatArray,
-    horizon: float,
+    obstacles: _Obstacles, paths: _Paths, kappa: FloatArray, v_adm: FloatArray, rank: IntArray, horizon: float
 ) -> dict[str, NDArray[Any]]:
-    """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] sampled as `_paths` gives them.
+    """Return every obstacle's DOV on the rays of curvature ``kappa`` [1/m] whose circles ``paths`` samples.
 
-    The result holds the `DOVS` fields of the intervals (``ray`` ... ``obstacle_ttc``), by name. Every run of
-    samples along which an obstacle covers the path within the horizon [s] gives one interval [v1, v2]: the
-    lowest and the highest speed over its samples.
+    The result holds the `DOVS` fields of the intervals (``ray`` ... ``obstacle_ttc``), by name, each interval's
+    ray given by its ``rank`` (the ray's index in angle order). Every run of samples along which an obstacle
+    covers the path within the horizon [s] gives one interval [v1, v2]: the lowest and the highest speed over
+    its samples. ``v_adm`` [m/s] is each ray's largest admissible speed, for the times to collision.
     """
-    samples = s.shape[1]
     # Any time within the horizon: the intervals go on past v_adm as far as the sampled circle allows.
-    obstacle, point, t_in, t_out = _occupancy(obstacles, x, y, half_step, horizon)
-    ray = point // samples
-    lo, hi = _speed_bounds(s.ravel()[point], half_step[ray], t_in, t_out, horizon)
-    # A run: consecutive samples of one ray for one obstacle (the flat index steps by one within a ray).
-    flat = obstacle * s.size + point
-    start = np.ones(flat.size, dtype=bool)
-    start[1:] = (flat[1:] != flat[:-1] + 1) | (point[1:] % samples == 0)
+    obstacle, point, t_in, t_out = _occupancy(obstacles, paths, horizon)
+    ray = paths.path[point // _BLOCK]
+    s, half_step = paths.s[point], paths.half_step[ray]
+    lo, hi = _speed_bounds(s, half_step, t_in, t_out, horizon)
+    # The earliest contact of an admissible speed at each sample: the fastest that meets it, or t_in.
+    top = np.minimum(hi, v_adm[ray])
+    contact = np.maximum(t_in, np.divide(s - half_step, top, out=np.zeros_like(top), where=top > 0.0))
+    # A run: successive samples of one circle for one obstacle.
+    start = np.ones(point.size, dtype=bool)
+    start[1:] = (point[1:] != point[:-1] + 1) | (obstacle[1:] != obstacle[:-1]) | (ray[1:] != ray[:-1])
     first = np.flatnonzero(start)
     run = np.cumsum(start) - 1
     if first.size:
         v1 = np.minimum.reduceat(lo, first)
         v2 = np.maximum.reduceat(hi, first)
-        ttc = np.minimum.reduceat(np.maximum(t_in, 0.0), first)
+        ttc = np.minimum.reduceat(np.maximum(contact, 0.0), first)
     else:
         v1 = v2 = ttc = np.empty(0)
     at1 = _first_where(lo == v1[run], run, first.size)
@@ -692,9 +713,10 @@ def _dov(
     with np.errstate(invalid="ignore"):
         w1 = np.where(kappa_run != 0.0, v1 * kappa_run, 0.0)
         w2 = np.where(kappa_run != 0.0, v2 * kappa_run, 0.0)
+    ray_run = rank[ray_run]
     order = np.lexsort((ttc, ray_run))
-    Pc1 = np.stack([x.ravel()[point[at1]], y.ravel()[point[at1]]], axis=1)
-    Pc2 = np.stack([x.ravel()[point[at2]], y.ravel()[point[at2]]], axis=1)
+    Pc1 = np.stack([paths.x[point[at1]], paths.y[point[at1]]], axis=1)
+    Pc2 = np.stack([paths.x[point[at2]], paths.y[point[at2]]], axis=1)
     slot_run = obstacles.slot[obstacle[first]]
     obstacle_ttc = np.full(obstacles.slot.size, np.inf)
     np.minimum.at(obstacle_ttc, obstacle[first], ttc)

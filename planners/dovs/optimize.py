@@ -138,7 +138,5 @@ def optimize(
     durations = np.maximum(result.x, 0.0)
     equal, inequal = values(durations)
     feasible = bool(np.abs(equal[0]).max() < 0.05 and inequal[0].min() > -1e-3)
-    stretches = [
-        Stretch(s.kind, s.dv, s.dw, float(t)) for s, t in zip(seed.stretches, durations, strict=True)
-    ]
+    stretches = [Stretch(s.kind, s.dv, s.dw, float(t)) for s, t in zip(seed.stretches, durations, strict=True)]
     return OptimizationResult(Trajectory(start, stretches), feasible, int(result.nit), str(result.message))

@@ -39,12 +39,16 @@ from planners.dovs.strategy import (
     new_goal,
     upper_velocities,
 )
-from planners.dovs.trajectories import StretchKind, Trajectory
+from planners.dovs.trajectories import StretchKind, Trajectory, propagate
 from planners.rollout import ObstacleSet, rollout_gaps
 
 __all__ = ["DOVSPlanner", "Plan"]
 
 FloatArray = NDArray[np.float64]
+
+_FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
+_STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
+State = tuple[float, float, float, float, float]
 
 
 @dataclass(frozen=True)
@@ -93,6 +97,8 @@ class DOVSPlanner(Planner):
         safety: the least gap the planned trajectory keeps to every obstacle [m].
         optimize_trajectory: solve Section VI's problem (else apply the seed).
         max_candidates: the most target velocities tried per situation each period.
+        spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
+        switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
         goal_tolerance: the goal counts as reached this close [m] (the planner then stops).
     """
 
@@ -104,6 +110,8 @@ class DOVSPlanner(Planner):
         safety: float = 0.05,
         optimize_trajectory: bool = True,
         max_candidates: int = 8,
+        spread: float = math.radians(20.0),
+        switch_penalty: float = 1.0,
         goal_tolerance: float = 0.05,
     ) -> None:
         super().__init__(robot, dt)
@@ -117,6 +125,9 @@ class DOVSPlanner(Planner):
         self.safety = safety
         self.optimize_trajectory = optimize_trajectory
         self.max_candidates = max_candidates
+        self.spread = spread
+        self.switch_penalty = switch_penalty
+        self._turn = 0
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._warm = _WarmStart()
@@ -124,6 +135,7 @@ class DOVSPlanner(Planner):
     def reset(self) -> None:
         """Forget the warm start (a new episode)."""
         self._warm = _WarmStart()
+        self._turn = 0
         self.last_plan = None
 
     def predict(
@@ -159,19 +171,68 @@ class DOVSPlanner(Planner):
         )
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
-        situation = detect_obj(dovs, alpha_goal)
-        tries = [(situation, upper_velocities(dovs, alpha_goal) if situation is Situation.S1 else [])]
-        tries.append((Situation.S2, new_goal(dovs, alpha_goal)))
-        for trial_situation, targets in tries:
-            for target in targets[: self.max_candidates]:
-                seed = generate_traj(state, target, trial_situation, goal, self.robot, self.horizon)
-                if self._keeps_clear(seed, obstacles):
-                    trajectory, optimized = self._optimized(seed, goal, obstacles)
-                    command = _command(trajectory, self.dt)
-                    return Plan(dovs, r_goal, trial_situation, target, seed, trajectory, optimized, None, command)
+        situation = detect_obj(dovs, alpha_goal, self.spread)
+        upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal)
+        # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other.
+        for targets in (upper, under) if situation is Situation.S1 else (under, upper):
+            chosen = self._choose(state, self._ranked(targets, goal), goal, obstacles)
+            if chosen is not None:
+                target, seed = chosen
+                trajectory, optimized = self._optimized(seed, goal, obstacles)
+                self._turn = _turn_side(target.w)
+                strategy = Situation.S1 if target.upper else Situation.S2
+                return Plan(
+                    dovs, r_goal, strategy, target, seed, trajectory, optimized, None, _command(trajectory, self.dt)
+                )
         self._warm = _WarmStart()
         fallback, command = self._fallback(dovs, goal, v0, w0)
         return Plan(dovs, r_goal, situation, None, None, None, False, fallback, command)
+
+    def _ranked(self, targets: list[Target], goal: tuple[float, float]) -> list[Target]:
+        """Return the targets by the time to the goal of holding each from now (the paper's proximity to the
+        mapped goal, in time), best first: the best, over times along the arc within the horizon, of the time
+        driven plus the distance left at full speed and the turn left at full rate."""
+        if not targets:
+            return []
+        v = np.array([t.v for t in targets])[:, None]
+        w = np.array([t.w for t in targets])[:, None]
+        tau = np.linspace(0.1 * self.horizon, self.horizon, 10)[None, :]
+        x, y, theta, *_ = propagate(0.0, 0.0, 0.0, v, w, 0.0, 0.0, tau)
+        left = np.hypot(goal[0] - x, goal[1] - y)
+        turn = np.abs(np.remainder(np.arctan2(goal[1] - y, goal[0] - x) - theta + math.pi, 2.0 * math.pi) - math.pi)
+        estimate = (tau + left / self.robot.v_max + turn / self.robot.w_max).min(axis=1)
+        return [targets[i] for i in np.argsort(estimate, kind="stable")]
+
+    def _choose(
+        self, state: State, ranked: list[Target], goal: tuple[float, float], obstacles: ObstacleSet
+    ) -> tuple[Target, Trajectory] | None:
+        """Return the best of the first ``max_candidates`` targets whose seed keeps clear, and its seed: the one
+        whose seed reaches the goal soonest, a switch of turning side costing ``switch_penalty``."""
+        best: tuple[float, Target, Trajectory] | None = None
+        for target in ranked[: self.max_candidates]:
+            situation = Situation.S1 if target.upper else Situation.S2
+            seed = generate_traj(state, target, situation, goal, self.robot, self.horizon)
+            if not self._keeps_clear(seed, obstacles):
+                continue
+            cost = self._time_to_goal(seed, goal)
+            if self._turn and _turn_side(target.w) == -self._turn:
+                cost += self.switch_penalty
+            if best is None or cost < best[0]:
+                best = (cost, target, seed)
+        return None if best is None else (best[1], best[2])
+
+    def _time_to_goal(self, trajectory: Trajectory, goal: tuple[float, float]) -> float:
+        """Return the time [s] the trajectory takes to the goal, or for one that does not reach it, its duration
+        and an estimate of the rest: the distance left at full speed and the turn left at full rate."""
+        if trajectory.stretches[-1].kind is StretchKind.STRAIGHT:
+            return trajectory.total_duration
+        x, y, theta, _, _ = trajectory.end_state
+        turn = abs(math.remainder(math.atan2(goal[1] - y, goal[0] - x) - theta, 2.0 * math.pi))
+        return (
+            trajectory.total_duration
+            + math.hypot(goal[0] - x, goal[1] - y) / self.robot.v_max
+            + turn / self.robot.w_max
+        )
 
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
         """Return whether the trajectory keeps the safety gap to every obstacle over the horizon."""
@@ -204,19 +265,24 @@ class DOVSPlanner(Planner):
         return result.trajectory, True
 
     def _fallback(self, dovs: DOVS, goal: tuple[float, float], v0: float, w0: float) -> tuple[str, tuple[float, float]]:
-        """Return the fallback and its command: the free window velocity that best faces the goal, else the
-        window's velocity that collides latest, else a brake."""
+        """Return the fallback and its command: the free window velocity that brings the robot closest to the goal
+        over a second, else the window's velocity that collides latest, else a brake."""
         v, w, free = dovs.dynamic_window(v0, w0, self.dt)
         if not v.size:
             return "brake", (0.0, 0.0)
-        heading_error = np.abs(_wrap(math.atan2(goal[1], goal[0]) - w * self.dt))
         if free.any():
-            score = np.where(free, v * np.cos(np.minimum(heading_error, math.pi / 2)), -np.inf)
-            best = int(np.argmax(score))
+            x, y, *_ = propagate(0.0, 0.0, 0.0, v, w, 0.0, 0.0, _FALLBACK_LOOKAHEAD)
+            distance = np.where(free, np.hypot(goal[0] - x, goal[1] - y), np.inf)
+            best = int(np.argmin(distance))
             return "window", (float(v[best]), float(w[best]))
         ttc = np.asarray(dovs.time_to_collision(v, w))
         best = int(np.argmax(ttc))
         return "safest", (float(v[best]), float(w[best]))
+
+
+def _turn_side(w: float) -> int:
+    """Return the side a velocity turns to: +1 left, -1 right, 0 for (nearly) straight."""
+    return 0 if abs(w) < _STRAIGHT else (1 if w > 0.0 else -1)
 
 
 def _goal_alpha(goal: tuple[float, float], r_goal: float) -> float:
@@ -230,8 +296,3 @@ def _command(trajectory: Trajectory, dt: float) -> tuple[float, float]:
     """Return the velocity (v [m/s], w [rad/s]) the trajectory has one period ahead."""
     _, _, _, v, w = trajectory.evaluate(min(dt, trajectory.total_duration))
     return max(float(v), 0.0), float(w)
-
-
-def _wrap(angle: FloatArray) -> FloatArray:
-    """Return angles wrapped into [-pi, pi) [rad]."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -59,11 +59,13 @@ def _approach(state: State, target: Target, situation: Situation, robot: Differe
     entry = min(v0, admissible_speed(target.kappa, robot))
     if situation is Situation.S2:
         entry = min(entry, target.v)
-    return [
+    stretches = [
         _anti_clothoid(v0, entry, robot),
         _clothoid(w0, target.kappa * entry, robot),
         _along_circle(entry, target.v, target.kappa, robot),
     ]
+    # A stretch of no length has no direction to optimise from: leave it out.
+    return [stretch for stretch in stretches if stretch.duration > 0.0]
 
 
 def _aim_at_goal(

@@ -54,11 +54,13 @@ class Target:
         alpha: the ray's angle in the (w, v) plane [rad].
         kappa: the circle's curvature w / v, positive turning left [1/m].
         v: the target's linear velocity [m/s]; its angular velocity is ``kappa * v``.
+        upper: whether it is its ray's highest admissible velocity (S1's V3) or one under the DOV (S2's).
     """
 
     alpha: float
     kappa: float
     v: float
+    upper: bool
 
     @property
     def w(self) -> float:
@@ -124,13 +126,13 @@ def upper_velocities(dovs: DOVS, alpha_goal: float, tolerance: float = 1e-6) -> 
         top = float(dovs.v_adm[r])
         if top <= 0.0 or any(hi >= top - tolerance for _, hi in forbidden.get(r, [])):
             continue
-        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), top))
+        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), top, upper=True))
     return targets
 
 
 def new_goal(dovs: DOVS, alpha_goal: float, slack: float = 0.05) -> list[Target]:
-    """Return the S2 candidates (R_new-goal): on each ray, the fastest velocity under every forbidden interval,
-    nearest to R_goal first; rays whose slowest speeds are already forbidden give none.
+    """Return the S2 candidates (R_new-goal): on each ray that some obstacle blocks, the fastest velocity under
+    every forbidden interval, nearest to R_goal first; rays whose slowest speeds are forbidden give none.
 
     Args:
         dovs: the model.
@@ -140,12 +142,11 @@ def new_goal(dovs: DOVS, alpha_goal: float, slack: float = 0.05) -> list[Target]
     forbidden = _forbidden(dovs)
     targets = []
     for r in _rays_nearest(dovs, alpha_goal).tolist():
-        top = float(dovs.v_adm[r])
         lows = [lo for lo, _ in forbidden.get(r, [])]
-        speed = min([top, *[lo - slack for lo in lows]])
+        speed = min([float(dovs.v_adm[r]), *[lo - slack for lo in lows]])
         if speed <= 0.0 or not lows:
             continue  # either nothing is free under the DOV, or the ray is free to the top (an S1 candidate)
-        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), speed))
+        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), speed, upper=False))
     return targets
 
 

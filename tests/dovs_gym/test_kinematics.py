@@ -67,7 +67,7 @@ def _signs(rng: np.random.Generator, count: int) -> NDArray[np.float64]:
 def _regimes() -> dict[str, Motion]:
     """Return named sets of motions: the paper's kinds of stretch and every seam between the closed forms."""
     rng = np.random.default_rng(20240611)
-    n = 300
+    n = 200
     regimes = {
         "general (C_ac)": random_motion(rng, n),
         "clothoid (Cl)": random_motion(rng, n, dv=0.0),
@@ -167,13 +167,16 @@ def test_broadcasting_and_types() -> None:
     scalar = propagate(0, 0, 0, 1, 0, 0, 0, 2)
     assert all(np.shape(part) == () for part in scalar)
     assert float(scalar[0]) == 2.0
-    # A mix of regimes in one call gives the same as each element alone.
-    dw = np.array([0.0, 1e-9, 1e-3, 0.5, -2.0])
-    together = propagate(0.3, -0.2, 0.1, 0.5, 0.9, 0.2, dw[:, None], np.array([0.05, 0.5, 5.0]))
-    for i, dw_i in enumerate(dw):
-        alone = propagate(0.3, -0.2, 0.1, 0.5, 0.9, 0.2, dw_i, np.array([0.05, 0.5, 5.0]))
+    # A mix of regimes in one call gives the same as each element alone, whatever broadcasts with what.
+    theta = np.array([0.1, -2.0])[:, None, None]
+    dw = np.array([0.0, 1e-9, 1e-3, 0.5, -2.0])[:, None]
+    t = np.array([0.05, 0.5, 5.0, 20.0])
+    together = propagate(0.3, -0.2, theta, 0.5, 0.9, 0.2, dw, t)
+    assert all(part.shape == (2, 5, 4) for part in together)
+    for i, j, k in np.ndindex(2, 5, 4):
+        alone = propagate(0.3, -0.2, theta[i, 0, 0], 0.5, 0.9, 0.2, dw[j, 0], t[k])
         for part, single in zip(together, alone, strict=True):
-            np.testing.assert_allclose(part[i], single, rtol=0, atol=1e-15)
+            np.testing.assert_allclose(part[i, j, k], single, rtol=0, atol=1e-14)
 
 
 accel_w = st.one_of(

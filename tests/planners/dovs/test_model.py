@@ -7,7 +7,7 @@ import pytest
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.dovs.model import arc_points, compute_dovs
+from planners.dovs.model import DOVS, arc_points, compute_dovs
 
 ROBOT = DifferentialDriveRobot()
 HORIZON = 5.0  # [s]
@@ -125,6 +125,21 @@ def brute_force_clearance(
     return gap
 
 
+def on_rays(
+    rng: np.random.Generator, model: DOVS, n: int
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """Return ``n`` velocities on the model's sampled rays: each one's ray and (v [m/s], w [rad/s])."""
+    ray = rng.integers(0, model.alpha.size, n)
+    v = rng.uniform(0.0, 1.0, n) * model.v_adm[ray]
+    return ray, v, np.cos(model.alpha[ray]) / np.maximum(np.sin(model.alpha[ray]), 1e-12) * v
+
+
+def read_off_rays(model: DOVS, ray: NDArray[np.intp], v: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Return whether each speed ``v`` [m/s] on its ``ray`` lies in the model's merged intervals (`DOVS.union`)."""
+    union_ray, lo, hi = model.union()
+    return np.any((union_ray == ray[:, None]) & (lo <= v[:, None]) & (v[:, None] <= hi), axis=1)
+
+
 def error_rates(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int = 12) -> tuple[float, float, int, int]:
     """Return the rates of false free and false colliding velocities of `DOVS.collides` on random scenes.
 
@@ -170,12 +185,9 @@ def test_sampled_rays_match_brute_force() -> None:
     for _ in range(8):
         obs = random_scene(rng)
         model = compute_dovs(obs, ROBOT, HORIZON)
-        ray = rng.integers(0, model.alpha.size, 400)
-        v = rng.uniform(0.0, 1.0, ray.size) * model.v_adm[ray]
-        w = np.cos(model.alpha[ray]) / np.maximum(np.sin(model.alpha[ray]), 1e-12) * v
+        ray, v, w = on_rays(rng, model, 400)
         gap = brute_force_clearance(obs, v, w)
-        union_ray, lo, hi = model.union()
-        said = np.array([np.any((union_ray == k) & (lo <= s) & (s <= hi)) for k, s in zip(ray, v, strict=True)])
+        said = read_off_rays(model, ray, v)
         contacts += int(np.sum(gap <= 0.0))
         clear += int(np.sum(gap > CLEAR))
         false_free += int(np.sum((gap <= 0.0) & ~said))
@@ -268,6 +280,11 @@ def test_a_static_obstacle_blocks_what_reaches_it_within_the_horizon() -> None:
     assert model.collides(v, np.zeros(4)).tolist() == [False, False, True, True]
     assert model.time_to_collision(ROBOT.v_max, 0.0) == pytest.approx(reach / ROBOT.v_max, abs=0.05)
     assert not model.collides(ROBOT.v_max / 2, ROBOT.w_max / 2)  # turning on the spot-ish: never gets there
+    straight = model.ray == np.flatnonzero(np.isinf(model.R))[0]
+    assert model.v1[straight] == pytest.approx([reach / HORIZON], abs=2 * model.margin / HORIZON)
+    assert model.v2[straight] == [np.inf]
+    assert model.ttc[straight] == pytest.approx([reach / ROBOT.v_max], abs=2 * model.margin / ROBOT.v_max)
+    assert model.obstacle_ttc == pytest.approx(model.ttc[straight])
 
 
 def test_an_obstacle_touching_the_robot_now_forbids_everything() -> None:

@@ -1,0 +1,271 @@
+"""Tests of the shared rollouts and of the DWA and velocity-obstacle baselines: hand-worked numbers, brute force,
+the stable-baselines3 interface, and a seeded comparison on the crossing scenario."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import dovs_gym
+from dovs_gym.geometry import point_polygon_distance
+from dovs_gym.robot import DifferentialDriveRobot
+from planners import DWAPlanner, GoalSeeker, Planner, VelocityObstaclePlanner
+from planners.base import Observation
+from planners.rollout import ObstacleSet, arc_rollout, dynamic_window, first_contact_time, rollout_gaps
+from planners.velocity_obstacle import contact_times, to_unicycle, velocity_candidates
+
+ROBOT = DifferentialDriveRobot()
+DT = 0.2  # [s]
+PLANNERS = [DWAPlanner, VelocityObstaclePlanner]
+SQUARE = np.array([[1.0, -0.5], [2.0, -0.5], [2.0, 0.5], [1.0, 0.5]])  # 1 m ahead, 1 m wide [m]
+
+
+def observation(
+    polygons: list[NDArray[np.float64]],
+    velocities: list[tuple[float, float]],
+    n_slots: int = 4,
+    velocity: tuple[float, float] = (0.0, 0.0),
+    goal: tuple[float, float] = (6.0, 0.0),
+) -> Observation:
+    """Return an observation of the polygons (counter-clockwise) [m] with their velocities [m/s], padded to 8
+    vertices and ``n_slots`` slots."""
+    obstacles = np.zeros((n_slots, 8, 2), np.float32)
+    for i, polygon in enumerate(polygons):
+        obstacles[i] = np.concatenate([polygon, np.repeat(polygon[-1:], 8 - len(polygon), axis=0)])
+    obstacle_velocities = np.zeros((n_slots, 2), np.float32)
+    obstacle_velocities[: len(velocities)] = np.reshape(velocities, (-1, 2))
+    mask = np.zeros(n_slots, np.float32)
+    mask[: len(polygons)] = 1.0
+    return {
+        "velocity": np.array(velocity, np.float32),
+        "goal": np.array(goal, np.float32),
+        "obstacles": obstacles,
+        "obstacle_velocities": obstacle_velocities,
+        "obstacle_mask": mask,
+    }
+
+
+def random_observation(rng: np.random.Generator, n_slots: int = 8) -> Observation:
+    """Return a random valid observation: an admissible velocity, a goal anywhere (behind, at the robot, far),
+    and 0 to ``n_slots`` random convex polygons, moving or not, some of them overlapping the robot."""
+    v = rng.uniform(0.0, ROBOT.v_max)
+    w = rng.uniform(-1.0, 1.0) * (ROBOT.v_max - v) / (0.5 * ROBOT.wheel_base)
+    bearing = rng.uniform(-math.pi, math.pi)
+    goal = rng.choice([0.0, 0.1, 3.0, 50.0]) * np.array([math.cos(bearing), math.sin(bearing)])
+    polygons, velocities = [], []
+    for _ in range(rng.integers(0, n_slots + 1)):
+        k = int(rng.integers(3, 9))
+        angles = np.sort(rng.uniform(0.0, 2.0 * math.pi, k))
+        size = rng.uniform(0.15, 0.6)
+        polygons.append(rng.uniform(-4.0, 4.0, 2) + size * np.stack([np.cos(angles), np.sin(angles)], axis=-1))
+        velocities.append(tuple(rng.uniform(-0.8, 0.8, 2) * rng.integers(0, 2)))
+    return observation(polygons, velocities, n_slots, (v, w), tuple(goal))
+
+
+def run_episodes(planner: Planner, seeds: range, n_obstacles: int = 6) -> tuple[float, float]:
+    """Return the success and collision rates of ``planner`` on crossing over the seeded episodes."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n_obstacles)
+    outcomes = []
+    for seed in seeds:
+        obs, info = env.reset(seed=seed)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = env.step(planner.predict(obs)[0])
+        outcomes.append((info["is_success"], info["collision"]))
+    success, collision = np.mean(outcomes, axis=0)
+    return float(success), float(collision)
+
+
+# --- the dynamic window ---------------------------------------------------------------------------------------
+
+
+def test_window_from_rest_spans_one_period_of_acceleration() -> None:
+    v, w = dynamic_window(ROBOT, (0.0, 0.0), DT, 5, 7)
+    assert v.min() == 0.0
+    assert v.max() == pytest.approx(ROBOT.a_v * DT)  # 0.06 m/s
+    assert np.abs(w).max() == pytest.approx(ROBOT.a_w * DT)  # 0.269 rad/s
+    assert len(v) == 5 * 7 + 1  # the grid and the current velocity, all admissible
+    assert np.any((v == 0.0) & (w == 0.0))
+
+
+def test_window_at_full_speed_keeps_only_admissible_velocities() -> None:
+    v, w = dynamic_window(ROBOT, (ROBOT.v_max, 0.0), DT, 5, 11)
+    assert np.all(v + np.abs(w) * ROBOT.wheel_base / 2 <= ROBOT.v_max + 1e-12)
+    assert v.min() == pytest.approx(ROBOT.v_max - ROBOT.a_v * DT)
+    assert np.any((v == ROBOT.v_max) & (w == 0.0))
+    # The wheel limit cuts the box's corners: with |w| = a_w dt the fastest left is v_max - a_w dt b / 2.
+    assert len(v) < 5 * 11 + 1
+    turning = np.abs(w) > 0.5 * ROBOT.a_w * DT
+    assert v[turning].max() <= ROBOT.v_max - 0.5 * ROBOT.a_w * DT * ROBOT.wheel_base / 2 + 1e-12
+
+
+def test_window_clips_to_the_velocity_limits() -> None:
+    v, w = dynamic_window(ROBOT, (0.02, ROBOT.w_max - 0.1), DT, 4, 4)
+    assert v.min() == 0.0
+    assert w.max() <= ROBOT.w_max
+
+
+# --- rollouts and their clearance -----------------------------------------------------------------------------
+
+
+def test_arc_rollout_ends_on_the_exact_circle() -> None:
+    x, y, theta = arc_rollout(np.array([0.5, 0.5, 0.0]), np.array([0.5, 0.0, 1.0]), np.array([1.0, 2.0]))
+    # R = v / w = 1 m, turned by w t = 1 rad after 2 s.
+    assert (x[0, 1], y[0, 1], theta[0, 1]) == pytest.approx((math.sin(1.0), 1.0 - math.cos(1.0), 1.0), abs=1e-12)
+    assert (x[1, 1], y[1, 1], theta[1, 1]) == pytest.approx((1.0, 0.0, 0.0), abs=1e-12)
+    assert (x[2, 1], y[2, 1], theta[2, 1]) == pytest.approx((0.0, 0.0, 2.0), abs=1e-12)
+
+
+def test_gaps_to_a_hand_made_square() -> None:
+    obstacles = ObstacleSet.from_observation(
+        observation([SQUARE, SQUARE + np.array([0.0, 3.0])], [(0.0, 0.0), (-0.5, 0.0)])
+    )
+    times = np.array([0.0, 1.0])
+    points = np.array([[[0.0, 0.0], [0.0, 0.0]], [[0.0, 3.0], [0.0, 3.0]]])
+    gaps = rollout_gaps(points, times, obstacles, ROBOT.radius, cap=2.0)
+    # At the origin the static square is 1 m off; at (0, 3) the moving one comes from 1 m to 0.5 m in 1 s.
+    assert gaps == pytest.approx(np.array([[0.7, 0.7], [0.7, 0.2]]))
+    assert rollout_gaps(points, times, obstacles, ROBOT.radius, cap=0.5) == pytest.approx(
+        np.array([[0.5, 0.5], [0.5, 0.2]])
+    )
+    assert first_contact_time(gaps, times, margin=0.25).tolist() == [math.inf, 1.0]
+
+
+def test_gaps_match_brute_force() -> None:
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        obstacles = ObstacleSet.from_observation(random_observation(rng))
+        times = np.linspace(0.0, 3.0, 7)
+        points = rng.uniform(-3.0, 3.0, (5, len(times), 2))
+        cap = 1.0
+        expected = np.full(points.shape[:-1], cap)
+        for polygon, u in zip(obstacles.polygons, obstacles.velocities, strict=True):
+            moved = points - times[:, None] * u
+            expected = np.minimum(expected, point_polygon_distance(moved, polygon[None, None]) - ROBOT.radius)
+        assert rollout_gaps(points, times, obstacles, ROBOT.radius, cap) == pytest.approx(expected, abs=1e-12)
+
+
+def test_gaps_without_obstacles_are_the_cap() -> None:
+    obstacles = ObstacleSet.from_observation(observation([], []))
+    assert rollout_gaps(np.zeros((3, 4, 2)), np.arange(4.0), obstacles, ROBOT.radius, 1.5).tolist() == [[1.5] * 4] * 3
+
+
+# --- velocity obstacles ---------------------------------------------------------------------------------------
+
+
+def test_contact_times_against_a_square() -> None:
+    below = np.array([[-0.5, -4.5], [0.5, -4.5], [0.5, -3.5], [-0.5, -3.5]])  # comes up at 1 m/s [m]
+    obstacles = ObstacleSet.from_observation(observation([SQUARE, below], [(0.0, 0.0), (0.0, 1.0)]))
+    velocities = np.array([[0.5, 0.0], [0.0, 0.5], [0.0, -0.5], [0.0, 0.0], [-0.5, 0.0]])
+    times = contact_times(velocities, obstacles, ROBOT.radius, tau=5.0)
+    # Ahead, the static square's grown face at x = 0.7 m is reached in 1.4 s. The mover's grown top, 3.2 m
+    # below, closes in at 1 m/s on the robot at rest, 1.5 m/s driving down at it, and 0.5 m/s driving away
+    # (6.4 s: beyond the horizon); driving backwards the robot leaves its path.
+    assert times == pytest.approx([1.4, math.inf, 3.2 / 1.5, 3.2, math.inf])
+
+
+def test_contact_times_match_sampled_motion() -> None:
+    rng = np.random.default_rng(2)
+    tau, radius = 3.0, ROBOT.radius
+    steps = np.linspace(0.0, tau, 3001)
+    for _ in range(10):
+        obstacles = ObstacleSet.from_observation(random_observation(rng))
+        velocities = velocity_candidates(ROBOT.v_max, 3, 12)
+        times = contact_times(velocities, obstacles, radius, tau)
+        for velocity, time in zip(velocities, times, strict=True):
+            gap = np.full(len(steps), np.inf)
+            for polygon, u in zip(obstacles.polygons, obstacles.velocities, strict=True):
+                gap = np.minimum(gap, point_polygon_distance(steps[:, None] * (velocity - u), polygon[None]) - radius)
+            touching = np.nonzero(gap <= 0.0)[0]
+            if len(touching):
+                assert time == pytest.approx(steps[touching[0]], abs=tau / 3000 + 1e-9)
+            else:
+                assert time == math.inf or gap.min() < 1e-3
+
+
+def test_to_unicycle_turns_first_and_stays_in_the_window() -> None:
+    v, w = to_unicycle(ROBOT, np.array([0.0, -0.7]), (0.0, 0.0), DT, heading_gain=2.0)
+    assert v == pytest.approx(0.0, abs=1e-12) and w == pytest.approx(
+        -ROBOT.a_w * DT
+    )  # a quarter turn right, no speed along the heading
+    v, w = to_unicycle(ROBOT, np.array([0.7, 0.0]), (0.3, 0.5), DT, heading_gain=2.0)
+    assert v == pytest.approx(0.3 + ROBOT.a_v * DT) and w == pytest.approx(0.5 - ROBOT.a_w * DT)
+
+
+# --- the planners ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("planner_class", PLANNERS)
+def test_planner_through_evaluate_policy(planner_class: type[Planner]) -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    env.reset(seed=0)
+    planner = planner_class.from_env(env)
+    mean, _ = evaluate_policy(planner, env, n_eval_episodes=2, warn=False)
+    assert np.isfinite(mean)
+
+
+@pytest.mark.parametrize("planner_class", PLANNERS)
+def test_planner_on_batched_observations(planner_class: type[Planner]) -> None:
+    vec_env = make_vec_env(dovs_gym.ENV_ID, n_envs=2, seed=0, env_kwargs={"scenario": "crossing", "n_obstacles": 6})
+    planner = planner_class.from_env(vec_env.envs[0])
+    mean, _ = evaluate_policy(planner, vec_env, n_eval_episodes=2, warn=False)
+    assert np.isfinite(mean)
+    batch = vec_env.reset()
+    actions, _ = planner.predict(batch)
+    single = [planner.predict({key: value[i] for key, value in batch.items()})[0] for i in range(2)]
+    assert actions.shape == (2, 2) and actions.dtype == np.float32
+    np.testing.assert_array_equal(actions, np.stack(single))
+
+
+@pytest.mark.parametrize("planner_class", PLANNERS)
+def test_planner_is_deterministic(planner_class: type[Planner]) -> None:
+    runs = []
+    for _ in range(2):
+        env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+        planner = planner_class.from_env(env)
+        obs, _ = env.reset(seed=3)
+        actions = []
+        for _ in range(40):
+            action = planner.predict(obs)[0]
+            actions.append(action)
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+        runs.append(np.stack(actions))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("planner_class", PLANNERS)
+def test_planner_actions_in_space_over_random_states(planner_class: type[Planner]) -> None:
+    planner = planner_class(ROBOT, DT)
+    rng = np.random.default_rng(4)
+    states = [random_observation(rng) for _ in range(200)]
+    states += [observation([], [], 0), observation([], [], 4), observation([SQUARE], [(0.0, 0.0)], goal=(-3.0, 0.0))]
+    states += [observation([SQUARE - np.array([1.0, 0.0])], [(0.0, 0.0)], goal=(0.0, 0.0))]  # in contact, goal reached
+    for state in states:
+        action = planner.predict(state)[0]
+        assert action.shape == (2,) and action.dtype == np.float32
+        assert np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1.0)
+
+
+@pytest.mark.parametrize("planner_class", PLANNERS)
+def test_planner_drives_straight_at_a_free_goal(planner_class: type[Planner]) -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=0)
+    success, _ = run_episodes(planner_class.from_env(env), range(2), n_obstacles=0)
+    assert success == 1.0
+
+
+@pytest.mark.parametrize("planner_class", PLANNERS)
+def test_planner_beats_goal_seeker_on_crossing(planner_class: type[Planner]) -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    seeds = range(30)
+    goal_success, _ = run_episodes(GoalSeeker.from_env(env), seeds)
+    success, collision = run_episodes(planner_class.from_env(env), seeds)
+    assert success >= 0.8 and success >= goal_success + 0.5, (success, goal_success)
+    assert collision <= 0.1

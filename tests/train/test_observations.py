@@ -1,0 +1,87 @@
+"""Tests of the DOVS grid observation against the DOVS model queried cell by cell."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import dovs_gym
+from planners.dovs.model import compute_dovs
+from train.observations import DOVSGridObservation, LearningObservation, RawObservation, make_observation
+
+
+def crossing_observations(n: int, seed: int = 3) -> list[dict[str, np.ndarray]]:
+    """Return ``n`` observations of a crossing-6 episode driven straight at full speed (obstacles come close)."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    observation, _ = env.reset(seed=seed)
+    observations = [observation]
+    while len(observations) < n:
+        observation, _, terminated, truncated, _ = env.step(np.array([1.0, 0.3], np.float32))
+        observations.append(observation)
+        if terminated or truncated:
+            observation, _ = env.reset(seed=seed + len(observations))
+    return observations
+
+
+@pytest.fixture(scope="module")
+def env() -> gym.Env:
+    return gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+
+
+def test_grid_is_compute_dovs_queried_cell_by_cell(env: gym.Env) -> None:
+    robot = env.unwrapped.robot
+    grid = DOVSGridObservation(robot, horizon=3.0, n_v=20, n_w=40, margin=0.03)
+    v, w = grid.centres()
+    colliding_cells = 0
+    for observation in crossing_observations(12)[::3]:
+        features = grid.observe(observation)
+        model = compute_dovs(observation, robot, 3.0, margin=0.03)
+        cells = features[:800].reshape(20, 40)
+        for i in range(20):
+            for j in range(40):
+                assert cells[i, j] == float(model.collides(float(v[i]), float(w[j]))), (i, j)
+        colliding_cells += int(cells.sum())
+    assert colliding_cells > 0  # the episode meets obstacles: the comparison is not of empty grids
+
+
+def test_cell_centres_span_the_velocity_limits(env: gym.Env) -> None:
+    robot = env.unwrapped.robot
+    v, w = DOVSGridObservation(robot, n_v=20, n_w=40).centres()
+    assert v.shape == (20,) and w.shape == (40,)
+    np.testing.assert_allclose(np.diff(v), robot.v_max / 20)
+    np.testing.assert_allclose([v[0], v[-1]], [robot.v_max / 40, robot.v_max * 39 / 40])
+    np.testing.assert_allclose(w[:20], -w[::-1][:20])  # symmetric about w = 0
+    assert w[0] == pytest.approx(-robot.w_max + robot.w_max / 40)
+
+
+def test_goal_and_velocity_follow_the_grid(env: gym.Env) -> None:
+    observation = crossing_observations(5)[4]
+    features = DOVSGridObservation(env.unwrapped.robot).observe(observation)
+    gx, gy = observation["goal"]
+    np.testing.assert_allclose(features[800:802], [math.hypot(gx, gy), math.atan2(gy, gx)], rtol=1e-6)
+    np.testing.assert_allclose(features[802:], observation["velocity"], rtol=1e-6)
+
+
+def test_wrapper_observations_lie_in_its_finite_space(env: gym.Env) -> None:
+    wrapped = LearningObservation(gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6), "dovs")
+    space = wrapped.observation_space
+    assert isinstance(space, gym.spaces.Box) and space.shape == (804,) and space.dtype == np.float32
+    assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
+    observation, _ = wrapped.reset(seed=0)
+    for _ in range(10):
+        assert space.contains(observation)
+        observation, *_ = wrapped.step(np.array([1.0, 0.0], np.float32))
+
+
+def test_make_observation_rejects_unknown_names_and_parameters(env: gym.Env) -> None:
+    robot = env.unwrapped.robot
+    assert isinstance(make_observation("raw", robot), RawObservation)
+    with pytest.raises(ValueError, match="unknown observation type 'pixels'"):
+        make_observation("pixels", robot)
+    with pytest.raises(ValueError, match="unknown DOVS observation parameters"):
+        make_observation("dovs", robot, {"cells": 5})
+    with pytest.raises(ValueError, match="horizon"):
+        make_observation("dovs", robot, {"horizon": -1.0})

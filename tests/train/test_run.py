@@ -1,0 +1,199 @@
+"""Tests of a training run end to end: save, reload, evaluate through the harness; determinism; bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+import yaml
+
+import dovs_gym
+from dovs_gym.evaluation import evaluate
+from train.__main__ import main
+from train.agent import Agent, load_agent
+from train.run import RunSettings, train
+
+TINY = """
+crossing:
+  n_envs: 2
+  normalize: true
+  n_steps: 128
+  batch_size: 64
+  n_epochs: 2
+  policy_kwargs: {net_arch: [32, 32]}
+  env_kwargs: {reward_weights: {collision: -20.0}}
+crossing-dovs:
+  n_envs: 2
+  policy: MlpPolicy
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 1
+  policy_kwargs: {net_arch: [32]}
+  observation_kwargs: {horizon: 2.0, n_v: 5, n_w: 8}
+"""
+
+
+@pytest.fixture(scope="module")
+def hyperparams(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("hyperparams") / "ppo.yml"
+    path.write_text(TINY)
+    return path
+
+
+def settings(out: Path, hyperparams: Path, **kwargs: object) -> RunSettings:
+    defaults: dict[str, object] = {
+        "algo": "ppo",
+        "out": out,
+        "n_obstacles": 6,
+        "timesteps": 256,
+        "vec_env": "dummy",
+        "hyperparams": hyperparams,
+        "eval_every": 0,
+        "checkpoint_every": 0,
+        "progress": False,
+    }
+    return RunSettings(**{**defaults, **kwargs})  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory, hyperparams: Path) -> Path:
+    out = tmp_path_factory.mktemp("runs") / "tiny"
+    return train(settings(out, hyperparams, timesteps=2048, eval_every=1024, eval_episodes=2, checkpoint_every=1024))
+
+
+def test_tiny_run_writes_what_rebuilds_it(tiny_run: Path) -> None:
+    out = tiny_run.parent
+    for name in ("model.zip", "config.yml", "vecnormalize.pkl", "evaluations.csv", "learning_curve.png"):
+        assert (out / name).is_file(), name
+    assert sorted(p.name for p in (out / "checkpoints").glob("*.zip")) == [
+        "model_1024_steps.zip",
+        "model_2048_steps.zip",
+    ]
+    assert list((out / "tb").rglob("events.out.tfevents.*"))
+    config = yaml.safe_load((out / "config.yml").read_text())
+    assert config["seed"] == 0 and config["algo"] == "ppo" and config["status"] == "done"
+    assert config["trained_timesteps"] == 2048
+    assert config["env_kwargs"] == {"reward_weights": {"collision": -20.0}, "scenario": "crossing", "n_obstacles": 6}
+    assert config["observation"] == {"type": "raw", "params": {}}
+    assert config["normalize"] == {"norm_obs": True, "norm_reward": False}
+    assert config["hyperparams"]["n_steps"] == 128
+    assert {"python", "stable-baselines3", "torch", "gymnasium", "dovs-gym"} <= set(config["versions"])
+    rows = (out / "evaluations.csv").read_text().splitlines()
+    assert rows[0].startswith("timesteps,success_rate,collision_rate") and [r.split(",")[0] for r in rows[1:]] == [
+        "1024",
+        "2048",
+    ]
+
+
+def test_tiny_run_reloads_and_evaluates_through_the_harness(tiny_run: Path) -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    agent = load_agent(tiny_run, env)
+    assert isinstance(agent, Agent) and agent.normalizer is not None
+    observation, _ = env.reset(seed=0)
+    action, _ = agent.predict(observation)
+    assert action.shape == (2,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1.0)
+    # A batch gives each observation's own action.
+    observations = [env.step(action)[0] for _ in range(3)]
+    batch = {key: np.stack([o[key] for o in observations]) for key in observations[0]}
+    actions, _ = agent.predict(batch)
+    np.testing.assert_allclose(actions, np.stack([agent.predict(o)[0] for o in observations]), rtol=1e-6)
+    # The harness scores the object and the path alike (the path through make_policy and load_agent).
+    by_object = evaluate(agent, scenario="crossing", n_obstacles=6, episodes=3, seed=0)
+    by_path = evaluate(str(tiny_run), scenario="crossing", n_obstacles=6, episodes=3, seed=0)
+    assert [r.outcome for r in by_object.records] == [r.outcome for r in by_path.records]
+    assert set(by_path.metrics) >= {"success_rate", "collision_rate", "timeout_rate"}
+
+
+def first_update(out: Path, hyperparams: Path, seed: int) -> dict[str, torch.Tensor]:
+    """Return the policy's parameters after one rollout and one update (128 steps x 2 envs)."""
+    path = train(settings(out, hyperparams, seed=seed, timesteps=256))
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    return load_agent(path, env).model.policy.state_dict()
+
+
+def test_same_seed_gives_the_same_first_update(tmp_path: Path, hyperparams: Path) -> None:
+    a = first_update(tmp_path / "a", hyperparams, seed=7)
+    b = first_update(tmp_path / "b", hyperparams, seed=7)
+    c = first_update(tmp_path / "c", hyperparams, seed=8)
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+    assert any(not torch.equal(a[key], c[key]) for key in a)
+
+
+def test_occupied_folder_is_refused_unless_resume_or_force(tmp_path: Path, hyperparams: Path) -> None:
+    out = tmp_path / "run"
+    train(settings(out, hyperparams, checkpoint_every=128))
+    with pytest.raises(ValueError, match=r"holds another run .* --resume .* --force"):
+        train(settings(out, hyperparams))
+    with pytest.raises(ValueError, match=r"other \['seed'\]"):
+        train(settings(out, hyperparams, seed=3, timesteps=512, resume=True))
+    train(settings(out, hyperparams, timesteps=512, resume=True))
+    assert yaml.safe_load((out / "config.yml").read_text())["trained_timesteps"] == 512
+    (out / "unrelated.txt").write_text("kept")
+    train(settings(out, hyperparams, force=True))
+    assert yaml.safe_load((out / "config.yml").read_text())["trained_timesteps"] == 256
+    assert (out / "unrelated.txt").read_text() == "kept"  # --force removes only what a run writes
+    with pytest.raises(ValueError, match="no run to resume"):
+        train(settings(tmp_path / "empty", hyperparams, resume=True))
+
+
+def test_model_of_another_observation_type_is_a_clear_error(tiny_run: Path, tmp_path: Path) -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    model = tmp_path / "model.zip"
+    model.write_bytes(tiny_run.read_bytes())
+    config = yaml.safe_load(tiny_run.with_name("config.yml").read_text())
+    config["observation"] = {"type": "dovs", "params": {}}
+    (tmp_path / "config.yml").write_text(yaml.safe_dump(config))
+    with pytest.raises(ValueError, match="do not match"):
+        load_agent(model, env)
+    (tmp_path / "config.yml").unlink()
+    with pytest.raises(ValueError, match="no config beside the model"):
+        load_agent(model, env)
+    with pytest.raises(ValueError, match="do not match"):  # a raw observation of 8 obstacle slots, not 6
+        load_agent(tiny_run, gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=8))
+
+
+def test_cli_trains_on_the_dovs_observation_in_subprocesses(tmp_path: Path, hyperparams: Path) -> None:
+    out = tmp_path / "dovs"
+    args = ["--algo", "ppo", "--obs", "dovs", "--n-obstacles", "6", "--timesteps", "128", "--n-envs", "2"]
+    main([*args, "--out", str(out), "--hyperparams", str(hyperparams), "--eval-every", "0", "--no-progress"])
+    config = yaml.safe_load((out / "config.yml").read_text())
+    assert config["vec_env"] == "subproc" and config["observation"]["params"]["n_v"] == 5
+    assert config["command"].startswith("python -m train --algo ppo --obs dovs")
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=9)  # the grid does not depend on the count
+    action, _ = load_agent(out / "model.zip", env).predict(env.reset(seed=0)[0])
+    assert action.shape == (2,)
+
+
+def test_cli_rejects_bad_input_clearly(tmp_path: Path, hyperparams: Path) -> None:
+    with pytest.raises(SystemExit, match="unknown algorithm 'a2c'"):
+        main(["--algo", "a2c", "--out", str(tmp_path / "x")])
+    with pytest.raises(SystemExit, match="unknown observation type 'image'"):
+        main(["--algo", "ppo", "--obs", "image", "--out", str(tmp_path / "x")])
+    bad = tmp_path / "bad.yml"
+    bad.write_text("crossing:\n  n_step: 128\n")
+    with pytest.raises(SystemExit, match=r"unknown hyperparameters \['n_step'\]"):
+        main(["--algo", "ppo", "--out", str(tmp_path / "x"), "--hyperparams", str(bad)])
+    with pytest.raises(SystemExit, match="unknown scenario 'maze'"):
+        main(["--algo", "ppo", "--scenario", "maze", "--out", str(tmp_path / "x"), "--hyperparams", str(hyperparams)])
+
+
+def test_shipped_agent_loads_from_its_companion_files(tiny_run: Path, tmp_path: Path) -> None:
+    from train.ship import ship
+
+    shipped = ship(tiny_run.parent, "tiny", tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "tiny.config.yml",
+        "tiny.png",
+        "tiny.vecnormalize.pkl",
+        "tiny.zip",
+    ]
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    observation, _ = env.reset(seed=1)
+    np.testing.assert_array_equal(
+        load_agent(shipped, env).predict(observation)[0], load_agent(tiny_run, env).predict(observation)[0]
+    )
