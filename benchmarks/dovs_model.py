@@ -5,9 +5,10 @@ Run from the repository's root::
     .venv/bin/python benchmarks/dovs_model.py [--scenes 40] [--velocities 400] [--seed 0]
 
 It prints, at 5, 12, 25 and 50 obstacles on crossing-like random scenes (those of the model's tests), the median
-and 95th-percentile times of `compute_dovs`, of `DOVS.collides` on a dynamic window of 7 x 15 velocities and on
-the 20 x 40 grid, and then how often the model calls free a velocity with a contact (false free) and calls
-colliding one with more clearance than a threshold (false colliding), judged by brute-force simulation.
+and 95th-percentile wall times and the median CPU time of `compute_dovs`, of `DOVS.dynamic_window` (7 x 15), of
+`DOVS.grid` (20 x 40) and of `DOVS.time_to_collision` on 231 velocities; then, at 12 and 25 obstacles, how often
+`DOVS.collides` and the per-ray intervals call free a velocity with a contact (false free) and call colliding one
+with more clearance than a threshold (false colliding), judged by brute-force simulation.
 """
 
 from __future__ import annotations

@@ -2,8 +2,9 @@
 ``predict`` signature and seeing only the observation."""
 
 from planners.base import Planner
+from planners.dovs import DOVSPlanner
 from planners.dwa import DWAPlanner
 from planners.goal_seeker import GoalSeeker
 from planners.velocity_obstacle import VelocityObstaclePlanner
 
-__all__ = ["DWAPlanner", "GoalSeeker", "Planner", "VelocityObstaclePlanner"]
+__all__ = ["DOVSPlanner", "DWAPlanner", "GoalSeeker", "Planner", "VelocityObstaclePlanner"]

@@ -75,8 +75,8 @@ class DWAPlanner(Planner):
     ``margin`` of an obstacle within the horizon is inadmissible: this takes the place of Fox et al.'s braking
     distance test, since a moving obstacle does not stop when the robot does. The admissible ones are scored by
     the heading toward the goal at the arc's end (`goal_heading_error`), the arc's clearance (capped) and the
-    speed. When none is admissible the robot brakes as hard as it can while turning as the velocity whose contact
-    comes last does.
+    speed. When none is admissible the robot takes the velocity whose contact comes last: braking would leave it
+    in the way of an obstacle that keeps coming (on ``head_on`` braking collides about three times as often).
 
     Args:
         robot: the robot's specification.
@@ -152,7 +152,4 @@ class DWAPlanner(Planner):
         heading_error = goal_heading_error(x, y, theta, goal, self.goal_tolerance)
         scores = dwa_scores(heading_error, clearance, v, robot.v_max, self.clearance_cap, self.weights)
         best = choose(scores, contact_time, clearance)
-        if np.isinf(contact_time[best]):
-            return robot.command_to_action(float(v[best]), float(w[best]))
-        # Nothing is admissible: brake as hard as the window allows, turning as the latest contact does.
-        return robot.command_to_action(float(v.min()), float(w[best]))
+        return robot.command_to_action(float(v[best]), float(w[best]))

@@ -48,6 +48,7 @@ FloatArray = NDArray[np.float64]
 
 _FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
 _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
+_ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
 State = tuple[float, float, float, float, float]
 
 
@@ -206,14 +207,19 @@ class DOVSPlanner(Planner):
     def _choose(
         self, state: State, ranked: list[Target], goal: tuple[float, float], obstacles: ObstacleSet
     ) -> tuple[Target, Trajectory] | None:
-        """Return the best of the first ``max_candidates`` targets whose seed keeps clear, and its seed: the one
-        whose seed reaches the goal soonest, a switch of turning side costing ``switch_penalty``."""
+        """Return the best of the first few targets whose seed keeps clear (of the first ``max_candidates``), and
+        its seed: the one whose seed reaches the goal soonest, a switch of turning side costing
+        ``switch_penalty``."""
         best: tuple[float, Target, Trajectory] | None = None
+        clear = 0
         for target in ranked[: self.max_candidates]:
+            if clear == _ENOUGH_CLEAR:
+                break
             situation = Situation.S1 if target.upper else Situation.S2
             seed = generate_traj(state, target, situation, goal, self.robot, self.horizon)
             if not self._keeps_clear(seed, obstacles):
                 continue
+            clear += 1
             cost = self._time_to_goal(seed, goal)
             if self._turn and _turn_side(target.w) == -self._turn:
                 cost += self.switch_penalty

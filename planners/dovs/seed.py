@@ -85,7 +85,7 @@ def _aim_at_goal(
     dx, dy, dtheta, *_ = (float(c) for c in propagate(0.0, 0.0, 0.0, v3, w3, 0.0, turn.dw, turn.duration))
     # One full turn at most, and no longer than the time any plan would hold an arc.
     period = min(2.0 * math.pi / abs(w3), _LONGEST_ARC) if w3 else 0.0
-    tau = np.linspace(0.0, period, max(2, math.ceil(period / 0.05) + 1)) if period else np.zeros(1)
+    tau = np.linspace(0.0, period, max(2, math.ceil(period / 0.1) + 1)) if period else np.zeros(1)
     xs, ys, thetas, *_ = propagate(x3, y3, theta3, v3, w3, 0.0, 0.0, tau)
     c, s = np.cos(thetas), np.sin(thetas)
     line_x, line_y = xs + c * dx - s * dy, ys + s * dx + c * dy
@@ -127,20 +127,17 @@ def generate_traj(
         robot: the robot's limits.
         horizon: how far ahead a trajectory that does not reach the goal is planned [s].
     """
-    approach = _approach(state, target, situation, robot)
-    arc_start = Trajectory(state, approach).end_state
+    approach = Trajectory(state, _approach(state, target, situation, robot))
     if situation is Situation.S1:
-        aim = _aim_at_goal(arc_start, target, goal, robot)
+        aim = _aim_at_goal(approach.end_state, target, goal, robot)
         if aim is not None:
             hold, straight = aim
-            return Trajectory(
-                state,
+            return approach.extended(
                 [
-                    *approach,
                     Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold),
                     _clothoid(target.w, 0.0, robot),
                     Stretch(StretchKind.STRAIGHT, 0.0, 0.0, straight),
-                ],
+                ]
             )
-    spent = sum(stretch.duration for stretch in approach)
-    return Trajectory(state, [*approach, Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, max(horizon - spent, 0.0))])
+    hold = max(horizon - approach.total_duration, 0.0)
+    return approach.extended([Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold)])

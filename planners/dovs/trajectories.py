@@ -105,24 +105,38 @@ class Trajectory:
             raise ValueError(f"Trajectory start must be 5 finite numbers (x, y, theta, v, w), got {start!r}")
         if not all(isinstance(stretch, Stretch) for stretch in stretches):
             raise ValueError("Trajectory stretches must all be Stretch instances")
-        self._stretches = tuple(stretches)
-        durations = np.array([stretch.duration for stretch in self._stretches], dtype=np.float64)
-        dv = np.array([stretch.dv for stretch in self._stretches], dtype=np.float64)
-        dw = np.array([stretch.dw for stretch in self._stretches], dtype=np.float64)
-        states = np.empty((len(self._stretches) + 1, 5))
+        states = np.empty((len(stretches) + 1, 5))
         states[0] = initial
-        for i in range(len(self._stretches)):
+        self._set(tuple(stretches), states, 0)
+
+    def _set(self, stretches: tuple[Stretch, ...], states: FloatArray, known: int) -> None:
+        """Fill in the states after the first ``known + 1`` rows of ``states`` by `propagate`, and the table."""
+        self._stretches = stretches
+        durations = np.array([stretch.duration for stretch in stretches], dtype=np.float64)
+        dv = np.array([stretch.dv for stretch in stretches], dtype=np.float64)
+        dw = np.array([stretch.dw for stretch in stretches], dtype=np.float64)
+        for i in range(known, len(stretches)):
             x, y, theta, v, w = states[i]
             states[i + 1] = propagate(x, y, theta, v, w, dv[i], dw[i], durations[i])
         self._states = states
         self._start_times = np.concatenate(([0.0], np.cumsum(durations)))
         # What `evaluate` looks up, one column per stretch: its start time, start state, dv and dw; a last
         # column holds the end state, so that the end time gives it exactly.
-        self._table = np.zeros((8, len(self._stretches) + 1))
+        self._table = np.zeros((8, len(stretches) + 1))
         self._table[0] = self._start_times
         self._table[1:6] = states.T
         self._table[6, :-1] = dv
         self._table[7, :-1] = dw
+
+    def extended(self, stretches: Sequence[Stretch]) -> Trajectory:
+        """Return this trajectory followed by ``stretches`` (its own states are not computed again)."""
+        if not all(isinstance(stretch, Stretch) for stretch in stretches):
+            raise ValueError("Trajectory stretches must all be Stretch instances")
+        longer = Trajectory.__new__(Trajectory)
+        states = np.empty((len(self._stretches) + len(stretches) + 1, 5))
+        states[: len(self._states)] = self._states
+        longer._set((*self._stretches, *stretches), states, len(self._stretches))
+        return longer
 
     @property
     def stretches(self) -> tuple[Stretch, ...]:

@@ -17,6 +17,7 @@ from dovs_gym.geometry import point_polygon_distance
 from dovs_gym.robot import DifferentialDriveRobot
 from planners import DWAPlanner, GoalSeeker, Planner, VelocityObstaclePlanner
 from planners.base import Observation
+from planners.dwa import choose, goal_heading_error
 from planners.rollout import ObstacleSet, arc_rollout, dynamic_window, first_contact_time, rollout_gaps
 from planners.velocity_obstacle import contact_times, to_unicycle, velocity_candidates
 
@@ -154,6 +155,28 @@ def test_gaps_match_brute_force() -> None:
 def test_gaps_without_obstacles_are_the_cap() -> None:
     obstacles = ObstacleSet.from_observation(observation([], []))
     assert rollout_gaps(np.zeros((3, 4, 2)), np.arange(4.0), obstacles, ROBOT.radius, 1.5).tolist() == [[1.5] * 4] * 3
+
+
+# --- the DWA's choice ----------------------------------------------------------------------------------------
+
+
+def test_heading_error_at_the_rollout_end_unless_it_reaches_the_goal() -> None:
+    x, y, theta = arc_rollout(np.array([0.5, 0.5, 0.0]), np.array([0.0, 0.5, 0.0]), np.linspace(0.5, 3.0, 6))
+    error = goal_heading_error(x, y, theta, np.array([5.0, 0.0]), tolerance=0.3)
+    # Straight at the goal: 0. On the unit circle, after 1.5 rad, at (sin 1.5, 1 - cos 1.5). At rest: 0.
+    bearing = math.atan2(-(1.0 - math.cos(1.5)), 5.0 - math.sin(1.5))
+    assert error == pytest.approx([0.0, bearing - 1.5, 0.0])
+    # A goal the straight rollout passes through (at 1 m of its 1.5 m) is reached; one behind is pi off.
+    assert goal_heading_error(x, y, theta, np.array([1.0, 0.0]), 0.3)[0] == 0.0
+    assert abs(goal_heading_error(x, y, theta, np.array([-1.0, 0.0]), 0.3)[0]) == pytest.approx(math.pi)
+
+
+def test_choose_prefers_admissible_then_latest_contact() -> None:
+    scores = np.array([3.0, 2.0, 1.0])
+    clearance = np.array([0.0, 0.4, 0.2])
+    assert choose(scores, np.array([1.0, math.inf, math.inf]), clearance) == 1
+    assert choose(scores, np.array([1.0, 2.0, 2.0]), clearance) == 1
+    assert choose(scores, np.array([1.0, 0.5, 2.0]), clearance) == 2
 
 
 # --- velocity obstacles ---------------------------------------------------------------------------------------

@@ -141,16 +141,18 @@ def test_occupied_folder_is_refused_unless_resume_or_force(tmp_path: Path, hyper
         train(settings(tmp_path / "empty", hyperparams, resume=True))
 
 
-def test_model_of_another_observation_type_is_a_clear_error(tiny_run: Path, tmp_path: Path) -> None:
+def test_model_of_another_observation_type_is_a_clear_error(tmp_path: Path, hyperparams: Path) -> None:
+    tiny_run = train(settings(tmp_path / "raw", hyperparams))
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
-    model = tmp_path / "model.zip"
+    model = tmp_path / "other" / "model.zip"
+    model.parent.mkdir()
     model.write_bytes(tiny_run.read_bytes())
     config = yaml.safe_load(tiny_run.with_name("config.yml").read_text())
     config["observation"] = {"type": "dovs", "params": {}}
-    (tmp_path / "config.yml").write_text(yaml.safe_dump(config))
+    (model.parent / "config.yml").write_text(yaml.safe_dump(config))
     with pytest.raises(ValueError, match="do not match"):
         load_agent(model, env)
-    (tmp_path / "config.yml").unlink()
+    (model.parent / "config.yml").unlink()
     with pytest.raises(ValueError, match="no config beside the model"):
         load_agent(model, env)
     with pytest.raises(ValueError, match="do not match"):  # a raw observation of 8 obstacle slots, not 6
@@ -186,7 +188,7 @@ def test_shipped_agent_loads_from_its_companion_files(tiny_run: Path, tmp_path: 
     from train.ship import ship
 
     shipped = ship(tiny_run.parent, "tiny", tmp_path)
-    assert sorted(p.name for p in tmp_path.iterdir()) == [
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("tiny")) == [
         "tiny.config.yml",
         "tiny.png",
         "tiny.vecnormalize.pkl",
@@ -194,6 +196,35 @@ def test_shipped_agent_loads_from_its_companion_files(tiny_run: Path, tmp_path: 
     ]
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
     observation, _ = env.reset(seed=1)
+    checkpoint = ship(tiny_run.parent, "early", tmp_path, checkpoint=1024)
+    assert yaml.safe_load(checkpoint.with_name("early.config.yml").read_text())["trained_timesteps"] == 1024
+    assert load_agent(checkpoint, env).model.num_timesteps == 1024
     np.testing.assert_array_equal(
         load_agent(shipped, env).predict(observation)[0], load_agent(tiny_run, env).predict(observation)[0]
     )
+
+
+OFF_POLICY = """
+crossing:
+  n_envs: 2
+  normalize: true
+  learning_starts: 64
+  buffer_size: 1000
+  batch_size: 32
+  train_freq: 8
+  gradient_steps: 1
+  noise_type: normal
+  noise_std: 0.2
+  policy_kwargs: {net_arch: [16, 16]}
+"""
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_off_policy_algorithms_train_and_reload(algo: str, tmp_path: Path) -> None:
+    file = tmp_path / f"{algo}.yml"
+    file.write_text(OFF_POLICY if algo == "td3" else OFF_POLICY.replace("  noise_type: normal\n  noise_std: 0.2\n", ""))
+    path = train(settings(tmp_path / algo, file, algo=algo, timesteps=160))
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    agent = load_agent(path, env)
+    assert type(agent.model).__name__ == algo.upper() and agent.model.num_timesteps == 160
+    assert evaluate(agent, scenario="crossing", n_obstacles=6, episodes=1, seed=0).episodes == 1

@@ -443,3 +443,33 @@ def test_corners_are_rounded_not_sharp(gap: float, collides: bool) -> None:
     assert compute_dovs(obs, ROBOT, HORIZON).collides(ROBOT.v_max, 0.0) is collides
     straight = brute_force_clearance(obs, np.array([ROBOT.v_max]), np.zeros(1))
     assert straight[0] == pytest.approx(gap, abs=1e-5)  # float32 vertices
+
+
+def test_awkward_polygons_are_never_called_free_in_contact() -> None:
+    """Thin slivers, collinear and repeated vertices, clockwise order, static and fast obstacles, near and far."""
+    rng = np.random.default_rng(8)
+    contacts = false_free = 0
+    for _ in range(30):
+        polygons, velocities = [], []
+        for _ in range(int(rng.integers(1, 5))):
+            centre = rng.uniform(-3.0, 3.0, 2) + np.array([1.5, 0.0])
+            along = rng.normal(size=2)
+            along /= np.linalg.norm(along)
+            across = 1e-4 * np.array([along[1], -along[0]])
+            polygons.append(
+                [
+                    np.array([-0.5 * along - across, 0.5 * along - across, 0.5 * along, -0.5 * along]),  # a sliver
+                    np.array([[-0.3, -0.3], [0.0, -0.3], [0.3, -0.3], [0.3, -0.3], [0.3, 0.3], [-0.3, 0.3]]),
+                    np.array([[0.0, 0.0], [0.0, 0.5], [0.6, 0.0]]),  # clockwise
+                ][int(rng.integers(0, 3))]
+                + centre
+            )
+            velocities.append((0.0, 0.0) if rng.uniform() < 0.2 else tuple(rng.uniform(-0.8, 0.8, 2)))
+        obs = observation(polygons, velocities)
+        v, w = admissible_velocities(rng, 200)
+        gap = brute_force_clearance(obs, v, w)
+        said = np.asarray(compute_dovs(obs, ROBOT, HORIZON).collides(v, w))
+        contacts += int(np.sum(gap <= 0.0))
+        false_free += int(np.sum((gap <= 0.0) & ~said))
+    assert contacts > 500
+    assert false_free == 0
