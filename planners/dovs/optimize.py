@@ -63,13 +63,14 @@ class _Family:
         states = np.empty((m, k + 1, 5))
         states[:, 0] = self.start
         for j in range(k):
-            states[:, j + 1] = np.stack(propagate(*states[:, j].T, self.dv[j], self.dw[j], durations[:, j]), axis=-1)
+            x, y, theta, v, w = states[:, j].T
+            states[:, j + 1] = np.stack(propagate(x, y, theta, v, w, self.dv[j], self.dw[j], durations[:, j]), axis=-1)
         starts = np.concatenate([np.zeros((m, 1)), np.cumsum(durations, axis=1)], axis=1)
         t = np.minimum(self.times[None, :], starts[:, -1:])
         index = np.clip((t[:, :, None] >= starts[:, None, 1:]).sum(axis=-1), 0, k - 1)
         rows = np.arange(m)[:, None]
-        origin = states[rows, index]
-        x, y, *_ = propagate(*np.moveaxis(origin, -1, 0), self.dv[index], self.dw[index], t - starts[rows, index])
+        x0, y0, theta0, v0, w0 = np.moveaxis(states[rows, index], -1, 0)
+        x, y, *_ = propagate(x0, y0, theta0, v0, w0, self.dv[index], self.dw[index], t - starts[rows, index])
         return states[:, 1:], np.stack([x, y], axis=-1)
 
 
@@ -123,6 +124,11 @@ def optimize(
     def jacobian(rows: FloatArray) -> FloatArray:
         return ((rows[1:] - rows[0]) / _STEP).T
 
+    # An equality that no duration moves and that already holds (y and w on a straight seed) is dropped: SLSQP
+    # takes a row of zeros for a dependent constraint.
+    equal0 = values(x0)[0]
+    live = (np.abs(jacobian(equal0)).max(axis=1) > 1e-9) | (np.abs(equal0[0]) > 1e-9)
+
     result = minimize(
         lambda x: float(np.sum(x)),
         x0,
@@ -130,7 +136,7 @@ def optimize(
         method="SLSQP",
         bounds=[(0.0, None)] * k,
         constraints=[
-            {"type": "eq", "fun": lambda x: values(x)[0][0], "jac": lambda x: jacobian(values(x)[0])},
+            {"type": "eq", "fun": lambda x: values(x)[0][0][live], "jac": lambda x: jacobian(values(x)[0])[live]},
             {"type": "ineq", "fun": lambda x: values(x)[1][0], "jac": lambda x: jacobian(values(x)[1])},
         ],
         options={"maxiter": max_iterations, "ftol": 1e-3},

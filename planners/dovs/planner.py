@@ -160,7 +160,16 @@ class DOVSPlanner(Planner):
     # --- Table I ----------------------------------------------------------------------------------------------
 
     def plan(self, observation: Observation) -> Plan:
-        """Return the plan of one period (Table I) for one observation."""
+        """Return the plan of one period (Table I) for one observation.
+
+        Raises:
+            ValueError: an observation whose velocity or goal is not 2 finite numbers (the model checks the
+                obstacles).
+        """
+        for key in ("velocity", "goal"):
+            value = np.asarray(observation[key], dtype=np.float64)
+            if value.shape != (2,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"observation[{key!r}] must be 2 finite numbers, got {value.tolist()}")
         v0, w0 = (float(c) for c in observation["velocity"])
         goal = (float(observation["goal"][0]), float(observation["goal"][1]))
         r_goal = goal_map(goal)

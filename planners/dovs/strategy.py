@@ -87,6 +87,8 @@ def alpha_of_radius(radius: float) -> float:
 
 def curvature_of_alpha(alpha: float) -> float:
     """Return the curvature w / v [1/m] of the ray at angle ``alpha`` [rad] (0 on the straight line)."""
+    if abs(alpha - math.pi / 2.0) < 1e-12:
+        return 0.0  # exactly straight (cos(pi / 2) is 6e-17 in floating point)
     return math.cos(alpha) / math.sin(alpha) if 0.0 < alpha < math.pi else math.copysign(1e9, math.cos(alpha))
 
 

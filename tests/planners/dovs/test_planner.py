@@ -1,0 +1,210 @@
+"""The DOVS planner: each step of Table I on hand-built cases, the constraints of its trajectories, robustness."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import dovs_gym
+from dovs_gym.env import DynamicObstaclesEnv
+from dovs_gym.evaluation import run_episode
+from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.scenarios import Obstacle, Scene
+from planners import DOVSPlanner
+from planners.dovs import compute_dovs
+from planners.dovs.optimize import optimize
+from planners.dovs.seed import generate_traj
+from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, upper_velocities
+from planners.dovs.trajectories import StretchKind
+from planners.rollout import ObstacleSet, rollout_gaps
+
+ROBOT = DifferentialDriveRobot()
+
+
+def wall_scene(start_y: float) -> Scene:
+    """A 0.6 m x 2 m bar crossing the robot's path at x = 2.5 m, moving +y at 0.5 m/s; its front at
+    ``start_y + 1`` [m] at t = 0."""
+    bar = np.array([[-0.3, -1.0], [0.3, -1.0], [0.3, 1.0], [-0.3, 1.0]])
+    return Scene((0.0, 0.0, 0.0), (8.0, 0.0), (Obstacle(bar, np.array([2.5, start_y]), np.array([0.0, 0.5])),))
+
+
+def drive(scene: Scene, planner: DOVSPlanner) -> tuple[list[dict], dict]:
+    """Run the planner on a fixed scene; return per-step records and the last info."""
+    env = DynamicObstaclesEnv(n_obstacles=1)
+    observation, info = env.reset(seed=0, options={"scene": scene})
+    planner.reset()
+    steps = []
+    for _ in range(250):
+        action = planner.act(observation)
+        plan = planner.last_plan
+        assert plan is not None
+        steps.append({"situation": plan.situation, "pose": info["robot_pose"], "v": observation["velocity"][0]})
+        observation, _, terminated, truncated, info = env.step(action)
+        steps[-1]["time"] = info["time"]
+        if terminated or truncated:
+            break
+    return steps, info
+
+
+def test_goal_map_is_the_circle_through_the_goal() -> None:
+    for gx, gy in [(3.0, 1.0), (2.0, -2.0), (-1.0, 0.5)]:
+        radius = goal_map((gx, gy))
+        assert gx**2 + (gy - radius) ** 2 == pytest.approx(radius**2)  # centre (0, R), through the origin
+    assert goal_map((5.0, 0.0)) == math.inf
+
+
+def test_only_s2_is_safe_the_planner_slows_and_passes_behind() -> None:
+    # The bar's front reaches the path at 1.8 s, its back clears it at 7 s: the robot cannot pass before it.
+    steps, info = drive(wall_scene(start_y=-2.2), DOVSPlanner(ROBOT, 0.2))
+    assert info["is_success"] and not info["collision"]
+    assert steps[0]["situation"] is Situation.S2
+    # While the bar crosses, the robot stays short of it and below full speed.
+    crossing = [s for s in steps if s["time"] < 6.0]
+    assert max(s["pose"][0] for s in crossing) < 2.5 - 0.3 - 0.3
+    assert max(s["v"] for s in crossing) < 0.9 * ROBOT.v_max
+    # It passes the bar's line only after the bar has gone by.
+    passing = next(s for s in steps if s["pose"][0] > 2.5)
+    assert passing["time"] > 7.0
+
+
+def test_s1_is_safe_the_planner_accelerates_past() -> None:
+    # The bar's front reaches the path at 6.6 s; at full speed the robot is past x = 3.1 m by 5.5 s.
+    steps, info = drive(wall_scene(start_y=-4.6), DOVSPlanner(ROBOT, 0.2))
+    assert info["is_success"] and not info["collision"]
+    assert steps[0]["situation"] is Situation.S1
+    passing = next(s for s in steps if s["pose"][0] > 2.5 + 0.3 + 0.3)
+    assert passing["time"] < 6.6
+    assert max(s["v"] for s in steps) > 0.95 * ROBOT.v_max
+
+
+def test_detect_obj_on_the_two_cases() -> None:
+    for start_y, expected in [(-2.2, Situation.S2), (-4.6, Situation.S1)]:
+        env = DynamicObstaclesEnv(n_obstacles=1)
+        observation, _ = env.reset(seed=0, options={"scene": wall_scene(start_y)})
+        dovs = compute_dovs(observation, ROBOT, 5.0)
+        assert detect_obj(dovs, math.pi / 2) is expected
+
+
+def observation_of(scene: Scene) -> dict[str, np.ndarray]:
+    env = DynamicObstaclesEnv(n_obstacles=len(scene.obstacles))
+    observation, _ = env.reset(seed=0, options={"scene": scene})
+    return observation
+
+
+@pytest.mark.parametrize(("v0", "w0"), [(0.0, 0.0), (0.5, 0.3), (0.7, 0.0), (0.3, -1.0)])
+def test_seed_is_continuous_admissible_and_reaches_the_goal(v0: float, w0: float) -> None:
+    goal = (7.0, 1.0)  # outside the target's circle: a line out of it reaches the goal
+    target = Target(alpha=1.4, kappa=math.cos(1.4) / math.sin(1.4), v=0.6, upper=True)
+    seed = generate_traj((0.0, 0.0, 0.0, v0, w0), target, Situation.S1, goal, ROBOT, horizon=5.0)
+    kinds = [s.kind for s in seed.stretches]
+    assert kinds[-3:] == [StretchKind.ARC_UNIFORM, StretchKind.CLOTHOID, StretchKind.STRAIGHT]
+    x, y, _, v, w = seed.end_state
+    assert (x, y) == pytest.approx(goal, abs=0.02)
+    assert w == pytest.approx(0.0, abs=1e-12)  # the straight line is entered with w = 0
+    t = np.linspace(0.0, seed.total_duration, 2001)
+    _, _, _, vs, ws = seed.evaluate(t)
+    assert np.all(vs >= -1e-12)
+    assert np.all(vs + np.abs(ws) * ROBOT.wheel_base / 2 <= ROBOT.v_max + 1e-9)
+    # Curvature w / v is continuous: no jump between samples beyond what the accelerations allow.
+    moving = vs > 0.05
+    kappa = ws[moving] / vs[moving]
+    assert np.max(np.abs(np.diff(kappa))) < 0.05
+
+
+def test_optimised_trajectory_meets_every_constraint() -> None:
+    scene = wall_scene(start_y=-4.6)
+    observation = observation_of(scene)
+    dovs = compute_dovs(observation, ROBOT, 5.0)
+    target = upper_velocities(dovs, math.pi / 2)[0]
+    goal = (8.0, 0.0)
+    seed = generate_traj((0.0, 0.0, 0.0, 0.0, 0.0), target, Situation.S1, goal, ROBOT, horizon=5.0)
+    obstacles = ObstacleSet.from_observation(observation)
+    result = optimize(seed, goal, obstacles, ROBOT, horizon=5.0, safety=0.05)
+    assert result.success
+    trajectory = result.trajectory
+    assert trajectory.total_duration <= seed.total_duration + 1e-6  # (objective) no slower than the seed
+    x, y, _, _, w = trajectory.end_state
+    assert math.hypot(x - goal[0], y - goal[1]) < 0.05  # (1), (2)
+    assert abs(w) < 1e-3  # (3)
+    assert all(s.duration >= 0.0 for s in trajectory.stretches)  # (7)
+    t = np.linspace(0.0, trajectory.total_duration, 2001)
+    _, _, _, v, w = trajectory.evaluate(t)
+    assert np.all(v >= -1e-6)  # (6)
+    assert np.all(v + np.abs(w) * ROBOT.wheel_base / 2 <= ROBOT.v_max + 1e-6)  # (5)
+    times = np.arange(0.1, 5.0 + 1e-9, 0.1)
+    px, py, *_ = trajectory.evaluate(times)
+    gaps = rollout_gaps(np.stack([px, py], axis=-1), times, obstacles, ROBOT.radius, cap=1.0)
+    assert gaps.min() >= 0.05 - 1e-3  # (8)
+
+
+def random_observations(count: int) -> list[dict[str, np.ndarray]]:
+    """Observations the env produces: random walks in every scenario, at rest, goal behind, goal reached."""
+    rng = np.random.default_rng(0)
+    observations = []
+    scenarios = ["crossing", "head_on", "overtaking", "random", "static", "mixed", "paper_1"]
+    while len(observations) < count:
+        env = DynamicObstaclesEnv(scenario=scenarios[len(observations) % len(scenarios)])
+        observation, _ = env.reset(seed=int(rng.integers(1 << 20)))
+        observations.append(observation)
+        for _ in range(30):
+            observation, _, terminated, _, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+            observations.append(observation)
+            if terminated:
+                break
+    special = dict(observations[0])
+    special["goal"] = np.array([-3.0, 0.1], np.float32)  # behind
+    observations.append(special)
+    reached = dict(observations[1])
+    reached["goal"] = np.zeros(2, np.float32)
+    observations.append(reached)
+    empty = dict(observations[2])
+    empty["obstacle_mask"] = np.zeros_like(empty["obstacle_mask"])
+    observations.append(empty)
+    return observations[: count + 3]
+
+
+def test_never_raises_and_acts_inside_the_space_deterministically() -> None:
+    space = gym.spaces.Box(-1, 1, (2,), np.float32)
+    for observation in random_observations(300):
+        action = DOVSPlanner(ROBOT, 0.2).act(observation)
+        assert space.contains(action)
+        np.testing.assert_array_equal(action, DOVSPlanner(ROBOT, 0.2).act(observation))
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda o: o.pop("goal"), "goal"),
+        (lambda o: o.__setitem__("velocity", np.array([np.nan, 0.0], np.float32)), "velocity"),
+        (lambda o: o.__setitem__("goal", np.array([1.0, np.inf], np.float32)), "goal"),
+        (lambda o: o.__setitem__("obstacles", np.full_like(o["obstacles"], np.nan)), "obstacle"),
+        (lambda o: o.__setitem__("obstacle_velocities", np.zeros((2, 2, 2), np.float32)), "shape"),
+    ],
+)
+def test_malformed_observation_is_a_clear_error(change, message: str) -> None:  # type: ignore[no-untyped-def]
+    observation = dict(random_observations(1)[0])
+    change(observation)
+    with pytest.raises(ValueError, match=message):
+        DOVSPlanner(ROBOT, 0.2).predict(observation)
+
+
+def test_through_sb3_evaluate_policy_single_and_batched() -> None:
+    env = gym.make(dovs_gym.ENV_ID, n_obstacles=2)
+    planner = DOVSPlanner.from_env(env)
+    mean, _ = evaluate_policy(planner, env, n_eval_episodes=2)
+    assert mean > 10.0  # reached the goal (+10) with progress
+    vec = make_vec_env(dovs_gym.ENV_ID, n_envs=2, env_kwargs={"n_obstacles": 2})
+    batched, _ = planner.predict(vec.reset())
+    assert batched.shape == (2, 2) and batched.dtype == np.float32
+
+
+def test_a_short_seeded_evaluation_reaches_the_goal() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    planner = DOVSPlanner.from_env(env)
+    outcomes = [run_episode(planner, env, seed).outcome for seed in range(12)]
+    assert outcomes.count("success") >= 11 and "collision" not in outcomes
