@@ -5,11 +5,16 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
+import numpy as np
 
 from dovs_gym import ENV_ID
 from dovs_gym.scenarios import SCENARIOS
+
+if TYPE_CHECKING:
+    from dovs_gym.rendering import Frame
 
 __all__ = ["main"]
 
@@ -77,6 +82,145 @@ def evaluate(args: argparse.Namespace) -> None:
         print(f"wrote {args.csv}")
 
 
+def benchmark(args: argparse.Namespace) -> None:
+    """Run the standard suite for every policy and write the leaderboard and plots."""
+    from dovs_gym.benchmark import leaderboard, plot_suite, run_suite
+
+    out = Path(args.out)
+    try:
+        documents = run_suite(args.policies, out, args.episodes, args.seed, args.jobs, progress=not args.quiet)
+    except (ValueError, TypeError) as error:
+        raise SystemExit(f"dovs-gym benchmark: {error}") from error
+    table = leaderboard(documents, args.episodes, args.seed)
+    (out / "leaderboard.md").write_text(table + "\n")
+    plot_suite(documents, out)
+    print(table)
+    print(f"wrote {out / 'leaderboard.md'}, {out / 'success_vs_obstacles.png'} and {out / 'time_to_goal.png'}")
+
+
+def render(args: argparse.Namespace) -> None:
+    """Run one episode of a policy and write it as an animated GIF."""
+    from PIL import Image
+
+    from dovs_gym.evaluation import make_policy
+
+    env = gym.make(ENV_ID, scenario=args.scenario, n_obstacles=args.n_obstacles, render_mode="rgb_array")
+    try:
+        policy = make_policy(args.policy, env)
+    except ValueError as error:
+        raise SystemExit(f"dovs-gym render: {error}") from error
+    observation, info = env.reset(seed=args.seed)
+    frames = [env.render()]
+    episode_start = True
+    while True:
+        action, _ = policy.predict(observation, episode_start=np.array([episode_start]), deterministic=True)
+        episode_start = False
+        observation, _, terminated, truncated, info = env.step(action)
+        frames.append(env.render())
+        if terminated or truncated:
+            break
+    images = [Image.fromarray(frame) for frame in frames if frame is not None]
+    duration_ms = round(1000 * env.unwrapped.dt)  # type: ignore[attr-defined]
+    images[0].save(args.out, save_all=True, append_images=images[1:], duration=duration_ms, loop=0)
+    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    print(f"{args.policy} on {args.scenario}, seed {args.seed}: {outcome} after {info['time']:.1f} s; wrote {args.out}")
+
+
+def plot_dovs(args: argparse.Namespace) -> None:
+    """Run the DOVS planner for some periods, then draw the model and the plan of the next one."""
+    from planners import DOVSPlanner
+    from planners.dovs.plot import plot_dovs as draw
+
+    kwargs = {} if args.n_obstacles is None else {"n_obstacles": args.n_obstacles}
+    try:
+        env = gym.make(ENV_ID, scenario=args.scenario, **kwargs)
+        planner = DOVSPlanner.from_env(env, horizon=args.horizon)
+    except ValueError as error:
+        raise SystemExit(f"dovs-gym plot-dovs: {error}") from error
+    observation, info = env.reset(seed=args.seed)
+    for _ in range(args.step):
+        action, _ = planner.predict(observation)
+        observation, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            raise SystemExit(f"dovs-gym plot-dovs: the episode ended at t = {info['time']:.1f} s, before --step")
+    planner.predict(observation)
+    plan = planner.last_plan  # type: ignore[attr-defined]
+    if plan is None or plan.dovs is None:
+        raise SystemExit("dovs-gym plot-dovs: the robot is at the goal, there is no model to draw")
+    unwrapped = env.unwrapped
+    title = f"DOVS of {args.scenario}, seed {args.seed}, t = {info['time']:.1f} s"
+    if plan.situation is not None:
+        title += f": situation {plan.situation.name}"
+    draw(observation, unwrapped.robot, plan.dovs, args.out, plan, title, dt=unwrapped.dt)  # type: ignore[attr-defined]
+    print(f"wrote {args.out}")
+
+
+def paper(args: argparse.Namespace) -> None:
+    """Run the DOVS planner on one of the paper's experiments and draw Fig. 4 or 5: trajectory and velocities."""
+    from dovs_gym.plotting import plot_episode, plot_velocity_profiles
+    from planners import DOVSPlanner
+
+    scenario = f"paper_{args.experiment}"
+    env = gym.make(ENV_ID, scenario=scenario)
+    planner = DOVSPlanner.from_env(env)
+    observation, info = env.reset(seed=0)  # a fixed scene: the seed changes nothing
+    frames = [env.unwrapped.frame()]  # type: ignore[attr-defined]
+    velocities = [observation["velocity"]]
+    while True:
+        action, _ = planner.predict(observation)
+        observation, _, terminated, truncated, info = env.step(action)
+        frames.append(env.unwrapped.frame())  # type: ignore[attr-defined]
+        velocities.append(observation["velocity"])
+        if terminated or truncated:
+            break
+    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"experiment_{args.experiment}"
+    title = f"DOVS planner, the paper's experiment {args.experiment}: {outcome} after {info['time']:.1f} s"
+    plot_episode(frames, out / f"{stem}_trajectory.png", title=title)
+    v, w = zip(*velocities, strict=True)
+    plot_velocity_profiles([frame.time for frame in frames], v, w, out / f"{stem}_velocities.png", title=title)
+    print(f"experiment {args.experiment} ({scenario}): {outcome} after {info['time']:.1f} s")
+    for i, passing in enumerate(_passing_order(frames)):
+        print(f"  O{i + 1}: {passing}")
+    print(f"wrote {out / f'{stem}_trajectory.png'} and {out / f'{stem}_velocities.png'}")
+
+
+def _passing_order(frames: Sequence[Frame]) -> list[str]:
+    """Return, per obstacle, whether the robot crossed the obstacle's line of motion before or after it got there.
+
+    The obstacle's centre (its vertices' mean) moves along a line; where the robot's centre first crosses that
+    line (between two frames, linearly), the obstacle's centre is there at ``(P - c0) . u / |u|^2`` [s].
+    """
+    first = frames[0]
+    times = np.array([frame.time for frame in frames])
+    track = np.array([frame.robot_pose[:2] for frame in frames])
+    lines = []
+    for vertices, velocity in zip(first.obstacles, first.obstacle_velocities, strict=True):
+        u = np.asarray(velocity, dtype=np.float64)
+        if not np.any(u):
+            lines.append("static")
+            continue
+        centre = np.mean(vertices, axis=0)
+        side = u[0] * (track[:, 1] - centre[1]) - u[1] * (track[:, 0] - centre[0])
+        crossed = np.flatnonzero(np.sign(side[1:]) != np.sign(side[:-1]))
+        if not crossed.size:
+            lines.append("the robot never crossed its path")
+            continue
+        k = int(crossed[0])
+        fraction = side[k] / (side[k] - side[k + 1])
+        t_robot = times[k] + fraction * (times[k + 1] - times[k])
+        point = track[k] + fraction * (track[k + 1] - track[k])
+        t_obstacle = float(np.dot(point - centre, u) / np.dot(u, u))
+        order = "before" if t_robot < t_obstacle else "after"
+        lines.append(
+            f"passed {order} it: the robot crossed its path at t = {t_robot:.1f} s, "
+            f"its centre got there at t = {t_obstacle:.1f} s ({abs(t_obstacle - t_robot):.1f} s apart)"
+        )
+    return lines
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and run the command."""
     parser = argparse.ArgumentParser(prog="dovs-gym", description="dovs-gym: planners among moving obstacles")
@@ -100,6 +244,33 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_evaluate.add_argument("--csv", help="write the per-episode records here")
     run_evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
     run_evaluate.set_defaults(run=evaluate)
+    run_benchmark = commands.add_parser("benchmark", help="the standard suite: every policy, leaderboard, plots")
+    run_benchmark.add_argument("--policies", nargs="+", default=["dovs", "dwa", "vo", "goal"])
+    run_benchmark.add_argument("--episodes", type=int, default=500)
+    run_benchmark.add_argument("--seed", type=int, default=0)
+    run_benchmark.add_argument("--jobs", type=int, default=2)
+    run_benchmark.add_argument("--out", default="results")
+    run_benchmark.add_argument("--quiet", action="store_true", help="no progress bars")
+    run_benchmark.set_defaults(run=benchmark)
+    run_render = commands.add_parser("render", help="write one episode of a policy as an animated GIF")
+    run_render.add_argument("--policy", required=True, help="dovs, dwa, vo, goal, or a trained agent's .zip")
+    run_render.add_argument("--scenario", default="crossing", choices=sorted(SCENARIOS))
+    run_render.add_argument("--n-obstacles", type=int, default=None)
+    run_render.add_argument("--seed", type=int, default=0)
+    run_render.add_argument("--out", default="episode.gif")
+    run_render.set_defaults(run=render)
+    run_plot_dovs = commands.add_parser("plot-dovs", help="draw the DOVS model and the DOVS planner's plan")
+    run_plot_dovs.add_argument("--scenario", default="crossing", choices=sorted(SCENARIOS))
+    run_plot_dovs.add_argument("--seed", type=int, default=0)
+    run_plot_dovs.add_argument("--n-obstacles", type=int, default=None, help="moving obstacles")
+    run_plot_dovs.add_argument("--step", type=int, default=0, help="periods to run the planner first")
+    run_plot_dovs.add_argument("--horizon", type=float, default=5.0, help="the model's time horizon [s]")
+    run_plot_dovs.add_argument("--out", default="dovs.png", help="the PNG to write")
+    run_plot_dovs.set_defaults(run=plot_dovs)
+    run_paper = commands.add_parser("paper", help="the paper's experiments (Fig. 4, 5) with the DOVS planner")
+    run_paper.add_argument("--experiment", type=int, choices=(1, 2), required=True)
+    run_paper.add_argument("--out", default="paper", help="folder for the pictures")
+    run_paper.set_defaults(run=paper)
     args = parser.parse_args(argv)
     args.run(args)
 

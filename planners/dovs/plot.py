@@ -211,9 +211,8 @@ def _plot_collision_points(ax: Axes, dovs: DOVS, r_goal: float, slots: list[int]
         slot = int(dovs.obstacle[k])
         color = _color(slot, velocities[slots.index(slot)])
         for point, marker, name in ((dovs.Pc1[k], "o", "Pc1"), (dovs.Pc2[k], "s", "Pc2")):
-            label = f"{name} on R_goal" if not labelled else None
+            label = f"{name} on R_goal's ray" if not labelled else None
             ax.plot(*point, marker, color=color, markeredgecolor="black", markersize=5, label=label)
-            ax.annotate(name, point, xytext=(4, 4), textcoords="offset points", fontsize="xx-small")
         labelled = True
 
 
@@ -238,7 +237,7 @@ def _plot_velocity_space(
     w_corner = v_max / half_base  # where the diamond meets v = 0 [rad/s]
     diamond = np.array([[-w_corner, 0.0], [w_corner, 0.0], [0.0, v_max]])
     ax.set_facecolor("0.92")
-    ax.add_patch(Polygon(diamond, facecolor="white", edgecolor="none"))
+    ax.add_patch(Polygon(diamond, facecolor="white", edgecolor="none", zorder=0))
 
     # The DOVS rasterised at the cells' centres: every admissible velocity's own time to collision.
     v = (np.arange(_GRID_V) + 0.5) * v_max / _GRID_V
@@ -256,6 +255,7 @@ def _plot_velocity_space(
         vmin=0.0,
         vmax=dovs.horizon,
         interpolation="nearest",
+        zorder=0.5,
     )
     ax.figure.colorbar(image, ax=ax, label="time to collision [s]", pad=0.02)
 
@@ -286,11 +286,11 @@ def _plot_velocity_space(
     v_lo, v_hi = max(v0 - dv, 0.0), min(v0 + dv, v_max)
     window = Rectangle((w0 - dw, v_lo), 2.0 * dw, v_hi - v_lo, facecolor="none", edgecolor=_rgb(ROBOT_COLOR))
     ax.add_patch(window)
-    ax.plot(w0, v0, "o", color="black", markersize=6)
+    ax.plot(w0, v0, "o", color="black", markersize=6, zorder=5)
     if plan is not None:
         if plan.target is not None:
-            ax.plot(plan.target.w, plan.target.v, "*", color=_rgb(ROBOT_COLOR), markeredgecolor="black", markersize=13)
-        ax.plot(*plan.command[::-1], "D", color="white", markeredgecolor=_rgb(ROBOT_COLOR), markersize=6)
+            ax.plot(plan.target.w, plan.target.v, "*", color=_rgb(ROBOT_COLOR), markeredgecolor="black", markersize=13, zorder=5)
+        ax.plot(*plan.command[::-1], "D", color="white", markeredgecolor=_rgb(ROBOT_COLOR), markersize=6, zorder=6)
 
     legend = [
         Patch(facecolor="white", edgecolor="black", label="admissible"),

@@ -1,0 +1,80 @@
+"""Time per decision of the DOVS planner at 5, 12 and 25 obstacles, and the time spent in each step of Table I.
+
+Decisions are timed on the observations of real crossing episodes driven by the planner itself. Each step's share
+comes from timing the planner's own functions (the model, the strategy, the seeds and their clearance checks, the
+optimisation) with a wrapper around each.
+
+    python benchmarks/dovs_planner.py [--episodes 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import dovs_gym
+import planners.dovs.planner as planner_module
+from planners import DOVSPlanner
+
+STEPS = {
+    "map_obj + merge_obj (compute_dovs)": "compute_dovs",
+    "detect_obj": "detect_obj",
+    "goal_map, upper velocities, new_goal": ("upper_velocities", "new_goal"),
+    "generate_traj (seeds)": "generate_traj",
+    "optimize": "optimize",
+}
+
+
+def timed(spent: dict[str, float], name: str, function: Callable[..., Any]) -> Callable[..., Any]:
+    """Return ``function`` adding its run time [s] to ``spent[name]``."""
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            spent[name] += time.perf_counter() - start
+
+    return wrapper
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per obstacle count")
+    args = parser.parse_args()
+    spent: dict[str, float] = defaultdict(float)
+    for label, names in STEPS.items():
+        for name in (names,) if isinstance(names, str) else names:
+            setattr(planner_module, name, timed(spent, label, getattr(planner_module, name)))
+    DOVSPlanner._keeps_clear = timed(spent, "clearance checks", DOVSPlanner._keeps_clear)  # type: ignore[method-assign]
+
+    print("| obstacles | decisions | median ms | p95 ms | " + " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"]) + " |")
+    print("|---:|---:|---:|---:|" + "---:|" * (len(STEPS) + 1))
+    for n in (5, 12, 25):
+        env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n)
+        planner = DOVSPlanner.from_env(env)
+        spent.clear()
+        decisions = []
+        for seed in range(args.episodes):
+            observation, _ = env.reset(seed=seed)
+            planner.reset()
+            while True:
+                start = time.perf_counter()
+                action = planner.act(observation)
+                decisions.append(time.perf_counter() - start)
+                observation, _, terminated, truncated, _ = env.step(action)
+                if terminated or truncated:
+                    break
+        ms = 1e3 * np.array(decisions)
+        shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
+        print(f"| {n} | {len(ms)} | {np.median(ms):.1f} | {np.percentile(ms, 95):.1f} | {shares} |")
+
+
+if __name__ == "__main__":
+    main()
