@@ -54,7 +54,8 @@ def main() -> None:
             setattr(planner_module, name, timed(spent, label, getattr(planner_module, name)))
     DOVSPlanner._keeps_clear = timed(spent, "clearance checks", DOVSPlanner._keeps_clear)  # type: ignore[method-assign]
 
-    print("| obstacles | decisions | median ms | p95 ms | " + " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"]) + " |")
+    columns = " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"])
+    print(f"| obstacles | decisions | median ms | p95 ms | {columns} |")
     print("|---:|---:|---:|---:|" + "---:|" * (len(STEPS) + 1))
     for n in (5, 12, 25):
         env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n)

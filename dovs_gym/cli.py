@@ -119,7 +119,7 @@ def render(args: argparse.Namespace) -> None:
         frames.append(env.render())
         if terminated or truncated:
             break
-    images = [Image.fromarray(frame) for frame in frames if frame is not None]
+    images = [Image.fromarray(np.asarray(frame)) for frame in frames if frame is not None]
     duration_ms = round(1000 * env.unwrapped.dt)  # type: ignore[attr-defined]
     images[0].save(args.out, save_all=True, append_images=images[1:], duration=duration_ms, loop=0)
     outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"

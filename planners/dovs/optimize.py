@@ -11,8 +11,8 @@ the seed. The problem:
   linear within a stretch, so the ends decide);
 - (6): ``v >= 0`` at every stretch's end;
 - (7): ``t >= 0``, as bounds;
-- (8): the clearance to every moving obstacle, the polygon at its predicted place: the robot's gap is at least
-  ``safety`` at sample times over the planning horizon.
+- (8): the clearance to every obstacle, the polygon at its predicted place: the robot's gap is at least
+  ``safety`` at sample times over the planning horizon for moving obstacles, and all along for static ones.
 
 scipy's SLSQP solves it from the seed (or the previous period's solution), with finite-difference gradients
 computed for all unknowns in one vectorised evaluation of the trajectory family.
@@ -35,6 +35,8 @@ __all__ = ["OptimizationResult", "optimize"]
 FloatArray = NDArray[np.float64]
 
 _STEP = 1e-6  # [s] the finite-difference step of the durations
+_STATIC_REACH = 30.0  # [s] static obstacles are checked this far along the trajectory at most
+_STATIC_REACH_FACTOR = 1.5  # ... and to this multiple of the seed's duration (the optimum is near it)
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,12 @@ def optimize(
         sample_period: the clearance's sample spacing [s].
     """
     start = seed.start_states[0]
-    times = np.arange(sample_period, horizon + 1e-9, sample_period)
+    # Moving obstacles count over the horizon; static ones, whose prediction never goes stale, all the way.
+    reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH))
+    times = np.arange(sample_period, reach + 1e-9, sample_period)
+    within = times <= horizon + 1e-9
+    static = ~np.any(obstacles.velocities, axis=-1)
+    moving, standing = obstacles.subset(~static), obstacles.subset(static)
     family = _Family(start, seed, times)
     k = len(seed.stretches)
     x0 = np.array([s.duration for s in seed.stretches]) if warm_start is None else np.maximum(warm_start, 0.0)
@@ -116,7 +123,16 @@ def optimize(
             equal = np.stack([last[:, 0] - goal[0], last[:, 1] - goal[1], last[:, 4]], axis=1)
             v, w = ends[..., 3], ends[..., 4]
             limits = np.concatenate([robot.v_max - v - w * half_base, robot.v_max - v + w * half_base, v], axis=1)
-            clearance = rollout_gaps(points, times, obstacles, robot.radius, cap=1.0) - safety
+            clearance = (
+                np.concatenate(
+                    [
+                        rollout_gaps(points[:, within], times[within], moving, robot.radius, cap=1.0),
+                        rollout_gaps(points, times, standing, robot.radius, cap=1.0),
+                    ],
+                    axis=1,
+                )
+                - safety
+            )
             cache.clear()
             cache[key] = (equal, np.concatenate([limits, clearance], axis=1))
         return cache[key]

@@ -182,7 +182,12 @@ class DOVSPlanner(Planner):
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
         situation = detect_obj(dovs, alpha_goal, self.spread)
-        upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal)
+        static = frozenset(
+            np.flatnonzero(
+                (np.asarray(observation["obstacle_mask"]) > 0.5) & ~np.any(observation["obstacle_velocities"], axis=-1)
+            ).tolist()
+        )
+        upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
         # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other.
         for targets in (upper, under) if situation is Situation.S1 else (under, upper):
             chosen = self._choose(state, self._ranked(targets, goal), goal, obstacles)
@@ -250,13 +255,21 @@ class DOVSPlanner(Planner):
         )
 
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
-        """Return whether the trajectory keeps the safety gap to every obstacle over the horizon."""
+        """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
+        every static one all along (to the goal, or the horizon for a trajectory that does not reach it)."""
         if not len(obstacles):
             return True
-        times = np.arange(0.1, self.horizon + 1e-9, 0.1)
-        x, y, *_ = trajectory.evaluate(times)
-        gaps = rollout_gaps(np.stack([x, y], axis=-1), times, obstacles, self.robot.radius, cap=1.0)
-        return bool(gaps.min() >= self.safety)
+        static = ~np.any(obstacles.velocities, axis=-1)
+        for subset, until in ((obstacles.subset(~static), self.horizon), (obstacles.subset(static), None)):
+            if not len(subset):
+                continue
+            end = self.horizon if until is None and trajectory.total_duration < self.horizon else until
+            times = np.arange(0.1, (end or trajectory.total_duration) + 1e-9, 0.1)
+            x, y, *_ = trajectory.evaluate(times)
+            gaps = rollout_gaps(np.stack([x, y], axis=-1), times, subset, self.robot.radius, cap=1.0)
+            if gaps.min(initial=np.inf) < self.safety:
+                return False
+        return True
 
     def _optimized(
         self, seed: Trajectory, goal: tuple[float, float], obstacles: ObstacleSet

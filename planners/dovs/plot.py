@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING, Final, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -155,12 +155,12 @@ def _plot_workspace(
             )
         ax.annotate(str(slot + 1), centre, ha="center", va="center", fontsize="x-small", weight="bold")
         extent += [polygon, band]
-    # The legend's entries for what the loop drew.
-    ax.add_patch(Polygon(np.zeros((3, 2)), facecolor=_rgb(MOVING_OBSTACLE_COLORS[0]), label="obstacle (slot)"))
-    ax.add_patch(
-        Polygon(np.zeros((3, 2)), facecolor="none", edgecolor="0.3", linestyle="--", label="collision band")
-    )
-    ax.plot([], [], color="black", linewidth=1.2, label="velocity × 1 s")
+    if polygons:  # the legend's entries for what the loop drew
+        ax.add_patch(Polygon(np.zeros((3, 2)), facecolor=_rgb(MOVING_OBSTACLE_COLORS[0]), label="obstacle (its slot)"))
+        ax.add_patch(
+            Polygon(np.zeros((3, 2)), facecolor="none", edgecolor="0.3", linestyle="--", label="collision band")
+        )
+        ax.plot([], [], color="black", linewidth=1.2, label="velocity (arrow: 1 s)")
 
     goal_path = _goal_circle(goal, r_goal)
     ax.plot(goal_path[:, 0], goal_path[:, 1], "--", color=_rgb(GOAL_COLOR), linewidth=1.0, label="R_goal")
@@ -183,6 +183,9 @@ def _plot_workspace(
     ax.plot([0.0, robot.radius], [0.0, 0.0], color="white", linewidth=2.0)
     points = np.concatenate(extent)
     lo, hi = points.min(axis=0) - 0.6, points.max(axis=0) + 0.6
+    # Neither side under 3/4 of the other: a flat view would leave its legend no room below the x label.
+    grow = np.maximum(0.75 * (hi - lo).max() - (hi - lo), 0.0)
+    lo, hi = lo - 0.5 * grow, hi + 0.5 * grow
     ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), aspect="equal")
     ax.set(xlabel="x [m] (robot heading)", ylabel="y [m] (robot's left)", title="workspace, robot frame")
     ax.grid(True, color="0.9", linewidth=0.6)
@@ -270,6 +273,8 @@ def _plot_velocity_space(
         alone["obstacle_mask"] = mask
         own = compute_dovs(alone, robot, dovs.horizon, margin=dovs.margin)
         hit = admissible & np.asarray(own.collides(vv, ww), dtype=bool)
+        if not hit.any():  # a DOV thinner than the raster's cells
+            continue
         color = _color(slot, velocities[slot])
         contour = ax.contour(w, v, hit.astype(np.float64), levels=[0.5], colors=[color], linewidths=1.4)
         contour.set_path_effects([outline[0], Stroke(linewidth=1.4, foreground=color)])
@@ -289,7 +294,15 @@ def _plot_velocity_space(
     ax.plot(w0, v0, "o", color="black", markersize=6, zorder=5)
     if plan is not None:
         if plan.target is not None:
-            ax.plot(plan.target.w, plan.target.v, "*", color=_rgb(ROBOT_COLOR), markeredgecolor="black", markersize=13, zorder=5)
+            ax.plot(
+                plan.target.w,
+                plan.target.v,
+                "*",
+                color=_rgb(ROBOT_COLOR),
+                markeredgecolor="black",
+                markersize=13,
+                zorder=5,
+            )
         ax.plot(*plan.command[::-1], "D", color="white", markeredgecolor=_rgb(ROBOT_COLOR), markersize=6, zorder=6)
 
     legend = [
@@ -301,7 +314,14 @@ def _plot_velocity_space(
     ]
     if plan is not None:
         if plan.target is not None:
-            legend.append(_marker("*", _rgb(ROBOT_COLOR), "black", "target" if plan.situation is None else f"target ({plan.situation.name})"))
+            legend.append(
+                _marker(
+                    "*",
+                    _rgb(ROBOT_COLOR),
+                    "black",
+                    "target" if plan.situation is None else f"target ({plan.situation.name})",
+                )
+            )
         legend.append(_marker("D", "white", _rgb(ROBOT_COLOR), "command"))
     ax.legend(
         handles=legend, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=4, fontsize="x-small", frameon=False
@@ -310,14 +330,16 @@ def _plot_velocity_space(
     ax.set_title(f"(w, v): DOVS within a {dovs.horizon:g} s horizon")
 
 
-def _line(style: str, color: tuple[float, float, float], label: str) -> Line2D:
+def _line(style: Literal["-", "--", ":"], color: tuple[float, float, float], label: str) -> Line2D:
     """Return a legend entry of a line."""
     from matplotlib.lines import Line2D
 
     return Line2D([], [], linestyle=style, color=color, label=label)
 
 
-def _marker(marker: str, face: str | tuple[float, float, float], edge: str | tuple[float, float, float], label: str) -> Line2D:
+def _marker(
+    marker: str, face: str | tuple[float, float, float], edge: str | tuple[float, float, float], label: str
+) -> Line2D:
     """Return a legend entry of a marker."""
     from matplotlib.lines import Line2D
 

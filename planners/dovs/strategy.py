@@ -132,23 +132,30 @@ def upper_velocities(dovs: DOVS, alpha_goal: float, tolerance: float = 1e-6) -> 
     return targets
 
 
-def new_goal(dovs: DOVS, alpha_goal: float, slack: float = 0.05) -> list[Target]:
-    """Return the S2 candidates (R_new-goal): on each ray that some obstacle blocks, the fastest velocity under
-    every forbidden interval, nearest to R_goal first; rays whose slowest speeds are forbidden give none.
+def new_goal(dovs: DOVS, alpha_goal: float, static: frozenset[int] = frozenset(), slack: float = 0.05) -> list[Target]:
+    """Return the S2 candidates (R_new-goal): on each ray that a moving obstacle blocks first, the fastest velocity
+    under every forbidden interval, nearest to R_goal first.
+
+    A ray whose slowest forbidden speeds belong to a static obstacle gives none: waiting lets a moving obstacle
+    pass, but never a static one (creeping toward it only slows down as it nears).
 
     Args:
         dovs: the model.
         alpha_goal: the angle of R_goal's ray [rad].
+        static: the observation slots of the static obstacles.
         slack: the candidate stays this far below the lowest forbidden speed [m/s].
     """
-    forbidden = _forbidden(dovs)
+    lowest: dict[int, tuple[float, int]] = {}
+    for r, v1, slot in zip(dovs.ray.tolist(), dovs.v1.tolist(), dovs.obstacle.tolist(), strict=True):
+        if v1 <= dovs.v_adm[r] and (r not in lowest or v1 < lowest[r][0]):
+            lowest[r] = (v1, slot)
     targets = []
     for r in _rays_nearest(dovs, alpha_goal).tolist():
-        lows = [lo for lo, _ in forbidden.get(r, [])]
-        speed = min([float(dovs.v_adm[r]), *[lo - slack for lo in lows]])
-        if speed <= 0.0 or not lows:
-            continue  # either nothing is free under the DOV, or the ray is free to the top (an S1 candidate)
-        targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), speed, upper=False))
+        if r not in lowest or lowest[r][1] in static:
+            continue  # free to the top (an S1 candidate), or blocked first by a static obstacle
+        speed = min(float(dovs.v_adm[r]), lowest[r][0] - slack)
+        if speed > 0.0:
+            targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), speed, upper=False))
     return targets
 
 

@@ -103,7 +103,7 @@ def test_seed_is_continuous_admissible_and_reaches_the_goal(v0: float, w0: float
     seed = generate_traj((0.0, 0.0, 0.0, v0, w0), target, Situation.S1, goal, ROBOT, horizon=5.0)
     kinds = [s.kind for s in seed.stretches]
     assert kinds[-3:] == [StretchKind.ARC_UNIFORM, StretchKind.CLOTHOID, StretchKind.STRAIGHT]
-    x, y, _, v, w = seed.end_state
+    x, y, _, _, w = seed.end_state
     assert (x, y) == pytest.approx(goal, abs=0.02)
     assert w == pytest.approx(0.0, abs=1e-12)  # the straight line is entered with w = 0
     t = np.linspace(0.0, seed.total_duration, 2001)
