@@ -79,6 +79,7 @@ class ScenarioConfig:
         robot_speed: the robot's top speed v_max [m/s], for timing crossings.
         robot_accel: the robot's linear acceleration a_v [m/s^2], for timing crossings.
         start_clearance: least gap between an obstacle and the robot at the start [m].
+        start_grace: no moving obstacle comes within ``start_clearance`` of the resting robot this soon [s].
         goal_clearance: least gap between a static obstacle and the robot's disc at the goal [m].
     """
 
@@ -92,6 +93,7 @@ class ScenarioConfig:
     robot_speed: float = 0.7
     robot_accel: float = 0.3
     start_clearance: float = 0.5
+    start_grace: float = 2.0
     goal_clearance: float = 0.3
 
 
@@ -219,6 +221,12 @@ def _fits(
     polygon = candidate.polygon_at(0.0)
     if point_polygon_distance(robot, polygon) < config.robot_radius + config.start_clearance:
         return False
+    # Nor may a mover reach the resting robot before it could get away: no collision is inevitable at the start.
+    if not candidate.is_static:
+        early = np.linspace(0.0, config.start_grace, 9)
+        polygons = candidate.vertices + candidate.position + early[:, None, None] * candidate.velocity
+        if point_polygon_distance(robot, polygons).min() < config.robot_radius + config.start_clearance:
+            return False
     goal_gap = config.robot_radius + (config.goal_clearance if candidate.is_static else 0.0)
     if point_polygon_distance(goal, polygon) <= goal_gap:
         return False
