@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from dovs_gym.env import DynamicObstaclesEnv
 from dovs_gym.geometry import pad_polygons, point_polygon_distance
 from dovs_gym.kinematics import propagate
-from dovs_gym.scenarios import MAX_VERTICES, Obstacle, Scene
+from dovs_gym.scenarios import MAX_VERTICES, Obstacle, Scene, generate_scene
 
 SAMPLE = 5e-4  # [s] the reference's time resolution
 
@@ -44,10 +46,17 @@ def reference_gaps(env: DynamicObstaclesEnv, command: tuple[float, float], steps
     return t, gaps
 
 
+def fast_env(seed: int) -> DynamicObstaclesEnv:
+    """An env whose scene has 10 movers at 2-3 m/s anywhere, allowed to hit the robot right from the start."""
+    env = DynamicObstaclesEnv(scenario="random", n_obstacles=10, obstacle_speed=(2.0, 3.0), goal_distance=6.0)
+    config = replace(env.config, start_grace=0.0)
+    env.reset(seed=seed, options={"scene": generate_scene("random", np.random.default_rng(seed), config)})
+    return env
+
+
 @pytest.mark.parametrize("seed", range(40))
 def test_contact_matches_exact_geometry_with_fast_obstacles(seed: int) -> None:
-    env = DynamicObstaclesEnv(scenario="random", n_obstacles=10, obstacle_speed=(2.0, 3.0), goal_distance=6.0)
-    env.reset(seed=seed)
+    env = fast_env(seed)
     rng = np.random.default_rng(seed)
     command = (float(rng.uniform(0.2, 0.7)), float(rng.uniform(-1.5, 1.5)))
     action = env.robot.command_to_action(*command)
@@ -78,8 +87,7 @@ def test_fast_obstacles_do_collide_in_this_test() -> None:
     """The test above is not vacuous: most of its episodes end in contact, some do not."""
     outcomes = []
     for seed in range(40):
-        env = DynamicObstaclesEnv(scenario="random", n_obstacles=10, obstacle_speed=(2.0, 3.0), goal_distance=6.0)
-        env.reset(seed=seed)
+        env = fast_env(seed)
         rng = np.random.default_rng(seed)
         action = env.robot.command_to_action(float(rng.uniform(0.2, 0.7)), float(rng.uniform(-1.5, 1.5)))
         for _ in range(40):
