@@ -1,11 +1,11 @@
-"""The ``dovs-gym`` command: ``evaluate`` (score a policy on seeded episodes) and ``demo``."""
+"""The ``dovs-gym`` command: ``demo``, ``evaluate``, ``benchmark``, ``render``, ``plot-dovs`` and ``paper``."""
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -19,40 +19,52 @@ if TYPE_CHECKING:
 __all__ = ["main"]
 
 
-def demo(args: argparse.Namespace) -> None:
-    """Run a go-to-goal policy on seeded episodes, print their outcomes and write a picture of the first."""
-    from dovs_gym.plotting import plot_episode, plot_velocity_profiles
-    from planners import GoalSeeker
+def _record_episode(env: gym.Env[Any, Any], policy: Any, seed: int) -> tuple[list[Frame], list[Any], dict[str, Any]]:
+    """Run one episode of ``policy``; return the frame and the observed velocity (v, w) of every step, and the
+    last info."""
+    observation, info = env.reset(seed=seed)
+    frames = [env.unwrapped.frame()]  # type: ignore[attr-defined]
+    velocities = [observation["velocity"]]
+    episode_start = True
+    while True:
+        action, _ = policy.predict(observation, episode_start=np.array([episode_start]), deterministic=True)
+        episode_start = False
+        observation, _, terminated, truncated, info = env.step(action)
+        frames.append(env.unwrapped.frame())  # type: ignore[attr-defined]
+        velocities.append(observation["velocity"])
+        if terminated or truncated:
+            return frames, velocities, info
 
+
+def _outcome(info: dict[str, Any]) -> str:
+    return "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+
+
+def _draw_episode(frames: list[Frame], velocities: list[Any], out: Path, stem: str, title: str) -> list[Path]:
+    """Write an episode's trajectory and velocity profiles; return the two paths."""
+    from dovs_gym.plotting import plot_episode, plot_velocity_profiles
+
+    trajectory, profiles = out / f"{stem}_trajectory.png", out / f"{stem}_velocities.png"
+    plot_episode(frames, trajectory, title=title)
+    v, w = zip(*velocities, strict=True)
+    plot_velocity_profiles([frame.time for frame in frames], v, w, profiles, title=title)
+    return [trajectory, profiles]
+
+
+def demo(args: argparse.Namespace) -> None:
+    """Evaluate the DOVS planner on a few seeded episodes, print the metrics and draw the first episode."""
+    from dovs_gym.evaluation import evaluate as run
+    from planners import DOVSPlanner
+
+    result = run("dovs", scenario=args.scenario, n_obstacles=args.n_obstacles, episodes=args.episodes, seed=args.seed)
+    print(result.table())
     env = gym.make(ENV_ID, scenario=args.scenario, n_obstacles=args.n_obstacles)
-    policy = GoalSeeker.from_env(env)
-    outcomes = {"success": 0, "collision": 0, "timeout": 0}
+    frames, velocities, info = _record_episode(env, DOVSPlanner.from_env(env), args.seed)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for episode in range(args.episodes):
-        seed = args.seed + episode
-        observation, info = env.reset(seed=seed)
-        frames = [env.unwrapped.frame()]  # type: ignore[attr-defined]
-        velocities = [observation["velocity"]]
-        while True:
-            action, _ = policy.predict(observation)
-            observation, _, terminated, truncated, info = env.step(action)
-            frames.append(env.unwrapped.frame())  # type: ignore[attr-defined]
-            velocities.append(observation["velocity"])
-            if terminated or truncated:
-                break
-        outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
-        outcomes[outcome] += 1
-        print(f"seed {seed:4d}: {outcome:9s} after {info['time']:5.1f} s")
-        if episode == 0:
-            title = f"go-to-goal on {args.scenario}, seed {seed}: {outcome}"
-            plot_episode(frames, out / "episode.png", title=title)
-            times = [frame.time for frame in frames]
-            v, w = zip(*velocities, strict=True)
-            plot_velocity_profiles(times, v, w, out / "velocities.png", title=title)
-    rates = ", ".join(f"{name} {count / args.episodes:.0%}" for name, count in outcomes.items())
-    print(f"{args.episodes} episodes of {args.scenario} with {args.n_obstacles} obstacles: {rates}")
-    print(f"wrote {out / 'episode.png'} and {out / 'velocities.png'}")
+    title = f"DOVS planner on {args.scenario}, seed {args.seed}: {_outcome(info)} after {info['time']:.1f} s"
+    written = _draw_episode(frames, velocities, out, "episode", title)
+    print("wrote " + " and ".join(str(path) for path in written))
 
 
 def evaluate(args: argparse.Namespace) -> None:
@@ -122,7 +134,7 @@ def render(args: argparse.Namespace) -> None:
     images = [Image.fromarray(np.asarray(frame)) for frame in frames if frame is not None]
     duration_ms = round(1000 * env.unwrapped.dt)  # type: ignore[attr-defined]
     images[0].save(args.out, save_all=True, append_images=images[1:], duration=duration_ms, loop=0)
-    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    outcome = _outcome(info)
     print(f"{args.policy} on {args.scenario}, seed {args.seed}: {outcome} after {info['time']:.1f} s; wrote {args.out}")
 
 
@@ -157,34 +169,20 @@ def plot_dovs(args: argparse.Namespace) -> None:
 
 def paper(args: argparse.Namespace) -> None:
     """Run the DOVS planner on one of the paper's experiments and draw Fig. 4 or 5: trajectory and velocities."""
-    from dovs_gym.plotting import plot_episode, plot_velocity_profiles
     from planners import DOVSPlanner
 
     scenario = f"paper_{args.experiment}"
     env = gym.make(ENV_ID, scenario=scenario)
-    planner = DOVSPlanner.from_env(env)
-    observation, info = env.reset(seed=0)  # a fixed scene: the seed changes nothing
-    frames = [env.unwrapped.frame()]  # type: ignore[attr-defined]
-    velocities = [observation["velocity"]]
-    while True:
-        action, _ = planner.predict(observation)
-        observation, _, terminated, truncated, info = env.step(action)
-        frames.append(env.unwrapped.frame())  # type: ignore[attr-defined]
-        velocities.append(observation["velocity"])
-        if terminated or truncated:
-            break
-    outcome = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    frames, velocities, info = _record_episode(env, DOVSPlanner.from_env(env), seed=0)  # fixed scene
+    outcome = _outcome(info)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = f"experiment_{args.experiment}"
     title = f"DOVS planner, the paper's experiment {args.experiment}: {outcome} after {info['time']:.1f} s"
-    plot_episode(frames, out / f"{stem}_trajectory.png", title=title)
-    v, w = zip(*velocities, strict=True)
-    plot_velocity_profiles([frame.time for frame in frames], v, w, out / f"{stem}_velocities.png", title=title)
+    written = _draw_episode(frames, velocities, out, f"experiment_{args.experiment}", title)
     print(f"experiment {args.experiment} ({scenario}): {outcome} after {info['time']:.1f} s")
     for i, passing in enumerate(_passing_order(frames)):
         print(f"  O{i + 1}: {passing}")
-    print(f"wrote {out / f'{stem}_trajectory.png'} and {out / f'{stem}_velocities.png'}")
+    print("wrote " + " and ".join(str(path) for path in written))
 
 
 def _passing_order(frames: Sequence[Frame]) -> list[str]:
@@ -225,7 +223,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and run the command."""
     parser = argparse.ArgumentParser(prog="dovs-gym", description="dovs-gym: planners among moving obstacles")
     commands = parser.add_subparsers(dest="command", required=True)
-    run_demo = commands.add_parser("demo", help="run a policy on a default scenario and draw an episode")
+    run_demo = commands.add_parser("demo", help="evaluate the DOVS planner briefly and draw an episode")
     run_demo.add_argument("--scenario", default="crossing", choices=sorted(SCENARIOS))
     run_demo.add_argument("--n-obstacles", type=int, default=6)
     run_demo.add_argument("--episodes", type=int, default=10)

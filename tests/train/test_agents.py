@@ -1,0 +1,34 @@
+"""Tests of the agents shipped in train/agents/: each loads from its own config and plays through the harness."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import dovs_gym
+from dovs_gym.evaluation import evaluate
+from train.agent import load_agent
+from train.config import companion, read_config
+
+AGENTS = sorted((Path(__file__).resolve().parents[2] / "train" / "agents").glob("*.zip"))
+
+
+def test_the_project_ships_a_raw_and_a_dovs_agent() -> None:
+    kinds = {read_config(path)["observation"]["type"] for path in AGENTS}
+    assert {"raw", "dovs"} <= kinds
+
+
+@pytest.mark.parametrize("path", AGENTS, ids=[path.stem for path in AGENTS])
+def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
+    config = read_config(path)
+    assert config["env_kwargs"]["scenario"] == "crossing" and config["env_kwargs"]["n_obstacles"] == 6
+    assert config["status"] in ("done", "interrupted") and config["trained_timesteps"] > 0
+    assert path.with_suffix(".png").is_file()
+    assert companion(path, "vecnormalize.pkl").is_file() == bool(config["normalize"])
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    agent = load_agent(path, env)
+    assert agent.model.num_timesteps == config["trained_timesteps"]
+    result = evaluate(str(path), scenario="crossing", n_obstacles=6, episodes=2, seed=0)
+    assert result.metrics["success_rate"] + result.metrics["collision_rate"] + result.metrics["timeout_rate"] == 1.0
