@@ -2,7 +2,8 @@
 
 Decisions are timed on the observations of real crossing episodes driven by the planner itself. Each step's share
 comes from timing the planner's own functions (the model, the strategy, the seeds and their clearance checks, the
-optimisation) with a wrapper around each.
+optimisation) with a wrapper around each. Times are the thread's CPU time (``--clock cpu``, the default), which
+other load on the machine does not inflate, or wall-clock time (``--clock wall``).
 
     python benchmarks/dovs_planner.py [--episodes 5]
 """
@@ -31,15 +32,19 @@ STEPS = {
 }
 
 
+CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
+clock = CLOCKS["cpu"]
+
+
 def timed(spent: dict[str, float], name: str, function: Callable[..., Any]) -> Callable[..., Any]:
     """Return ``function`` adding its run time [s] to ``spent[name]``."""
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        start = time.perf_counter()
+        start = clock()
         try:
             return function(*args, **kwargs)
         finally:
-            spent[name] += time.perf_counter() - start
+            spent[name] += clock() - start
 
     return wrapper
 
@@ -47,7 +52,10 @@ def timed(spent: dict[str, float], name: str, function: Callable[..., Any]) -> C
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=5, help="episodes per obstacle count")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu")
     args = parser.parse_args()
+    global clock
+    clock = CLOCKS[args.clock]
     spent: dict[str, float] = defaultdict(float)
     for label, names in STEPS.items():
         for name in (names,) if isinstance(names, str) else names:
@@ -66,9 +74,9 @@ def main() -> None:
             observation, _ = env.reset(seed=seed)
             planner.reset()
             while True:
-                start = time.perf_counter()
+                start = clock()
                 action = planner.act(observation)
-                decisions.append(time.perf_counter() - start)
+                decisions.append(clock() - start)
                 observation, _, terminated, truncated, _ = env.step(action)
                 if terminated or truncated:
                     break

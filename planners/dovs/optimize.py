@@ -102,11 +102,11 @@ def optimize(
     """
     start = seed.start_states[0]
     # Moving obstacles count over the horizon; static ones, whose prediction never goes stale, all the way.
-    reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH))
-    times = np.arange(sample_period, reach + 1e-9, sample_period)
-    within = times <= horizon + 1e-9
     static = ~np.any(obstacles.velocities, axis=-1)
     moving, standing = obstacles.subset(~static), obstacles.subset(static)
+    reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH)) if len(standing) else horizon
+    times = np.arange(sample_period, reach + 1e-9, sample_period)
+    within = times <= horizon + 1e-9
     family = _Family(start, seed, times)
     k = len(seed.stretches)
     x0 = np.array([s.duration for s in seed.stretches]) if warm_start is None else np.maximum(warm_start, 0.0)
