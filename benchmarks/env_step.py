@@ -2,10 +2,11 @@
 
 The bare world holds the command (it sets the robot's velocity along its heading each substep and lets pymunk
 integrate, with no wheel limits and no exact contact), runs the same substeps and builds the same observation:
-the floor that any pymunk-backed env of this kind stands on. Only the step calls are timed (resets are not); each
-rate is the best of a few runs, as timeit does, since other load on the machine only ever slows a run down.
+the floor that any pymunk-backed env of this kind stands on. Only the step calls are timed (resets are not), in the
+process's CPU time by default (``--clock cpu``: other load on the machine does not inflate it) or in wall-clock time
+(``--clock wall``); each rate is the best of a few runs, as timeit does.
 
-    python benchmarks/env_step.py [--steps 20000] [--scenario crossing]
+    python benchmarks/env_step.py [--steps 20000] [--scenario crossing] [--clock cpu|wall]
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -20,6 +22,9 @@ import numpy as np
 import dovs_gym
 from dovs_gym.env import DynamicObstaclesEnv
 from dovs_gym.world import StepEvents, World
+
+CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.process_time, "wall": time.perf_counter}
+clock = CLOCKS["cpu"]
 
 
 class BareWorld(World):
@@ -44,9 +49,9 @@ def time_env(env: gym.Env, actions: np.ndarray) -> float:
     elapsed = 0.0
     episode = 0
     for action in actions:
-        start = time.perf_counter()
+        start = clock()
         _, _, terminated, truncated, _ = env.step(action)
-        elapsed += time.perf_counter() - start
+        elapsed += clock() - start
         if terminated or truncated:
             episode += 1
             env.reset(seed=episode)
@@ -65,10 +70,10 @@ def time_bare(env: DynamicObstaclesEnv, actions: np.ndarray, episode_steps: int 
             world = BareWorld(env.world.scene, env.robot, env.dt, env.substeps, env.goal_radius)
         assert world is not None
         v, w = env.robot.action_to_command(action)
-        start = time.perf_counter()
+        start = clock()
         world.step(v, w)
         env.observer.observe(world)
-        elapsed += time.perf_counter() - start
+        elapsed += clock() - start
     return len(actions) / elapsed
 
 
@@ -77,12 +82,15 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20000, help="steps timed per configuration")
     parser.add_argument("--scenario", default="crossing")
     parser.add_argument("--repeats", type=int, default=3, help="best of this many runs per configuration")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu")
     args = parser.parse_args()
+    global clock
+    clock = CLOCKS[args.clock]
     rng = np.random.default_rng(0)
     # Random actions held for a few steps: the wheels spend most of the time accelerating.
     actions = np.repeat(rng.uniform(-1.0, 1.0, (args.steps // 4 + 1, 2)), 4, axis=0)[: args.steps]
     actions = actions.astype(np.float32)
-    print("| obstacles | env steps/s (raw) | env steps/s (gym.make) | bare pymunk steps/s | cost ratio |")
+    print("| obstacles | env steps/s | env steps/s through gym.make | bare pymunk world steps/s | env cost / bare |")
     print("|---:|---:|---:|---:|---:|")
     for n in (5, 10, 20, 50):
         raw = DynamicObstaclesEnv(scenario=args.scenario, n_obstacles=n)
