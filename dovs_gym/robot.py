@@ -191,7 +191,9 @@ def advance(state: State, dv: float, dw: float, duration: float) -> State:
 
     The velocities and the heading are exact polynomials in time; the position integrals
     x = x0 + int v cos(theta), y = y0 + int v sin(theta) are taken by Gauss-Legendre quadrature on pieces of at
-    most 0.05 s, exact to ~1e-13 m per piece. (`planners.dovs.trajectories.propagate` is the closed form.)
+    most 0.05 s, exact to ~1e-13 m per piece. `dovs_gym.kinematics.propagate` is the closed form of the same
+    motion; this scalar rule is what the simulator steps with because it is several times cheaper per step (a
+    period's poses take ~8 us, one `propagate` call ~20 us), and the tests hold the two together.
 
     Args:
         state: (x [m], y [m], theta [rad], v [m/s], w [rad/s]).

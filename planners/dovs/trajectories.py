@@ -15,7 +15,8 @@ kind        name                                  accelerations
 
 Situation S1 chains Cl-C_ac-C_un-Cl-S, S2 ACl-Cl-C_ac-C_un. The velocities are continuous across stretches, so
 the curvature ``w / v`` is too. The motion along each stretch is the closed form `propagate` (re-exported here
-from `dovs_gym.kinematics`: the simulator and the planner share one implementation).
+from `dovs_gym.kinematics`, where the planners' rollouts use it too; the simulator integrates the same motion
+by quadrature, `dovs_gym.robot.advance`, several times cheaper per step, and the tests hold the two together).
 """
 
 from __future__ import annotations

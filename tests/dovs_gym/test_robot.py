@@ -107,3 +107,25 @@ def test_wheels_never_accelerate_past_their_limit_and_v_stays_nonnegative() -> N
             assert abs(now - before) <= ROBOT.wheel_accel_max * env.dt + 1e-12
             assert abs(now) <= ROBOT.wheel_speed_max + 1e-12
         previous = wheels
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0, 0.7), st.floats(-3.0, 3.0), st.floats(0, 0.7), st.floats(-3.1, 3.1))
+def test_simulated_poses_match_the_closed_form(v0: float, w0: float, vc: float, wc: float) -> None:
+    """The simulator's quadrature (poses_along) and the planners' closed form (propagate) drive the same path."""
+    from dovs_gym.kinematics import propagate
+
+    v0, w0 = ROBOT.admissible(v0, w0)
+    segments, _ = ROBOT.track(v0, w0, vc, wc, 1.0)
+    state = (0.5, -1.0, 2.0, v0, w0)
+    times = [0.25, 0.5, 0.75, 1.0]
+    simulated = np.array(poses_along(state, segments, times))
+    closed = []
+    for t in times:
+        current, left = state, t
+        for segment in segments:
+            span = min(segment.duration, left)
+            current = tuple(float(c) for c in propagate(*current, segment.dv, segment.dw, span))
+            left -= span
+        closed.append(current[:3])
+    np.testing.assert_allclose(simulated, np.array(closed), atol=1e-10)
