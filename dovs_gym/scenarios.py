@@ -274,9 +274,9 @@ def _paper_scene(obstacles: list[tuple[float, float, float, float, float]]) -> C
 PAPER_1 = [
     (1.5, 4.0, -60.0, 0.30, 1.0),  # O1: crosses far ahead of the robot's start, early
     (5.0, -6.0, 95.0, 0.55, 0.8),  # O2
-    (6.5, 6.5, -85.0, 0.50, 1.0),  # O3
+    (6.43, 7.25, -85.0, 0.50, 1.0),  # O3
     (2.6, -2.6, 90.0, 0.60, 1.0),  # O4: reaches the path at ~2.5 m while the robot would be there
-    (8.5, -7.5, 105.0, 0.60, 0.8),  # O5
+    (8.73, -8.37, 105.0, 0.60, 0.8),  # O5
 ]
 PAPER_2 = [
     (1.5, 4.0, -55.0, 0.32, 1.0),
