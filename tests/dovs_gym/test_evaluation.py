@@ -119,3 +119,24 @@ def test_bad_scenario_and_counts_fail_before_any_episode() -> None:
         main(["evaluate", "--policy", "goal", "--scenario", "mall", "--quiet"])
     with pytest.raises(ValueError, match="episodes"):
         evaluate("goal", episodes=0)
+
+
+def test_benchmark_writes_a_leaderboard_and_resumes(tmp_path: pytest.TempPathFactory, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "results"  # type: ignore[operator]
+    main(["benchmark", "--policies", "goal", "--episodes", "2", "--jobs", "1", "--out", str(out), "--quiet"])
+    table = (out / "leaderboard.md").read_text()
+    assert "### crossing-6" in table and "| goal | 0.0% | 100.0% |" in table
+    assert (out / "success_vs_obstacles.png").stat().st_size > 0 and (out / "time_to_goal.png").stat().st_size > 0
+    before = (out / "goal__mixed.json").stat().st_mtime_ns
+    main(["benchmark", "--policies", "goal", "--episodes", "2", "--jobs", "1", "--out", str(out), "--quiet"])
+    assert (out / "goal__mixed.json").stat().st_mtime_ns == before  # read back, not run again
+
+
+def test_render_writes_an_animated_gif(tmp_path: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    from PIL import Image
+
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    gif = tmp_path / "episode.gif"  # type: ignore[operator]
+    main(["render", "--policy", "goal", "--scenario", "crossing", "--seed", "0", "--out", str(gif)])
+    with Image.open(gif) as image:
+        assert image.n_frames > 5
