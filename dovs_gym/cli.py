@@ -56,7 +56,12 @@ def demo(args: argparse.Namespace) -> None:
     from dovs_gym.evaluation import evaluate as run
     from planners import DOVSPlanner
 
-    result = run("dovs", scenario=args.scenario, n_obstacles=args.n_obstacles, episodes=args.episodes, seed=args.seed)
+    try:
+        result = run(
+            "dovs", scenario=args.scenario, n_obstacles=args.n_obstacles, episodes=args.episodes, seed=args.seed
+        )
+    except (ValueError, TypeError) as error:
+        raise SystemExit(f"dovs-gym demo: {error}") from error
     print(result.table())
     env = gym.make(ENV_ID, scenario=args.scenario, n_obstacles=args.n_obstacles)
     frames, velocities, info = _record_episode(env, DOVSPlanner.from_env(env), args.seed)
@@ -225,7 +230,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     commands = parser.add_subparsers(dest="command", required=True)
     run_demo = commands.add_parser("demo", help="evaluate the DOVS planner briefly and draw an episode")
     run_demo.add_argument("--scenario", default="crossing", choices=sorted(SCENARIOS))
-    run_demo.add_argument("--n-obstacles", type=int, default=6)
+    run_demo.add_argument("--n-obstacles", type=int, default=None, help="moving obstacles (the scenario's default)")
     run_demo.add_argument("--episodes", type=int, default=10)
     run_demo.add_argument("--seed", type=int, default=0)
     run_demo.add_argument("--out", default="demo", help="folder for the pictures")

@@ -28,6 +28,9 @@ __all__ = ["REWARD_PARTS", "SPEED_LIMIT", "DynamicObstaclesEnv"]
 SPEED_LIMIT = 5.0
 """The fastest an obstacle may move [m/s] (bounds the observation of their velocities)."""
 
+_DEFAULT_SPEEDS = (0.14, 0.84)  # [m/s]
+_MIN_GOAL_DISTANCE = 2.5  # [m] the scenarios place obstacles between 1.5 m and the goal
+
 MAX_OBSTACLE_WIDTH = 1.2
 """The widest obstacle of every scenario [m]."""
 
@@ -81,8 +84,9 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
     ## Episode End
 
     Terminates when the robot's centre comes within `goal_radius` of the goal (`info["is_success"]`) or its disc
-    touches an obstacle (`info["collision"]`). Truncated by the `TimeLimit` wrapper: 250 steps (50 s at the
-    default dt, about 4x the free-space time of the default 8 m).
+    touches an obstacle (`info["collision"]`). Truncated by the `TimeLimit` wrapper: 250 steps, which at the
+    default dt is 50 s, about 4x the free-space time of the default 8 m (pass `max_episode_steps` to `gym.make`
+    with another dt or distance).
 
     ## Arguments
 
@@ -112,7 +116,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
         scenario: str = "crossing",
         n_obstacles: int | None = None,
         n_static: int | None = None,
-        obstacle_speed: tuple[float, float] = (0.14, 0.84),
+        obstacle_speed: tuple[float, float] = _DEFAULT_SPEEDS,
         goal_distance: float = 8.0,
         dt: float = 0.2,
         substeps: int = 4,
@@ -134,6 +138,8 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
                 f"obstacles; got n_obstacles={n_obstacles}, n_static={n_static}"
             )
         speed_range = _speed_range(obstacle_speed)
+        if scenario in FIXED_SCENES and speed_range != _DEFAULT_SPEEDS:
+            raise ValueError(f"scenario {scenario!r} is a fixed scene: its obstacles' speeds cannot be changed")
         self.dt = _positive("dt", dt)
         self.substeps = _count("substeps", substeps, 4, minimum=1)
         self.goal_radius = _positive("goal_radius", goal_radius)
@@ -151,7 +157,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             n_moving=n_moving,
             n_static=n_fixed,
             speed_range=speed_range,
-            goal_distance=_positive("goal_distance", goal_distance),
+            goal_distance=_goal_distance(goal_distance),
             robot_radius=self.robot.radius,
             robot_speed=self.robot.v_max,
             robot_accel=self.robot.a_v,
@@ -318,6 +324,14 @@ def _positive(name: str, value: float) -> float:
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a finite number > 0, got {value}")
     return float(value)
+
+
+def _goal_distance(value: float) -> float:
+    """Return a validated start-goal distance [m]."""
+    distance = _positive("goal_distance", value)
+    if distance < _MIN_GOAL_DISTANCE:
+        raise ValueError(f"goal_distance must be at least {_MIN_GOAL_DISTANCE} m, got {distance}")
+    return distance
 
 
 def _speed_range(value: tuple[float, float]) -> tuple[float, float]:

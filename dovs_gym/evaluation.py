@@ -174,9 +174,15 @@ class Evaluation:
             "episodes": self.episodes,
             "seed": self.seed,
             "env_kwargs": self.env_kwargs,
-            # JSON has no NaN: a metric without data (no success to time) is null.
-            "metrics": {name: None if math.isnan(value) else value for name, value in self.metrics.items()},
-            "records": [record.row() for record in self.records],
+            # JSON has no NaN or inf: a metric without data (no success to time, no obstacle to clear) is null.
+            "metrics": {name: value if math.isfinite(value) else None for name, value in self.metrics.items()},
+            "records": [
+                {
+                    key: None if isinstance(value, float) and not math.isfinite(value) else value
+                    for key, value in row.items()
+                }
+                for row in (record.row() for record in self.records)
+            ],
         }
 
     def write_json(self, path: str | os.PathLike[str]) -> None:
@@ -225,7 +231,6 @@ def make_policy(policy: str, env: gym.Env[Any, Any]) -> Policy:
         for name, cls in zip(
             PLANNER_NAMES, ("DOVSPlanner", "DWAPlanner", "VelocityObstaclePlanner", "GoalSeeker"), strict=True
         )
-        if hasattr(planners, cls)
     }
     if policy in factories:
         return factories[policy](env)

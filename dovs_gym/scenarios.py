@@ -2,8 +2,9 @@
 
 Every scenario is a function of the env's random generator and a `ScenarioConfig`, so that an episode is a pure
 function of the seed. The world frame has the robot starting at the origin facing +x, the goal on the +x axis.
-Every generated scene is checked: no obstacle touches the robot at the start, none covers the goal, and no two
-obstacles overlap at t = 0 (later they pass through each other).
+Every drawn scene is checked: no obstacle touches the robot at the start, none covers the goal, no two obstacles
+overlap at t = 0 (later they pass through each other), and no mover reaches the resting robot within
+``start_grace``. The paper's two scenes are fixed and keep these rules by construction.
 """
 
 from __future__ import annotations
@@ -112,7 +113,7 @@ def random_polygon(rng: np.random.Generator, config: ScenarioConfig) -> FloatArr
     """Return a random convex polygon around the origin, counter-clockwise, as wide as ``config.size_range``.
 
     Its vertices lie on an ellipse (a random affine image of a circle, so the polygon is convex) at sorted random
-    angles, no gap wider than pi so that the origin lies inside.
+    angles, no gap wider than 0.9 pi so that the origin lies well inside.
     """
     lo, hi = config.vertex_range
     k = int(rng.integers(lo, hi + 1))

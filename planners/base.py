@@ -11,12 +11,12 @@ from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
 
-__all__ = ["OBSERVATION_KEYS", "Observation", "Planner"]
+__all__ = ["OBSERVATION_KEYS", "Observation", "Planner", "batch_size"]
 
 Observation = dict[str, NDArray[np.float32]]
 
 OBSERVATION_KEYS = ("velocity", "goal", "obstacles", "obstacle_velocities", "obstacle_mask")
-"""The keys of the env's observation, each with its shape without the batch axis but for the obstacle count."""
+"""The keys of the env's observation."""
 
 _RANKS = {"velocity": 1, "goal": 1, "obstacles": 3, "obstacle_velocities": 2, "obstacle_mask": 1}
 
@@ -55,14 +55,14 @@ class Planner(ABC):
         The signature is stable-baselines3's, so that ``evaluate_policy(planner, env)`` works; the planners are
         deterministic and keep no recurrent state (``state`` is passed through).
         """
-        batched = _batch_size(observation)
+        batched = batch_size(observation)
         if batched is None:
             return self.act(observation), state
         actions = [self.act({key: observation[key][i] for key in OBSERVATION_KEYS}) for i in range(batched)]
         return np.stack(actions).astype(np.float32), state
 
 
-def _batch_size(observation: Observation) -> int | None:
+def batch_size(observation: Observation) -> int | None:
     """Return the batch size of a batched observation, None for a single one; raise ValueError if malformed."""
     if not isinstance(observation, dict):
         raise ValueError(f"observation must be a dict with keys {OBSERVATION_KEYS}, got {type(observation).__name__}")

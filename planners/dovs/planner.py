@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner
+from planners.base import OBSERVATION_KEYS, Observation, Planner, batch_size
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
 from planners.dovs.seed import generate_traj
@@ -129,6 +129,7 @@ class DOVSPlanner(Planner):
         self.spread = spread
         self.switch_penalty = switch_penalty
         self._turn = 0
+        self._memories: dict[int, tuple[_WarmStart, int]] = {}
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._warm = _WarmStart()
@@ -137,6 +138,7 @@ class DOVSPlanner(Planner):
         """Forget the warm start (a new episode)."""
         self._warm = _WarmStart()
         self._turn = 0
+        self._memories = {}
         self.last_plan = None
 
     def predict(
@@ -146,10 +148,25 @@ class DOVSPlanner(Planner):
         episode_start: NDArray[np.bool_] | None = None,
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], tuple[NDArray[np.generic], ...] | None]:
-        """Return the action(s) for one or a batch of observations; an episode start resets the warm start."""
-        if episode_start is not None and np.any(episode_start):
-            self.reset()
-        return super().predict(observation, state, episode_start, deterministic)
+        """Return the action(s) for one or a batch of observations.
+
+        Each env of a batch keeps its own warm start and turning side, and ``episode_start`` resets those of the
+        envs whose episode starts.
+        """
+        batch = batch_size(observation)
+        starts = np.zeros(batch or 1, dtype=bool)
+        if episode_start is not None:
+            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[: len(starts)]
+        if batch is None:
+            if starts[0]:
+                self.reset()
+            return self.act(observation), state
+        actions = []
+        for i in range(batch):
+            self._warm, self._turn = (_WarmStart(), 0) if starts[i] else self._memories.get(i, (_WarmStart(), 0))
+            actions.append(self.act({key: observation[key][i] for key in OBSERVATION_KEYS}))
+            self._memories[i] = (self._warm, self._turn)
+        return np.stack(actions).astype(np.float32), state
 
     def act(self, observation: Observation) -> NDArray[np.float32]:
         """Return the action of one period for one observation."""
@@ -181,13 +198,13 @@ class DOVSPlanner(Planner):
         )
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
-        situation = detect_obj(dovs, alpha_goal, self.spread)
         static = frozenset(
             np.flatnonzero(
                 (np.asarray(observation["obstacle_mask"]) > 0.5) & ~np.any(observation["obstacle_velocities"], axis=-1)
             ).tolist()
         )
         upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
+        situation = detect_obj(upper, alpha_goal, self.spread)
         # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other.
         for targets in (upper, under) if situation is Situation.S1 else (under, upper):
             chosen = self._choose(state, self._ranked(targets, goal), goal, obstacles)
@@ -256,15 +273,14 @@ class DOVSPlanner(Planner):
 
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
         """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
-        every static one all along (to the goal, or the horizon for a trajectory that does not reach it)."""
-        if not len(obstacles):
-            return True
+        every static one all along; a trajectory that reaches the goal is checked only until it does."""
+        reaches_goal = trajectory.stretches[-1].kind is StretchKind.STRAIGHT
+        end = trajectory.total_duration if reaches_goal else self.horizon
         static = ~np.any(obstacles.velocities, axis=-1)
-        for subset, until in ((obstacles.subset(~static), self.horizon), (obstacles.subset(static), None)):
+        for subset, until in ((obstacles.subset(~static), min(end, self.horizon)), (obstacles.subset(static), end)):
             if not len(subset):
                 continue
-            end = self.horizon if until is None and trajectory.total_duration < self.horizon else until
-            times = np.arange(0.1, (end or trajectory.total_duration) + 1e-9, 0.1)
+            times = np.arange(0.1, until + 1e-9, 0.1)
             x, y, *_ = trajectory.evaluate(times)
             gaps = rollout_gaps(np.stack([x, y], axis=-1), times, subset, self.robot.radius, cap=1.0)
             if gaps.min(initial=np.inf) < self.safety:
@@ -314,10 +330,11 @@ def _turn_side(w: float) -> int:
 
 
 def _goal_alpha(goal: tuple[float, float], r_goal: float) -> float:
-    """Return the ray angle [rad] to aim for: R_goal's, or turning on the spot toward a goal behind."""
+    """Return the ray angle [rad] to aim for: R_goal's, or turning on the spot toward a goal behind (alpha = 0
+    turns left, w > 0)."""
     if goal[0] >= 0.0:
         return alpha_of_radius(r_goal)
-    return math.pi if goal[1] >= 0.0 else 0.0
+    return 0.0 if goal[1] >= 0.0 else math.pi
 
 
 def _command(trajectory: Trajectory, dt: float) -> tuple[float, float]:

@@ -69,7 +69,7 @@ def _approach(state: State, target: Target, situation: Situation, robot: Differe
 
 
 def _aim_at_goal(
-    arc_start: State, target: Target, goal: tuple[float, float], robot: DifferentialDriveRobot
+    arc_start: State, goal: tuple[float, float], robot: DifferentialDriveRobot
 ) -> tuple[float, float] | None:
     """Return the durations [s] of C_un and S after which the trajectory (C_un, Cl to w = 0, S) reaches the goal,
     or None if no line out of the circle passes through it.
@@ -129,13 +129,13 @@ def generate_traj(
     """
     approach = Trajectory(state, _approach(state, target, situation, robot))
     if situation is Situation.S1:
-        aim = _aim_at_goal(approach.end_state, target, goal, robot)
+        aim = _aim_at_goal(approach.end_state, goal, robot)
         if aim is not None:
             hold, straight = aim
             return approach.extended(
                 [
                     Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold),
-                    _clothoid(target.w, 0.0, robot),
+                    _clothoid(approach.end_state[4], 0.0, robot),
                     Stretch(StretchKind.STRAIGHT, 0.0, 0.0, straight),
                 ]
             )

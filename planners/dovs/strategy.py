@@ -2,7 +2,7 @@
 
 A circular path through the robot tangent to its heading, of radius R, is the ray ``v = R w`` of the (w, v)
 plane; we index rays by their angle ``alpha = atan2(v, w)`` in [0, pi] (pi / 2 the straight line, 0 and pi
-turning on the spot to the right and to the left), as the model does.
+turning on the spot to the left (w > 0) and to the right), as the model does.
 
 - `goal_map`: R_goal, the circle through the robot and the (sub)goal.
 - `detect_obj`: S1 when the upper velocities of the rays near R_goal are free (the robot can pass before the
@@ -159,8 +159,7 @@ def new_goal(dovs: DOVS, alpha_goal: float, static: frozenset[int] = frozenset()
     return targets
 
 
-def detect_obj(dovs: DOVS, alpha_goal: float, spread: float = math.radians(20.0)) -> Situation:
-    """Return S1 if some ray within ``spread`` [rad] of R_goal's is free up to its highest admissible velocity,
-    S2 otherwise."""
-    near = [t for t in upper_velocities(dovs, alpha_goal) if abs(t.alpha - alpha_goal) <= spread]
-    return Situation.S1 if near else Situation.S2
+def detect_obj(upper: list[Target], alpha_goal: float, spread: float = math.radians(20.0)) -> Situation:
+    """Return S1 if some ray within ``spread`` [rad] of R_goal's is free up to its highest admissible velocity
+    (among ``upper``, the model's `upper_velocities`), S2 otherwise."""
+    return Situation.S1 if any(abs(t.alpha - alpha_goal) <= spread for t in upper) else Situation.S2

@@ -174,6 +174,8 @@ def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
         ({"dt": float("nan")}, ValueError, "dt"),
         ({"substeps": 0}, ValueError, "substeps"),
         ({"goal_distance": 0}, ValueError, "goal_distance"),
+        ({"goal_distance": 1.0}, ValueError, "at least 2.5"),
+        ({"scenario": "paper_2", "obstacle_speed": (0.1, 0.2)}, ValueError, "fixed scene"),
         pytest.param(
             {"render_mode": "ascii"},
             ValueError,

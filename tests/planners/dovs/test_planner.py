@@ -87,7 +87,7 @@ def test_detect_obj_on_the_two_cases() -> None:
         env = DynamicObstaclesEnv(n_obstacles=1)
         observation, _ = env.reset(seed=0, options={"scene": wall_scene(start_y)})
         dovs = compute_dovs(observation, ROBOT, 5.0)
-        assert detect_obj(dovs, math.pi / 2) is expected
+        assert detect_obj(upper_velocities(dovs, math.pi / 2), math.pi / 2) is expected
 
 
 def observation_of(scene: Scene) -> dict[str, np.ndarray]:
