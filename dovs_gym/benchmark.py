@@ -46,14 +46,25 @@ def _label(policy: str) -> str:
 
 
 def run_suite(
-    policies: Sequence[str], out: Path, episodes: int, seed: int, jobs: int, progress: bool = True
+    policies: Sequence[str],
+    out: Path,
+    episodes: int,
+    seed: int,
+    jobs: int,
+    progress: bool = True,
+    entries: Sequence[str] | None = None,
 ) -> dict[tuple[str, str], dict[str, Any]]:
-    """Run every policy on every suite entry (or read the run back from ``out``); return the documents by
-    (policy label, entry name)."""
+    """Run every policy on every suite entry (or only those named in ``entries``), or read the run back from
+    ``out``; return the documents by (policy label, entry name)."""
+    names = [entry.name for entry in SUITE]
+    unknown = sorted(set(entries or ()) - set(names))
+    if unknown:
+        raise ValueError(f"unknown suite entries {unknown}; the suite has {', '.join(names)}")
+    chosen = [entry for entry in SUITE if entries is None or entry.name in entries]
     out.mkdir(parents=True, exist_ok=True)
     documents = {}
     for policy in policies:
-        for entry in SUITE:
+        for entry in chosen:
             path = out / f"{_label(policy)}__{entry.name}.json"
             document = json.loads(path.read_text()) if path.is_file() else None
             if document is None or (document["episodes"], document["seed"]) != (episodes, seed):
@@ -85,6 +96,8 @@ def leaderboard(documents: dict[tuple[str, str], dict[str, Any]], episodes: int,
     ]
     for entry in SUITE:
         rows = [(policy, doc["metrics"]) for (policy, name), doc in documents.items() if name == entry.name]
+        if not rows:
+            continue
         rows.sort(key=lambda row: -row[1]["success_rate"])
         lines += [
             f"### {entry.name}",
@@ -122,7 +135,8 @@ def plot_suite(documents: dict[tuple[str, str], dict[str, Any]], out: Path) -> N
             for (p, name), doc in documents.items()
             if p == policy and name.startswith("crossing")
         )
-        axes.plot(*zip(*counts, strict=True), marker="o", label=policy)
+        if counts:
+            axes.plot(*zip(*counts, strict=True), marker="o", label=policy)
     axes.set(xlabel="moving obstacles (crossing)", ylabel="success rate", ylim=(-0.02, 1.02))
     axes.legend()
     figure.savefig(out / "success_vs_obstacles.png", dpi=120)
@@ -131,15 +145,16 @@ def plot_suite(documents: dict[tuple[str, str], dict[str, Any]], out: Path) -> N
     FigureCanvasAgg(figure)
     axes = figure.add_subplot()
     width = 0.8 / max(len(policies), 1)
+    present = [e.name for e in SUITE if any(name == e.name for _, name in documents)]
     for i, policy in enumerate(policies):
-        times = [documents[(policy, e.name)]["metrics"]["time_to_goal"] for e in SUITE if (policy, e.name) in documents]
+        times = [documents.get((policy, name), {}).get("metrics", {}).get("time_to_goal") for name in present]
         axes.bar(
-            [j + i * width for j in range(len(times))],
+            [j + i * width for j in range(len(present))],
             [math.nan if t is None else t for t in times],
             width,
             label=policy,
         )
-    axes.set_xticks([j + 0.4 - width / 2 for j in range(len(SUITE))], [e.name for e in SUITE])
+    axes.set_xticks([j + 0.4 - width / 2 for j in range(len(present))], present)
     axes.set(ylabel="time to goal [s] (successes)")
     axes.legend()
     figure.savefig(out / "time_to_goal.png", dpi=120)

@@ -105,7 +105,9 @@ def benchmark(args: argparse.Namespace) -> None:
 
     out = Path(args.out)
     try:
-        documents = run_suite(args.policies, out, args.episodes, args.seed, args.jobs, progress=not args.quiet)
+        documents = run_suite(
+            args.policies, out, args.episodes, args.seed, args.jobs, progress=not args.quiet, entries=args.entries
+        )
     except (ValueError, TypeError) as error:
         raise SystemExit(f"dovs-gym benchmark: {error}") from error
     table = leaderboard(documents, args.episodes, args.seed)
@@ -253,6 +255,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_benchmark.add_argument("--seed", type=int, default=0)
     run_benchmark.add_argument("--jobs", type=int, default=2)
     run_benchmark.add_argument("--out", default="results")
+    run_benchmark.add_argument("--entries", nargs="+", help="run only these entries of the suite (default: all)")
     run_benchmark.add_argument("--quiet", action="store_true", help="no progress bars")
     run_benchmark.set_defaults(run=benchmark)
     run_render = commands.add_parser("render", help="write one episode of a policy as an animated GIF")
