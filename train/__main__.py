@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,6 +38,10 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and train."""
     args = parse(argv)
@@ -63,6 +68,10 @@ def main(argv: Sequence[str] | None = None) -> None:
         progress=not args.no_progress,
         command=shlex.join(["python", "-m", "train", *words]),
     )
+    # Ctrl-C or a plain kill stops the run early and saves it as it stands (status: interrupted). SIGINT is set
+    # again because a shell starts background jobs (nohup ... &) with it ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         path = train(settings)
     except (ValueError, TypeError, FileNotFoundError) as error:

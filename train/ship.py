@@ -3,7 +3,8 @@
 ``RUN_DIR/model.zip``, ``config.yml``, ``vecnormalize.pkl`` (if any) and ``learning_curve.png`` become
 ``train/agents/NAME.zip``, ``NAME.config.yml``, ``NAME.vecnormalize.pkl`` and ``NAME.png`` (`train.config.companion`
 finds them there by those names). With ``--checkpoint N`` the model (and its normalisation) is the checkpoint of
-``N`` steps instead, and the shipped config says so (``shipped_checkpoint``, ``trained_timesteps``).
+``N`` steps instead, and the shipped config says so (``shipped_checkpoint``, ``trained_timesteps``). The shipped
+model leaves out the optimizer's state (``optimizer_state: dropped``): the policy is the same, the file smaller.
 """
 
 from __future__ import annotations
@@ -12,8 +13,9 @@ import argparse
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from train.config import companion, read_config, write_config
+from train.config import ALGOS, companion, read_config, write_config
 
 __all__ = ["AGENTS_DIR", "ship"]
 
@@ -24,30 +26,41 @@ def ship(run: str | Path, name: str, agents: str | Path = AGENTS_DIR, checkpoint
     """Copy the run in ``run`` (or its checkpoint of ``checkpoint`` steps) to ``agents/NAME.*``; return the model.
 
     Raises:
-        ValueError: the folder holds no finished run, or not that checkpoint.
+        ValueError: the folder holds no run, no finished model (without ``checkpoint``), or not that checkpoint.
     """
     model = Path(run) / "model.zip"
-    if not model.is_file():
-        raise ValueError(f"{run} holds no model.zip")
     config = read_config(model)
-    if config.get("status") not in ("done", "interrupted"):
-        raise ValueError(f"{run}: the run has not finished (status {config.get('status')!r})")
+    if checkpoint is None and not model.is_file():
+        raise ValueError(f"{run} holds no model.zip")
+    if checkpoint is None and config.get("status") not in ("done", "interrupted"):
+        raise ValueError(f"{run}: the run has not finished (status {config.get('status')!r}); ship a checkpoint")
     stats = companion(model, "vecnormalize.pkl")
     if checkpoint is not None:
         model = Path(run) / "checkpoints" / f"model_{checkpoint}_steps.zip"
         stats = model.with_name(f"model_vecnormalize_{checkpoint}_steps.pkl")
         if not model.is_file():
             raise ValueError(f"{run} holds no checkpoint of {checkpoint} steps ({model})")
-        config.update(shipped_checkpoint=checkpoint, trained_timesteps=checkpoint)
+        config.update(shipped_checkpoint=checkpoint, trained_timesteps=checkpoint, status="checkpoint")
     target = Path(agents) / f"{name}.zip"
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(model, target)
-    write_config(companion(target, "config.yml"), config)
     if config.get("normalize"):
         shutil.copyfile(stats, companion(target, "vecnormalize.pkl"))
+    _drop_optimizer_state(target, config)
+    write_config(companion(target, "config.yml"), {**config, "optimizer_state": "dropped"})
     if (Path(run) / "learning_curve.png").is_file():
         shutil.copyfile(Path(run) / "learning_curve.png", target.with_suffix(".png"))
     return target
+
+
+def _drop_optimizer_state(target: Path, config: dict[str, Any]) -> None:
+    """Re-save the model with a fresh optimizer: the policy is unchanged, the file a third of the size (Adam keeps
+    two moments per weight). Resuming from a shipped agent restarts Adam's moments; a run's own files keep them."""
+    model = ALGOS[config["algo"]].load(target, device="cpu")
+    policy = model.policy
+    kwargs: dict[str, Any] = {"lr": model.lr_schedule(1.0), **policy.optimizer_kwargs}
+    policy.optimizer = policy.optimizer_class(policy.parameters(), **kwargs)
+    model.save(target)
 
 
 def main(argv: Sequence[str] | None = None) -> None:

@@ -24,7 +24,7 @@ def test_the_project_ships_a_raw_and_a_dovs_agent() -> None:
 def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
     config = read_config(path)
     assert config["env_kwargs"]["scenario"] == "crossing" and config["env_kwargs"]["n_obstacles"] == 6
-    assert config["status"] in ("done", "interrupted") and config["trained_timesteps"] > 0
+    assert config["status"] in ("done", "interrupted", "checkpoint") and config["trained_timesteps"] > 0
     assert path.with_suffix(".png").is_file()
     assert companion(path, "vecnormalize.pkl").is_file() == bool(config["normalize"])
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
@@ -32,3 +32,10 @@ def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
     assert agent.model.num_timesteps == config["trained_timesteps"]
     result = evaluate(str(path), scenario="crossing", n_obstacles=6, episodes=2, seed=0)
     assert result.metrics["success_rate"] + result.metrics["collision_rate"] + result.metrics["timeout_rate"] == 1.0
+
+
+@pytest.mark.slow
+def test_the_dovs_agent_reaches_85_percent_success_with_at_most_10_percent_collisions() -> None:
+    path = Path(__file__).resolve().parents[2] / "train" / "agents" / "ppo_dovs.zip"
+    metrics = evaluate(str(path), scenario="crossing", n_obstacles=6, episodes=100, seed=0, jobs=2).metrics
+    assert metrics["success_rate"] >= 0.85 and metrics["collision_rate"] <= 0.10, metrics
