@@ -20,6 +20,7 @@ else on the window's velocity with the latest collision, else it brakes.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -81,6 +82,44 @@ class Plan:
 
 
 @dataclass
+class _Route:
+    """The robot's progress along its subgoals, given in the frame of its pose at the episode's start.
+
+    The planner sees only the observation: it dead-reckons its heading from the observed angular velocities
+    (trapezoids over each period) and takes its position from where it sees the goal, whose place in the start
+    frame is the first observation's goal.
+    """
+
+    subgoals: tuple[tuple[float, float], ...]
+    tolerance: float
+    next: int = 0
+    heading: float = 0.0
+    goal_at_start: tuple[float, float] | None = None
+    last_w: float = 0.0
+
+    def toward_subgoal(self, observation: Observation, dt: float) -> Observation:
+        """Return the observation with its goal replaced by the next subgoal not yet reached (in the robot frame),
+        or unchanged once every subgoal is behind."""
+        gx, gy = (float(c) for c in observation["goal"])
+        w = float(observation["velocity"][1])
+        if self.goal_at_start is None:
+            self.goal_at_start = (gx, gy)
+        else:
+            self.heading += 0.5 * dt * (self.last_w + w)
+        self.last_w = w
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        x = self.goal_at_start[0] - (c * gx - s * gy)
+        y = self.goal_at_start[1] - (s * gx + c * gy)
+        while self.next < len(self.subgoals):
+            dx, dy = self.subgoals[self.next][0] - x, self.subgoals[self.next][1] - y
+            local = (c * dx + s * dy, -s * dx + c * dy)
+            if math.hypot(*local) > self.tolerance:
+                return {**observation, "goal": np.array(local, dtype=np.float32)}
+            self.next += 1
+        return observation
+
+
+@dataclass
 class _WarmStart:
     """The previous period's optimised durations, and the kinds and accelerations they belong to."""
 
@@ -101,6 +140,9 @@ class DOVSPlanner(Planner):
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
         switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
         goal_tolerance: the goal counts as reached this close [m] (the planner then stops).
+        subgoals: points to drive through, in order, before the observation's goal, in the frame of the robot's
+            pose at the episode's start (x forward, y left) [m]: what a global planner would hand it.
+        subgoal_tolerance: a subgoal counts as passed this close [m].
     """
 
     def __init__(
@@ -114,6 +156,8 @@ class DOVSPlanner(Planner):
         spread: float = math.radians(20.0),
         switch_penalty: float = 1.0,
         goal_tolerance: float = 0.05,
+        subgoals: Sequence[tuple[float, float]] = (),
+        subgoal_tolerance: float = 0.5,
     ) -> None:
         super().__init__(robot, dt)
         if not (math.isfinite(horizon) and horizon > 0.0):
@@ -128,8 +172,11 @@ class DOVSPlanner(Planner):
         self.max_candidates = max_candidates
         self.spread = spread
         self.switch_penalty = switch_penalty
+        self.subgoals = tuple((float(x), float(y)) for x, y in subgoals)
+        self.subgoal_tolerance = subgoal_tolerance
         self._turn = 0
-        self._memories: dict[int, tuple[_WarmStart, int]] = {}
+        self._route = _Route(self.subgoals, subgoal_tolerance)
+        self._memories: dict[int, tuple[_WarmStart, int, _Route]] = {}
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._warm = _WarmStart()
@@ -138,6 +185,7 @@ class DOVSPlanner(Planner):
         """Forget the warm start (a new episode)."""
         self._warm = _WarmStart()
         self._turn = 0
+        self._route = _Route(self.subgoals, self.subgoal_tolerance)
         self._memories = {}
         self.last_plan = None
 
@@ -163,13 +211,16 @@ class DOVSPlanner(Planner):
             return self.act(observation), state
         actions = []
         for i in range(batch):
-            self._warm, self._turn = (_WarmStart(), 0) if starts[i] else self._memories.get(i, (_WarmStart(), 0))
+            fresh = (_WarmStart(), 0, _Route(self.subgoals, self.subgoal_tolerance))
+            self._warm, self._turn, self._route = fresh if starts[i] else self._memories.get(i, fresh)
             actions.append(self.act({key: observation[key][i] for key in OBSERVATION_KEYS}))
-            self._memories[i] = (self._warm, self._turn)
+            self._memories[i] = (self._warm, self._turn, self._route)
         return np.stack(actions).astype(np.float32), state
 
     def act(self, observation: Observation) -> NDArray[np.float32]:
-        """Return the action of one period for one observation."""
+        """Return the action of one period for one observation (toward the next subgoal, if any is left)."""
+        if self.subgoals:
+            observation = self._route.toward_subgoal(observation, self.dt)
         plan = self.plan(observation)
         self.last_plan = plan
         return self.robot.command_to_action(*plan.command)

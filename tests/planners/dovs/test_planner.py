@@ -208,3 +208,19 @@ def test_a_short_seeded_evaluation_reaches_the_goal() -> None:
     planner = DOVSPlanner.from_env(env)
     outcomes = [run_episode(planner, env, seed).outcome for seed in range(12)]
     assert outcomes.count("success") >= 11 and "collision" not in outcomes
+
+
+def test_drives_through_subgoals_in_order() -> None:
+    subgoals = [(2.5, 2.0), (5.0, -1.5)]
+    env = DynamicObstaclesEnv(n_obstacles=0)
+    observation, info = env.reset(seed=0)
+    planner = DOVSPlanner(ROBOT, 0.2, subgoals=subgoals)
+    closest = [math.inf, math.inf]
+    for _ in range(250):
+        observation, _, terminated, truncated, info = env.step(planner.act(observation))
+        for i, (sx, sy) in enumerate(subgoals):
+            closest[i] = min(closest[i], math.hypot(info["robot_pose"][0] - sx, info["robot_pose"][1] - sy))
+        if terminated or truncated:
+            break
+    assert info["is_success"]
+    assert max(closest) < 0.5 + 0.05  # within the subgoal tolerance of each (dead reckoning drifts a little)
