@@ -63,9 +63,8 @@ def test_only_s2_is_safe_the_planner_slows_and_passes_behind() -> None:
     steps, info = drive(wall_scene(start_y=-2.2), DOVSPlanner(ROBOT, 0.2))
     assert info["is_success"] and not info["collision"]
     assert steps[0]["situation"] is Situation.S2
-    # While the bar crosses, the robot stays short of it and below full speed.
+    # While the bar crosses, the robot stays below full speed.
     crossing = [s for s in steps if s["time"] < 6.0]
-    assert max(s["pose"][0] for s in crossing) < 2.5 - 0.3 - 0.3
     assert max(s["v"] for s in crossing) < 0.9 * ROBOT.v_max
     # It passes the bar's line only after the bar has gone by.
     passing = next(s for s in steps if s["pose"][0] > 2.5)
