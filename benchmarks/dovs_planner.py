@@ -26,7 +26,7 @@ from planners import DOVSPlanner
 STEPS = {
     "map_obj + merge_obj (compute_dovs)": "compute_dovs",
     "detect_obj": "detect_obj",
-    "goal_map, upper velocities, new_goal": ("upper_velocities", "new_goal"),
+    "upper_velocities, new_goal": ("upper_velocities", "new_goal"),
     "generate_traj (seeds)": "generate_traj",
     "optimize": "optimize",
 }
