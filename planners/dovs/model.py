@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
+from planners.rollout import dynamic_window as shared_dynamic_window
 
 __all__ = ["DOVS", "arc_points", "compute_dovs"]
 
@@ -548,8 +549,9 @@ class DOVS:
     ) -> tuple[FloatArray, FloatArray, BoolArray]:
         """Return the admissible velocities reachable in one period from (v, w), and which of them are free.
 
-        The window is ``[v -+ a_v dt] x [w -+ a_w dt]`` clipped to ``[0, v_max] x [-w_max, w_max]``, sampled on an
-        ``n_v`` x ``n_w`` grid; the candidates outside the admissible diamond are dropped.
+        The window is the planners' shared one (`planners.rollout.dynamic_window`): ``[v -+ a_v dt] x
+        [w -+ a_w dt]`` clipped to the limits, sampled on an ``n_v`` x ``n_w`` grid with the current velocity,
+        the candidates outside the admissible diamond dropped.
 
         Args:
             v, w: the current velocities [m/s], [rad/s].
@@ -561,14 +563,7 @@ class DOVS:
         """
         if not (math.isfinite(dt) and dt >= 0.0) or n_v < 1 or n_w < 1:
             raise ValueError(f"dynamic_window: need dt >= 0 [s] and n_v, n_w >= 1, got {dt}, {n_v}, {n_w}")
-        robot = self.robot
-        v_range = np.clip([v - robot.a_v * dt, v + robot.a_v * dt], 0.0, robot.v_max)
-        w_range = np.clip([w - robot.a_w * dt, w + robot.a_w * dt], -robot.w_max, robot.w_max)
-        vv, ww = np.meshgrid(
-            np.linspace(v_range[0], v_range[1], n_v), np.linspace(w_range[0], w_range[1], n_w), indexing="ij"
-        )
-        keep = np.asarray(self.admissible(vv, ww))
-        vv, ww = vv[keep], ww[keep]
+        vv, ww = shared_dynamic_window(self.robot, (v, w), dt, n_v, n_w)
         return vv, ww, ~np.asarray(self.collides(vv, ww), dtype=bool)
 
     def grid(self, n_v: int = 20, n_w: int = 40) -> tuple[FloatArray, FloatArray, BoolArray, BoolArray]:

@@ -394,7 +394,7 @@ def test_clockwise_and_padded_polygons_give_the_same_model() -> None:
 def test_dynamic_window_and_grid_agree_with_collides() -> None:
     model = compute_dovs(random_scene(np.random.default_rng(5)), ROBOT, HORIZON)
     v, w, free = model.dynamic_window(0.3, 0.5, dt=0.2)
-    assert v.size == 7 * 15
+    assert v.size == 7 * 15 + 1  # the grid and the current velocity
     assert np.all(np.abs(v - 0.3) <= ROBOT.a_v * 0.2 + 1e-12) and np.all(np.abs(w - 0.5) <= ROBOT.a_w * 0.2 + 1e-12)
     assert np.array_equal(free, ~model.collides(v, w))
     v_cells, w_cells, colliding, admissible = model.grid(20, 40)
