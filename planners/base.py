@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -11,7 +12,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
 
-__all__ = ["OBSERVATION_KEYS", "Observation", "Planner", "batch_size"]
+__all__ = ["OBSERVATION_KEYS", "Observation", "Planner", "batch_size", "check_number"]
 
 Observation = dict[str, NDArray[np.float32]]
 
@@ -31,7 +32,7 @@ class Planner(ABC):
 
     def __init__(self, robot: DifferentialDriveRobot, dt: float) -> None:
         self.robot = robot
-        self.dt = dt
+        self.dt = check_number(type(self).__name__, "dt", dt, minimum=0.0)
 
     @classmethod
     def from_env(cls, env: gym.Env[Any, Any], **kwargs: Any) -> Planner:
@@ -60,6 +61,18 @@ class Planner(ABC):
             return self.act(observation), state
         actions = [self.act({key: observation[key][i] for key in OBSERVATION_KEYS}) for i in range(batched)]
         return np.stack(actions).astype(np.float32), state
+
+
+def check_number(owner: str, name: str, value: float, *, minimum: float, inclusive: bool = False) -> float:
+    """Return ``value`` as a float if it is finite and above ``minimum`` (or equal, with ``inclusive``).
+
+    Raises:
+        ValueError: naming ``owner``'s argument ``name`` and what is allowed.
+    """
+    bound = ">=" if inclusive else ">"
+    if not (math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
+        raise ValueError(f"{owner} {name} must be a finite number {bound} {minimum:g}, got {value!r}")
+    return float(value)
 
 
 def batch_size(observation: Observation) -> int | None:

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner
+from planners.base import Observation, Planner, check_number
 from planners.rollout import ObstacleSet, arc_rollout, dynamic_window, first_contact_time, rollout_gaps
 
 __all__ = ["DWAPlanner", "choose", "dwa_scores", "goal_heading_error"]
@@ -110,22 +110,19 @@ class DWAPlanner(Planner):
     ) -> None:
         super().__init__(robot, dt)
         for name, value in (
-            ("dt", dt),
             ("horizon", horizon),
             ("time_step", time_step),
             ("clearance_cap", clearance_cap),
             ("goal_tolerance", goal_tolerance),
         ):
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"DWAPlanner {name} must be a finite number > 0, got {value!r}")
+            check_number("DWAPlanner", name, value, minimum=0.0)
         for name, count in (("n_v", n_v), ("n_w", n_w)):
             if count < 2:
                 raise ValueError(f"DWAPlanner {name} must be at least 2, got {count!r}")
         weights = (heading_weight, clearance_weight, speed_weight)
-        if not all(math.isfinite(weight) and weight >= 0.0 for weight in weights):
-            raise ValueError(f"DWAPlanner weights must be finite and >= 0, got {weights}")
-        if not (math.isfinite(margin) and margin >= 0.0):
-            raise ValueError(f"DWAPlanner margin must be a finite number >= 0, got {margin!r}")
+        for name, value in zip(("heading_weight", "clearance_weight", "speed_weight"), weights, strict=True):
+            check_number("DWAPlanner", name, value, minimum=0.0, inclusive=True)
+        check_number("DWAPlanner", "margin", margin, minimum=0.0, inclusive=True)
         self.horizon = horizon
         self.n_v = n_v
         self.n_w = n_w

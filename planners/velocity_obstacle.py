@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.geometry import first_contact_fraction
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner
+from planners.base import Observation, Planner, check_number
 from planners.rollout import ObstacleSet
 
 __all__ = ["VelocityObstaclePlanner", "choose_velocity", "contact_times", "to_unicycle", "velocity_candidates"]
@@ -129,14 +129,12 @@ class VelocityObstaclePlanner(Planner):
         heading_gain: float = 2.0,
     ) -> None:
         super().__init__(robot, dt)
-        for name, value in (("dt", dt), ("tau", tau), ("heading_gain", heading_gain)):
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"VelocityObstaclePlanner {name} must be a finite number > 0, got {value!r}")
+        for name, value in (("tau", tau), ("heading_gain", heading_gain)):
+            check_number("VelocityObstaclePlanner", name, value, minimum=0.0)
         for name, count in (("n_speeds", n_speeds), ("n_headings", n_headings)):
             if count < 1:
                 raise ValueError(f"VelocityObstaclePlanner {name} must be at least 1, got {count!r}")
-        if not (math.isfinite(margin) and margin >= 0.0):
-            raise ValueError(f"VelocityObstaclePlanner margin must be a finite number >= 0, got {margin!r}")
+        check_number("VelocityObstaclePlanner", "margin", margin, minimum=0.0, inclusive=True)
         self.tau = tau
         self.margin = margin
         self.heading_gain = heading_gain

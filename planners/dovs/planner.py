@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import OBSERVATION_KEYS, Observation, Planner, batch_size
+from planners.base import OBSERVATION_KEYS, Observation, Planner, batch_size, check_number
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
 from planners.dovs.seed import generate_traj
@@ -160,10 +160,8 @@ class DOVSPlanner(Planner):
         subgoal_tolerance: float = 0.5,
     ) -> None:
         super().__init__(robot, dt)
-        if not (math.isfinite(horizon) and horizon > 0.0):
-            raise ValueError(f"horizon must be a finite number > 0 [s], got {horizon}")
-        if not (math.isfinite(safety) and safety >= 0.0):
-            raise ValueError(f"safety must be a finite number >= 0 [m], got {safety}")
+        check_number("DOVSPlanner", "horizon", horizon, minimum=0.0)
+        check_number("DOVSPlanner", "safety", safety, minimum=0.0, inclusive=True)
         if max_candidates < 1:
             raise ValueError(f"max_candidates must be >= 1, got {max_candidates}")
         self.horizon = horizon
