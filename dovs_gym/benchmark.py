@@ -4,7 +4,8 @@
 
 writes ``results/POLICY__ENTRY.json`` (the harness's document of each run), ``results/leaderboard.md``,
 ``results/success_vs_obstacles.png`` and ``results/time_to_goal.png``. Runs already in the folder (same policy,
-entry, episodes and seed) are read back instead of run again, so an interrupted benchmark resumes where it stopped.
+entry, episodes and seed) are read back instead of run again, so an interrupted benchmark resumes where it stopped;
+the leaderboard and plots hold every run in the folder with the same episodes and seed, not only this command's.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 
 from dovs_gym.evaluation import evaluate
 
-__all__ = ["SUITE", "SuiteEntry", "leaderboard", "run_suite"]
+__all__ = ["SUITE", "SuiteEntry", "leaderboard", "read_suite", "run_suite"]
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,21 @@ def run_suite(
                 result.write_json(path)
                 document = result.to_dict()
             documents[(_label(policy), entry.name)] = document
+    return documents
+
+
+def read_suite(out: Path, episodes: int, seed: int) -> dict[tuple[str, str], dict[str, Any]]:
+    """Return every run document in ``out`` of a suite entry with ``episodes`` episodes from ``seed``, by (policy
+    label, entry name)."""
+    names = {entry.name for entry in SUITE}
+    documents = {}
+    for path in sorted(out.glob("*__*.json")):
+        label, _, name = path.stem.rpartition("__")
+        if name not in names:
+            continue
+        document = json.loads(path.read_text())
+        if (document["episodes"], document["seed"]) == (episodes, seed):
+            documents[(label, name)] = document
     return documents
 
 

@@ -101,15 +101,16 @@ def evaluate(args: argparse.Namespace) -> None:
 
 def benchmark(args: argparse.Namespace) -> None:
     """Run the standard suite for every policy and write the leaderboard and plots."""
-    from dovs_gym.benchmark import leaderboard, plot_suite, run_suite
+    from dovs_gym.benchmark import leaderboard, plot_suite, read_suite, run_suite
 
     out = Path(args.out)
     try:
-        documents = run_suite(
+        ran = run_suite(
             args.policies, out, args.episodes, args.seed, args.jobs, progress=not args.quiet, entries=args.entries
         )
     except (ValueError, TypeError) as error:
         raise SystemExit(f"dovs-gym benchmark: {error}") from error
+    documents = {**read_suite(out, args.episodes, args.seed), **ran}
     table = leaderboard(documents, args.episodes, args.seed)
     (out / "leaderboard.md").write_text(table + "\n")
     plot_suite(documents, out)

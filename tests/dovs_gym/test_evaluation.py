@@ -130,6 +130,10 @@ def test_benchmark_writes_a_leaderboard_and_resumes(tmp_path: pytest.TempPathFac
     before = (out / "goal__mixed.json").stat().st_mtime_ns
     main(["benchmark", "--policies", "goal", "--episodes", "2", "--jobs", "1", "--out", str(out), "--quiet"])
     assert (out / "goal__mixed.json").stat().st_mtime_ns == before  # read back, not run again
+    main(["benchmark", "--policies", "vo", "--entries", "head_on", "--episodes", "2", "--jobs", "1", "--out", str(out)])
+    table = (out / "leaderboard.md").read_text()
+    assert "| goal | 0.0% | 100.0% |" in table.split("### crossing-6")[1]  # earlier runs in the folder stay
+    assert "| vo |" in table.split("### head_on")[1].split("###")[0] and "| vo |" not in table.split("### head_on")[0]
 
 
 def test_render_writes_an_animated_gif(tmp_path: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
