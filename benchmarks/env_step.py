@@ -25,6 +25,7 @@ from dovs_gym.world import StepEvents, World
 
 CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.process_time, "wall": time.perf_counter}
 clock = CLOCKS["cpu"]
+EPISODE_STEPS = 250  # the registered time limit: every timed episode restarts at this length at most
 
 
 class BareWorld(World):
@@ -43,22 +44,25 @@ class BareWorld(World):
         return StepEvents(False, False, self.dt)
 
 
-def time_env(env: gym.Env, actions: np.ndarray) -> float:
-    """Return the env's steps per second over ``actions``, resetting (untimed) at each episode's end."""
+def time_env(env: gym.Env, actions: np.ndarray, episode_steps: int = EPISODE_STEPS) -> float:
+    """Return the env's steps per second over ``actions``, resetting (untimed) at each episode's end and after
+    ``episode_steps`` steps (the registered time limit, which ``gym.make`` applies and the bare env does not)."""
     env.reset(seed=0)
     elapsed = 0.0
-    episode = 0
+    episode = steps = 0
     for action in actions:
         start = clock()
         _, _, terminated, truncated, _ = env.step(action)
         elapsed += clock() - start
-        if terminated or truncated:
+        steps += 1
+        if terminated or truncated or steps == episode_steps:
             episode += 1
+            steps = 0
             env.reset(seed=episode)
     return len(actions) / elapsed
 
 
-def time_bare(env: DynamicObstaclesEnv, actions: np.ndarray, episode_steps: int = 250) -> float:
+def time_bare(env: DynamicObstaclesEnv, actions: np.ndarray, episode_steps: int = EPISODE_STEPS) -> float:
     """Return the bare world's steps per second (step and observation) on the env's scenes."""
     env.reset(seed=0)
     elapsed = 0.0

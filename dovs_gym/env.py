@@ -282,7 +282,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             raise ValueError(f"action must be an array of 2 numbers in [-1, 1], got {action!r}") from error
         if command.shape != (2,):
             raise ValueError(f"action must have shape (2,), got shape {command.shape}")
-        if not np.all(np.isfinite(command)):
+        if not (math.isfinite(command[0]) and math.isfinite(command[1])):
             raise ValueError(f"action must be finite, got {command.tolist()}")
         return command
 

@@ -91,8 +91,8 @@ class DifferentialDriveRobot:
         ``action[0]`` maps linearly onto v in [0, v_max], ``action[1]`` onto w in [-w_max, w_max]; values outside
         [-1, 1] are clipped. The command may lie outside the wheel-speed diamond: `admissible` projects it.
         """
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
-        return 0.5 * (float(a[0]) + 1.0) * self.v_max, float(a[1]) * self.w_max
+        a0, a1 = (min(max(float(a), -1.0), 1.0) for a in np.asarray(action, dtype=np.float64).reshape(2))
+        return 0.5 * (a0 + 1.0) * self.v_max, a1 * self.w_max
 
     def command_to_action(self, v: float, w: float) -> NDArray[np.float32]:
         """Return the float32 action in [-1, 1]^2 whose command is (v [m/s], w [rad/s]), clipped to the limits."""
