@@ -63,14 +63,15 @@ def run_suite(
         raise ValueError(f"unknown suite entries {unknown}; the suite has {', '.join(names)}")
     chosen = [entry for entry in SUITE if entries is None or entry.name in entries]
     out.mkdir(parents=True, exist_ok=True)
+    finished = read_suite(out, episodes, seed)
     documents = {}
     for policy in policies:
+        label = _label(policy)
         for entry in chosen:
-            path = out / f"{_label(policy)}__{entry.name}.json"
-            document = json.loads(path.read_text()) if path.is_file() else None
-            if document is None or (document["episodes"], document["seed"]) != (episodes, seed):
+            document = finished.get((label, entry.name))
+            if document is None:
                 if progress:
-                    print(f"{_label(policy)} on {entry.name}")
+                    print(f"{label} on {entry.name}")
                 result = evaluate(
                     policy,
                     scenario=entry.scenario,
@@ -80,9 +81,9 @@ def run_suite(
                     jobs=jobs,
                     progress=progress,
                 )
-                result.write_json(path)
+                result.write_json(out / f"{label}__{entry.name}.json")
                 document = result.to_dict()
-            documents[(_label(policy), entry.name)] = document
+            documents[(label, entry.name)] = document
     return documents
 
 

@@ -9,6 +9,7 @@ moved by ``u_n t``. A robot position ``p`` at time ``t`` is then compared with t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,6 +65,13 @@ class ObstacleSet:
         """Return the obstacles where ``keep`` (an ``(N,)`` mask) is set."""
         edges = PolygonEdges(self.edges.vectors[keep], self.edges.inverse_length_sq[keep])
         return ObstacleSet(self.polygons[keep], self.velocities[keep], edges, self.centres[keep], self.radii[keep])
+
+    @cached_property
+    def moving_and_static(self) -> tuple[ObstacleSet, ObstacleSet]:
+        """The moving obstacles and the static ones (zero velocity), split once for every query that treats them
+        apart."""
+        static = ~np.any(self.velocities, axis=-1)
+        return self.subset(~static), self.subset(static)
 
     def reachable(self, radius: float, speed: float, horizon: float) -> ObstacleSet:
         """Return the obstacles that a disc of ``radius`` [m], starting at the origin and moving no faster than

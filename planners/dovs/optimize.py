@@ -102,8 +102,7 @@ def optimize(
     """
     start = seed.start_states[0]
     # Moving obstacles count over the horizon; static ones, whose prediction never goes stale, all the way.
-    static = ~np.any(obstacles.velocities, axis=-1)
-    moving, standing = obstacles.subset(~static), obstacles.subset(static)
+    moving, standing = obstacles.moving_and_static
     reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH)) if len(standing) else horizon
     times = np.arange(sample_period, reach + 1e-9, sample_period)
     within = times <= horizon + 1e-9

@@ -325,8 +325,8 @@ class DOVSPlanner(Planner):
         every static one all along; a trajectory that reaches the goal is checked only until it does."""
         reaches_goal = trajectory.stretches[-1].kind is StretchKind.STRAIGHT
         end = trajectory.total_duration if reaches_goal else self.horizon
-        static = ~np.any(obstacles.velocities, axis=-1)
-        for subset, until in ((obstacles.subset(~static), min(end, self.horizon)), (obstacles.subset(static), end)):
+        moving, standing = obstacles.moving_and_static
+        for subset, until in ((moving, min(end, self.horizon)), (standing, end)):
             if not len(subset):
                 continue
             times = np.arange(0.1, until + 1e-9, 0.1)
