@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,21 +19,25 @@ if TYPE_CHECKING:
 __all__ = ["main"]
 
 
-def _record_episode(env: gym.Env[Any, Any], policy: Any, seed: int) -> tuple[list[Frame], list[Any], dict[str, Any]]:
-    """Run one episode of ``policy``; return the frame and the observed velocity (v, w) of every step, and the
-    last info."""
+def _record_episode(
+    env: gym.Env[Any, Any], policy: Any, seed: int, capture: Callable[[], Any] | None = None
+) -> tuple[list[Any], list[Any], dict[str, Any]]:
+    """Run one episode of ``policy``; return what ``capture`` gives at every step (by default the world's
+    `Frame`), the observed velocity (v, w) of every step, and the last info."""
+    if capture is None:
+        capture = env.unwrapped.frame  # type: ignore[attr-defined]
     observation, info = env.reset(seed=seed)
-    frames = [env.unwrapped.frame()]  # type: ignore[attr-defined]
+    captured = [capture()]
     velocities = [observation["velocity"]]
     episode_start = True
     while True:
         action, _ = policy.predict(observation, episode_start=np.array([episode_start]), deterministic=True)
         episode_start = False
         observation, _, terminated, truncated, info = env.step(action)
-        frames.append(env.unwrapped.frame())  # type: ignore[attr-defined]
+        captured.append(capture())
         velocities.append(observation["velocity"])
         if terminated or truncated:
-            return frames, velocities, info
+            return captured, velocities, info
 
 
 def _outcome(info: dict[str, Any]) -> str:
@@ -129,16 +133,7 @@ def render(args: argparse.Namespace) -> None:
         policy = make_policy(args.policy, env)
     except ValueError as error:
         raise SystemExit(f"dovs-gym render: {error}") from error
-    observation, info = env.reset(seed=args.seed)
-    frames = [env.render()]
-    episode_start = True
-    while True:
-        action, _ = policy.predict(observation, episode_start=np.array([episode_start]), deterministic=True)
-        episode_start = False
-        observation, _, terminated, truncated, info = env.step(action)
-        frames.append(env.render())
-        if terminated or truncated:
-            break
+    frames, _, info = _record_episode(env, policy, args.seed, capture=env.render)
     images = [Image.fromarray(np.asarray(frame)) for frame in frames if frame is not None]
     duration_ms = round(1000 * env.unwrapped.dt)  # type: ignore[attr-defined]
     images[0].save(args.out, save_all=True, append_images=images[1:], duration=duration_ms, loop=0)
