@@ -30,7 +30,7 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import OBSERVATION_KEYS, Observation, Planner, batch_size, check_number
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
-from planners.dovs.seed import generate_traj
+from planners.dovs.seed import Seed, generate_traj
 from planners.dovs.strategy import (
     Situation,
     Target,
@@ -139,6 +139,8 @@ class DOVSPlanner(Planner):
         max_candidates: the most target velocities tried per situation each period.
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
         switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
+        holds: the times a target may be held before S1 resumes toward the goal, besides the horizon [s]: each
+            target's seeds hold it this long (and to the horizon), the clear one reaching the goal soonest wins.
         goal_tolerance: the goal counts as reached this close [m] (the planner then stops).
         subgoals: points to drive through, in order, before the observation's goal, in the frame of the robot's
             pose at the episode's start (x forward, y left) [m]: what a global planner would hand it.
@@ -155,6 +157,7 @@ class DOVSPlanner(Planner):
         max_candidates: int = 8,
         spread: float = math.radians(10.0),
         switch_penalty: float = 1.0,
+        holds: Sequence[float] = (1.5, 3.0),
         goal_tolerance: float = 0.05,
         subgoals: Sequence[tuple[float, float]] = (),
         subgoal_tolerance: float = 0.5,
@@ -165,6 +168,7 @@ class DOVSPlanner(Planner):
         if max_candidates < 1:
             raise ValueError(f"max_candidates must be >= 1, got {max_candidates}")
         self.horizon = horizon
+        self._holds = (*sorted(h for h in holds if h < horizon), horizon)
         self.safety = safety
         self.optimize_trajectory = optimize_trajectory
         self.max_candidates = max_candidates
@@ -263,7 +267,15 @@ class DOVSPlanner(Planner):
                 self._turn = _turn_side(target.w)
                 strategy = Situation.S1 if target.upper else Situation.S2
                 return Plan(
-                    dovs, r_goal, strategy, target, seed, trajectory, optimized, None, _command(trajectory, self.dt)
+                    dovs,
+                    r_goal,
+                    strategy,
+                    target,
+                    seed.trajectory,
+                    trajectory,
+                    optimized,
+                    None,
+                    _command(trajectory, self.dt),
                 )
         self._warm = _WarmStart()
         fallback, command = self._fallback(dovs, goal, v0, w0)
@@ -286,25 +298,28 @@ class DOVSPlanner(Planner):
 
     def _choose(
         self, state: State, ranked: list[Target], goal: tuple[float, float], obstacles: ObstacleSet
-    ) -> tuple[Target, Trajectory] | None:
+    ) -> tuple[Target, Seed] | None:
         """Return the best of the first few targets whose seed keeps clear (of the first ``max_candidates``), and
         its seed: the one whose seed reaches the goal soonest, a switch of turning side costing
         ``switch_penalty``."""
-        best: tuple[float, Target, Trajectory] | None = None
+        best: tuple[float, Target, Seed] | None = None
         clear = 0
         for target in ranked[: self.max_candidates]:
             if clear == _ENOUGH_CLEAR:
                 break
             situation = Situation.S1 if target.upper else Situation.S2
-            seed = generate_traj(state, target, situation, goal, self.robot, self.horizon)
-            if not self._keeps_clear(seed, obstacles):
-                continue
-            clear += 1
-            cost = self._time_to_goal(seed, goal)
-            if self._turn and _turn_side(target.w) == -self._turn:
-                cost += self.switch_penalty
-            if best is None or cost < best[0]:
-                best = (cost, target, seed)
+            any_clear = False
+            for seed in generate_traj(state, target, situation, goal, self.robot, self._holds):
+                clear_seed = self._clear_part(seed, obstacles)
+                if clear_seed is None:
+                    continue
+                any_clear = True
+                cost = self._time_to_goal(clear_seed.trajectory, goal)
+                if self._turn and _turn_side(target.w) == -self._turn:
+                    cost += self.switch_penalty
+                if best is None or cost < best[0]:
+                    best = (cost, target, clear_seed)
+            clear += any_clear
         return None if best is None else (best[1], best[2])
 
     def _time_to_goal(self, trajectory: Trajectory, goal: tuple[float, float]) -> float:
@@ -320,10 +335,21 @@ class DOVSPlanner(Planner):
             + turn / self.robot.w_max
         )
 
+    def _clear_part(self, seed: Seed, obstacles: ObstacleSet) -> Seed | None:
+        """Return the seed if it keeps clear; else, for a seed that holds its target to the horizon and keeps
+        clear only until then (a static obstacle on its way to the goal), the hold alone; else None."""
+        if self._keeps_clear(seed.trajectory, obstacles):
+            return seed
+        held = seed.held() if seed.committed >= self.horizon - 1e-9 else None
+        return held if held is not None and self._keeps_clear(held.trajectory, obstacles) else None
+
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
         """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
-        every static one all along; a trajectory that reaches the goal is checked only until it does."""
+        every static one all along (a trajectory that does not reach the goal is checked up to the horizon); a
+        trajectory that reaches the goal is checked only until it does."""
         reaches_goal = trajectory.stretches[-1].kind is StretchKind.STRAIGHT
+        if not reaches_goal and trajectory.total_duration < self.horizon - 1e-9:
+            return False  # a plan that stops short of the horizon commits to nothing after it
         end = trajectory.total_duration if reaches_goal else self.horizon
         moving, standing = obstacles.moving_and_static
         for subset, until in ((moving, min(end, self.horizon)), (standing, end)):
@@ -336,21 +362,27 @@ class DOVSPlanner(Planner):
                 return False
         return True
 
-    def _optimized(
-        self, seed: Trajectory, goal: tuple[float, float], obstacles: ObstacleSet
-    ) -> tuple[Trajectory, bool]:
+    def _optimized(self, seed: Seed, goal: tuple[float, float], obstacles: ObstacleSet) -> tuple[Trajectory, bool]:
         """Return the optimised trajectory when the seed reaches the goal and the optimiser succeeds, else the
         seed; keep the solution as the next period's warm start."""
-        reaches_goal = seed.stretches[-1].kind is StretchKind.STRAIGHT
-        if not (self.optimize_trajectory and reaches_goal):
+        if not (self.optimize_trajectory and seed.reaches_goal):
             self._warm = _WarmStart()
-            return seed, False
-        signature = tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in seed.stretches)
+            return seed.trajectory, False
+        stretches = seed.trajectory.stretches
+        signature = tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in stretches)
         warm = self._warm.durations if signature == self._warm.signature else None
-        result = optimize(seed, goal, obstacles, self.robot, self.horizon, self.safety, warm_start=warm)
+        result = optimize(
+            seed.trajectory,
+            goal,
+            obstacles,
+            self.robot,
+            self.horizon,
+            self.safety,
+            warm_start=warm,
+        )
         if not result.success:
             self._warm = _WarmStart()
-            return seed, False
+            return seed.trajectory, False
         # Next period starts dt later: the first stretches are dt shorter.
         durations = np.array([s.duration for s in result.trajectory.stretches])
         elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)

@@ -11,11 +11,18 @@ The stretches are driven at the robot's extreme accelerations (the paper's extre
 S1 (pass before the obstacles): Cl-C_ac-C_un-Cl-S, the last clothoid straightening out (w = 0) onto the line
 through the goal, C_un's and S's durations solved so that the line passes through it. S2 (let them pass):
 ACl-Cl-C_ac-C_un, slowing down first and holding a velocity under the obstacles' DOV.
+
+A target held to the horizon is followed by S1 resumed from where the hold ends (the paper: "after the object
+passes, the situation S1 is resumed"): Cl-C_ac-C_un-Cl-S on the circle through the goal from there. That is how
+an S2 seed, or an S1 seed whose circle turns away from the goal, reaches it: the optimiser can then shorten the
+hold to what the obstacles need, and seeds of both situations compare by their time to the goal.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,10 +30,12 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.strategy import Situation, Target, admissible_speed
 from planners.dovs.trajectories import Stretch, StretchKind, Trajectory, propagate
 
-__all__ = ["generate_traj"]
+__all__ = ["Seed", "generate_traj"]
 
 State = tuple[float, float, float, float, float]
 
+_RESUME_TIGHTER = 1.25  # S1 resumes on a circle this many times as curved as R_goal
+_RESUME_TURN = 1.0  # [1/m] the curvature of the tight turn that S1 may resume on, toward the goal's side
 _LONGEST_ARC = 30.0  # [s] the longest uniform arc a seed holds before straightening out to the goal
 
 
@@ -106,18 +115,48 @@ def _aim_at_goal(
     return duration, float(ahead[i] + share * (ahead[i + 1] - ahead[i])) / v3
 
 
+@dataclass(frozen=True)
+class Seed:
+    """A seed trajectory and how much of it the plan commits to.
+
+    Attributes:
+        trajectory: the seed, in the robot frame.
+        committed: the seed's first this many seconds are the plan: all of it for a seed straight to the goal
+            (S1 on the target's own circle), the hold to the horizon for one that resumes S1 after it (the rest
+            is the way to the goal as seen now) [s].
+    """
+
+    trajectory: Trajectory
+    committed: float
+
+    @property
+    def reaches_goal(self) -> bool:
+        """Whether the seed ends on the straight line through the goal."""
+        return self.trajectory.stretches[-1].kind is StretchKind.STRAIGHT
+
+    def held(self) -> Seed | None:
+        """Return the seed cut to what it commits to (the target held, without the way to the goal after it), or
+        None for a seed that commits to all of itself."""
+        ends = np.cumsum([stretch.duration for stretch in self.trajectory.stretches])
+        count = int(np.searchsorted(ends, self.committed + 1e-9, side="right"))
+        if count == len(ends):
+            return None
+        return Seed(Trajectory(self.trajectory.start_states[0], self.trajectory.stretches[:count]), self.committed)
+
+
 def generate_traj(
     state: State,
     target: Target,
     situation: Situation,
     goal: tuple[float, float],
     robot: DifferentialDriveRobot,
-    horizon: float,
-) -> Trajectory:
-    """Return the seed trajectory from ``state`` to ``target`` in ``situation``, in the robot frame.
+    holds: Sequence[float],
+) -> list[Seed]:
+    """Return the seed trajectories from ``state`` to ``target`` in ``situation``, in the robot frame.
 
-    S1: Cl-C_ac-C_un-Cl-S through the goal when a line out of the target's circle passes through it, else the
-    approach and C_un for the horizon. S2: ACl-Cl-C_ac-C_un, C_un held to the horizon.
+    S1: Cl-C_ac-C_un-Cl-S through the goal on the target's circle, when a line out of it passes through the goal.
+    Then, in S1 and S2 (ACl-Cl-C_ac-C_un), for each hold: the target held until then and S1 resumed from there.
+    Where S1 resumed finds no line through the goal, the seed ends with the hold.
 
     Args:
         state: (x, y, theta, v, w) now [m, m, rad, m/s, rad/s] (the robot frame: x = y = theta = 0).
@@ -125,19 +164,53 @@ def generate_traj(
         situation: S1 or S2.
         goal: the goal in the robot frame [m].
         robot: the robot's limits.
-        horizon: how far ahead a trajectory that does not reach the goal is planned [s].
+        holds: the times the target is held before S1 resumes [s], at least the approach's duration each (the
+            planner's horizon among them).
     """
     approach = Trajectory(state, _approach(state, target, situation, robot))
-    if situation is Situation.S1:
-        aim = _aim_at_goal(approach.end_state, goal, robot)
-        if aim is not None:
-            hold, straight = aim
-            return approach.extended(
-                [
-                    Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold),
-                    _clothoid(approach.end_state[4], 0.0, robot),
-                    Stretch(StretchKind.STRAIGHT, 0.0, 0.0, straight),
-                ]
-            )
-    hold = max(horizon - approach.total_duration, 0.0)
-    return approach.extended([Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold)])
+    if situation is Situation.S1 and (direct := _to_goal(approach, goal, robot)) is not None:
+        return [Seed(direct, direct.total_duration)]
+    seeds = []
+    for hold in holds:
+        held = approach.extended([Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, max(hold - approach.total_duration, 0.0))])
+        seeds.append(Seed(_resume(held, goal, robot) or held, held.total_duration))
+    return seeds
+
+
+def _to_goal(trajectory: Trajectory, goal: tuple[float, float], robot: DifferentialDriveRobot) -> Trajectory | None:
+    """Return ``trajectory`` (ending on a circle) followed by C_un, Cl to w = 0 and S through the goal, or None
+    when no line out of its circle passes through the goal."""
+    aim = _aim_at_goal(trajectory.end_state, goal, robot)
+    if aim is None:
+        return None
+    hold, straight = aim
+    return trajectory.extended(
+        [
+            Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold),
+            _clothoid(trajectory.end_state[4], 0.0, robot),
+            Stretch(StretchKind.STRAIGHT, 0.0, 0.0, straight),
+        ]
+    )
+
+
+def _resume(trajectory: Trajectory, goal: tuple[float, float], robot: DifferentialDriveRobot) -> Trajectory | None:
+    """Return ``trajectory`` followed by S1 from its end toward the goal, or None if no line reaches it.
+
+    S1 resumes at the highest admissible speed on a circle a little tighter than R_goal from there
+    (``_RESUME_TIGHTER`` times its curvature: the approach onto R_goal itself would leave the goal inside the arc
+    as often as outside, and no line out of an arc reaches a point inside it), or, when the goal is behind or
+    that fails, on a tight turn toward the goal's side (curvature ``_RESUME_TURN``).
+    """
+    x, y, theta, _, _ = trajectory.end_state
+    c, s = math.cos(theta), math.sin(theta)
+    ahead, left = c * (goal[0] - x) + s * (goal[1] - y), -s * (goal[0] - x) + c * (goal[1] - y)
+    kappas = [math.copysign(_RESUME_TURN, left)]
+    if ahead > 0.0:
+        kappas.insert(0, _RESUME_TIGHTER * 2.0 * left / (ahead * ahead + left * left))  # 1 / R_goal, tighter
+    for kappa in kappas:
+        target = Target(math.atan2(1.0, kappa), kappa, admissible_speed(kappa, robot), upper=True)
+        approach = trajectory.extended(_approach(trajectory.end_state, target, Situation.S1, robot))
+        resumed = _to_goal(approach, goal, robot)
+        if resumed is not None:
+            return resumed
+    return None

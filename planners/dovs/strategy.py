@@ -133,29 +133,36 @@ def upper_velocities(dovs: DOVS, alpha_goal: float, tolerance: float = 1e-6) -> 
 
 
 def new_goal(dovs: DOVS, alpha_goal: float, static: frozenset[int] = frozenset(), slack: float = 0.05) -> list[Target]:
-    """Return the S2 candidates (R_new-goal): on each ray that a moving obstacle blocks first, the fastest velocity
-    under every forbidden interval, nearest to R_goal first.
+    """Return the S2 candidates (R_new-goal): on each ray blocked below its top, the fastest speed of each free gap
+    that a moving obstacle's DOV bounds from above, nearest to R_goal first.
 
-    A ray whose slowest forbidden speeds belong to a static obstacle gives none: waiting lets a moving obstacle
-    pass, but never a static one (creeping toward it only slows down as it nears).
+    The lowest gap lets every obstacle on the ray pass first (the paper's "reduce the velocity to V2"); each gap
+    above it passes behind the obstacles below it and before those above. A gap that a static obstacle bounds
+    gives none: waiting lets a moving obstacle pass, but never a static one (creeping toward it only slows down
+    as it nears), and a static obstacle forbids every faster speed.
 
     Args:
         dovs: the model.
         alpha_goal: the angle of R_goal's ray [rad].
         static: the observation slots of the static obstacles.
-        slack: the candidate stays this far below the lowest forbidden speed [m/s].
+        slack: the candidate stays this far inside its gap, from the forbidden speeds on either side [m/s].
     """
-    lowest: dict[int, tuple[float, int]] = {}
+    static_floor: dict[int, float] = {}
     for r, v1, slot in zip(dovs.ray.tolist(), dovs.v1.tolist(), dovs.obstacle.tolist(), strict=True):
-        if v1 <= dovs.v_adm[r] and (r not in lowest or v1 < lowest[r][0]):
-            lowest[r] = (v1, slot)
+        if slot in static:
+            static_floor[r] = min(v1, static_floor.get(r, math.inf))
+    forbidden = _forbidden(dovs)
     targets = []
     for r in _rays_nearest(dovs, alpha_goal).tolist():
-        if r not in lowest or lowest[r][1] in static:
-            continue  # free to the top (an S1 candidate), or blocked first by a static obstacle
-        speed = min(float(dovs.v_adm[r]), lowest[r][0] - slack)
-        if speed > 0.0:
-            targets.append(Target(float(dovs.alpha[r]), curvature_of_alpha(float(dovs.alpha[r])), speed, upper=False))
+        floor = -slack  # the first gap starts at v = 0
+        for lo, hi in forbidden.get(r, []):
+            if lo >= static_floor.get(r, math.inf) - 1e-9:
+                break
+            speed = lo - slack
+            if speed > max(floor + slack, 0.0):
+                alpha = float(dovs.alpha[r])
+                targets.append(Target(alpha, curvature_of_alpha(alpha), speed, upper=False))
+            floor = hi
     return targets
 
 

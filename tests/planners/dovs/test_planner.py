@@ -20,7 +20,7 @@ from planners.dovs import compute_dovs
 from planners.dovs.optimize import optimize
 from planners.dovs.seed import generate_traj
 from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, upper_velocities
-from planners.dovs.trajectories import StretchKind
+from planners.dovs.trajectories import StretchKind, Trajectory
 from planners.rollout import ObstacleSet, rollout_gaps
 
 ROBOT = DifferentialDriveRobot()
@@ -95,18 +95,10 @@ def observation_of(scene: Scene) -> dict[str, np.ndarray]:
     return observation
 
 
-@pytest.mark.parametrize(("v0", "w0"), [(0.0, 0.0), (0.5, 0.3), (0.7, 0.0), (0.3, -1.0)])
-def test_seed_is_continuous_admissible_and_reaches_the_goal(v0: float, w0: float) -> None:
-    goal = (7.0, 1.0)  # outside the target's circle: a line out of it reaches the goal
-    target = Target(alpha=1.4, kappa=math.cos(1.4) / math.sin(1.4), v=0.6, upper=True)
-    seed = generate_traj((0.0, 0.0, 0.0, v0, w0), target, Situation.S1, goal, ROBOT, horizon=5.0)
-    kinds = [s.kind for s in seed.stretches]
-    assert kinds[-3:] == [StretchKind.ARC_UNIFORM, StretchKind.CLOTHOID, StretchKind.STRAIGHT]
-    x, y, _, _, w = seed.end_state
-    assert (x, y) == pytest.approx(goal, abs=0.02)
-    assert w == pytest.approx(0.0, abs=1e-12)  # the straight line is entered with w = 0
-    t = np.linspace(0.0, seed.total_duration, 2001)
-    _, _, _, vs, ws = seed.evaluate(t)
+def assert_continuous_and_admissible(trajectory: Trajectory) -> None:
+    """v >= 0, inside the wheel-speed limits, and a curvature w / v without jumps."""
+    t = np.linspace(0.0, trajectory.total_duration, 2001)
+    _, _, _, vs, ws = trajectory.evaluate(t)
     assert np.all(vs >= -1e-12)
     assert np.all(vs + np.abs(ws) * ROBOT.wheel_base / 2 <= ROBOT.v_max + 1e-9)
     # Curvature w / v is continuous: no jump between samples beyond what the accelerations allow.
@@ -115,18 +107,54 @@ def test_seed_is_continuous_admissible_and_reaches_the_goal(v0: float, w0: float
     assert np.max(np.abs(np.diff(kappa))) < 0.05
 
 
+@pytest.mark.parametrize(("v0", "w0"), [(0.0, 0.0), (0.5, 0.3), (0.7, 0.0), (0.3, -1.0)])
+def test_seed_is_continuous_admissible_and_reaches_the_goal(v0: float, w0: float) -> None:
+    goal = (7.0, 1.0)  # outside the target's circle: a line out of it reaches the goal
+    target = Target(alpha=1.4, kappa=math.cos(1.4) / math.sin(1.4), v=0.6, upper=True)
+    (seed,) = generate_traj((0.0, 0.0, 0.0, v0, w0), target, Situation.S1, goal, ROBOT, holds=(5.0,))
+    trajectory = seed.trajectory
+    kinds = [s.kind for s in trajectory.stretches]
+    assert kinds[-3:] == [StretchKind.ARC_UNIFORM, StretchKind.CLOTHOID, StretchKind.STRAIGHT]
+    assert seed.committed == trajectory.total_duration  # straight to the goal: all of it is the plan
+    x, y, _, _, w = trajectory.end_state
+    assert (x, y) == pytest.approx(goal, abs=0.02)
+    assert w == pytest.approx(0.0, abs=1e-12)  # the straight line is entered with w = 0
+    assert_continuous_and_admissible(trajectory)
+
+
+@pytest.mark.parametrize(("v0", "w0"), [(0.7, 0.0), (0.5, 0.3)])
+def test_s2_seed_slows_holds_then_resumes_s1_to_the_goal(v0: float, w0: float) -> None:
+    goal = (6.0, -2.0)
+    kappa = -0.1  # a slight right turn, held at 0.3 m/s while the obstacles pass
+    target = Target(alpha=math.atan2(1.0, kappa), kappa=kappa, v=0.3, upper=False)
+    seeds = generate_traj((0.0, 0.0, 0.0, v0, w0), target, Situation.S2, goal, ROBOT, holds=(1.5, 5.0))
+    assert [seed.committed for seed in seeds] == pytest.approx([1.5, 5.0], abs=1e-9)
+    for seed in seeds:
+        kinds = [s.kind.value for s in seed.trajectory.stretches]
+        assert kinds[:3] == ["ACl", "Cl", "C_un"]  # S2: slow down (the C_ac of no length is left out) and hold
+        assert kinds[-3:] == ["C_un", "Cl", "S"]  # S1 resumed: through the goal
+        _, _, _, v, w = seed.trajectory.evaluate(seed.committed - 1e-6)
+        assert (v, w) == pytest.approx((target.v, target.w), abs=1e-6)  # the target is held until then
+        x, y, *_ = seed.trajectory.end_state
+        assert (x, y) == pytest.approx(goal, abs=0.02)
+        assert_continuous_and_admissible(seed.trajectory)
+        held = seed.held()
+        assert held is not None and held.trajectory.total_duration == pytest.approx(seed.committed)
+        assert not held.reaches_goal
+
+
 def test_optimised_trajectory_meets_every_constraint() -> None:
     scene = wall_scene(start_y=-4.6)
     observation = observation_of(scene)
     dovs = compute_dovs(observation, ROBOT, 5.0)
     target = upper_velocities(dovs, math.pi / 2)[0]
     goal = (8.0, 0.0)
-    seed = generate_traj((0.0, 0.0, 0.0, 0.0, 0.0), target, Situation.S1, goal, ROBOT, horizon=5.0)
+    (seed,) = generate_traj((0.0, 0.0, 0.0, 0.0, 0.0), target, Situation.S1, goal, ROBOT, holds=(5.0,))
     obstacles = ObstacleSet.from_observation(observation)
-    result = optimize(seed, goal, obstacles, ROBOT, horizon=5.0, safety=0.05)
+    result = optimize(seed.trajectory, goal, obstacles, ROBOT, horizon=5.0, safety=0.05)
     assert result.success
     trajectory = result.trajectory
-    assert trajectory.total_duration <= seed.total_duration + 1e-6  # (objective) no slower than the seed
+    assert trajectory.total_duration <= seed.trajectory.total_duration + 1e-6  # (objective) no slower than the seed
     x, y, _, _, w = trajectory.end_state
     assert math.hypot(x - goal[0], y - goal[1]) < 0.05  # (1), (2)
     assert abs(w) < 1e-3  # (3)
