@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import fresnel
 
-__all__ = ["propagate"]
+__all__ = ["propagate", "propagate_chain"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -130,6 +130,38 @@ def propagate(
     shape = np.broadcast_shapes(shape, state[1].shape)
     full = tuple(np.array(np.broadcast_to(part, shape)) for part in state)
     return full[0], full[1], full[2], full[3], full[4]
+
+
+def propagate_chain(start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike) -> FloatArray:
+    """Return the states at the ends of a chain of stretches of constant accelerations, driven one after another.
+
+    Every stretch's motion in its own start frame comes from one vectorised `propagate` call (its start
+    velocities are the sums of the velocity changes before it); the chain then turns and adds them up. The
+    leading axes of ``durations`` are a batch of chains, each of its own durations.
+
+    Args:
+        start: ``(..., 5)`` the state (x [m], y [m], theta [rad], v [m/s], w [rad/s]) the chain starts from.
+        dv: ``(..., K)`` each stretch's linear acceleration [m/s^2].
+        dw: ``(..., K)`` each stretch's angular acceleration [rad/s^2].
+        durations: ``(..., K)`` each stretch's duration [s].
+
+    Returns:
+        ``(..., K + 1, 5)``: the start state, then the state at the end of each stretch.
+    """
+    start, dv, dw, durations = (np.asarray(a, dtype=np.float64) for a in (start, dv, dw, durations))
+    shape = np.broadcast_shapes(start.shape[:-1] + (1,), dv.shape, dw.shape, durations.shape)
+    states = np.empty((*shape[:-1], shape[-1] + 1, 5))
+    states[..., 0, :] = start
+    # Velocities: v_i = v_0 + sum_{j < i} dv_j t_j, the sums in order, as stretch after stretch would give them.
+    states[..., 1:, 3] = start[..., 3:4] + np.cumsum(np.broadcast_to(dv * durations, shape), axis=-1)
+    states[..., 1:, 4] = start[..., 4:5] + np.cumsum(np.broadcast_to(dw * durations, shape), axis=-1)
+    x, y, turn, _, _ = propagate(0.0, 0.0, 0.0, states[..., :-1, 3], states[..., :-1, 4], dv, dw, durations)
+    states[..., 1:, 2] = start[..., 2:3] + np.cumsum(turn, axis=-1)
+    step = (x + 1j * y) * np.exp(1j * states[..., :-1, 2])
+    z = (start[..., 0:1] + 1j * start[..., 1:2]) + np.cumsum(step, axis=-1)
+    states[..., 1:, 0] = z.real
+    states[..., 1:, 1] = z.imag
+    return states
 
 
 def _displacement(motion: tuple[FloatArray, ...]) -> ComplexArray:

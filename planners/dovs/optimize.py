@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.kinematics import propagate_chain
 from planners.dovs.trajectories import Stretch, Trajectory, propagate
 from planners.rollout import ObstacleSet, rollout_gaps
 
@@ -62,11 +63,7 @@ class _Family:
         """Return, for each row of ``durations`` (M, K) [s], the states at the stretches' ends (M, K, 5) and the
         positions (M, T, 2) [m] at the sample times (clamped to each trajectory's end)."""
         m, k = durations.shape
-        states = np.empty((m, k + 1, 5))
-        states[:, 0] = self.start
-        for j in range(k):
-            x, y, theta, v, w = states[:, j].T
-            states[:, j + 1] = np.stack(propagate(x, y, theta, v, w, self.dv[j], self.dw[j], durations[:, j]), axis=-1)
+        states = propagate_chain(self.start, self.dv, self.dw, durations)
         starts = np.concatenate([np.zeros((m, 1)), np.cumsum(durations, axis=1)], axis=1)
         t = np.minimum(self.times[None, :], starts[:, -1:])
         index = np.clip((t[:, :, None] >= starts[:, None, 1:]).sum(axis=-1), 0, k - 1)

@@ -308,18 +308,20 @@ class DOVSPlanner(Planner):
             if clear == _ENOUGH_CLEAR:
                 break
             situation = Situation.S1 if target.upper else Situation.S2
-            any_clear = False
-            for seed in generate_traj(state, target, situation, goal, self.robot, self._holds):
-                clear_seed = self._clear_part(seed, obstacles)
-                if clear_seed is None:
-                    continue
-                any_clear = True
-                cost = self._time_to_goal(clear_seed.trajectory, goal)
-                if self._turn and _turn_side(target.w) == -self._turn:
-                    cost += self.switch_penalty
-                if best is None or cost < best[0]:
-                    best = (cost, target, clear_seed)
-            clear += any_clear
+            # The shortest hold that keeps clear reaches the goal soonest: the first clear seed is the target's.
+            seeds = (
+                self._clear_part(seed, obstacles)
+                for seed in generate_traj(state, target, situation, goal, self.robot, self._holds)
+            )
+            clear_seed = next((seed for seed in seeds if seed is not None), None)
+            if clear_seed is None:
+                continue
+            clear += 1
+            cost = self._time_to_goal(clear_seed.trajectory, goal)
+            if self._turn and _turn_side(target.w) == -self._turn:
+                cost += self.switch_penalty
+            if best is None or cost < best[0]:
+                best = (cost, target, clear_seed)
         return None if best is None else (best[1], best[2])
 
     def _time_to_goal(self, trajectory: Trajectory, goal: tuple[float, float]) -> float:

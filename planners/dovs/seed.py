@@ -21,7 +21,7 @@ hold to what the obstacles need, and seeds of both situations compare by their t
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,8 +83,12 @@ def _aim_at_goal(
     """Return the durations [s] of C_un and S after which the trajectory (C_un, Cl to w = 0, S) reaches the goal,
     or None if no line out of the circle passes through it.
 
-    Along C_un the robot's heading turns; the straightening clothoid that follows has a fixed shape, so the line
-    it ends on is a function of C_un's duration: the first duration whose line passes through the goal ahead.
+    The straightening clothoid has a fixed shape, so holding C_un for tau turns the line it ends on about the
+    circle's centre c by phi = w3 tau. With the line's point q and direction u at tau = 0, the goal g is on the
+    turned line when ``cross(u, R(-phi) (g - c) - (q - c)) = 0``, that is ``r sin(gamma - phi - heading) = m``
+    with ``g - c = r e^{i gamma}``, ``m = cross(u, q - c)`` and ``heading`` u's angle: two solutions
+    ``psi = gamma - phi - heading`` per turn, of which the first ahead of the line's point (``r cos(psi) >
+    u . (q - c)``) within one turn and ``_LONGEST_ARC`` wins.
     """
     x3, y3, theta3, v3, w3 = arc_start
     if v3 <= 0.0:
@@ -92,27 +96,32 @@ def _aim_at_goal(
     turn = _clothoid(w3, 0.0, robot)
     # The straightening clothoid's displacement in its own start frame.
     dx, dy, dtheta, *_ = (float(c) for c in propagate(0.0, 0.0, 0.0, v3, w3, 0.0, turn.dw, turn.duration))
-    # One full turn at most, and no longer than the time any plan would hold an arc.
-    period = min(2.0 * math.pi / abs(w3), _LONGEST_ARC) if w3 else 0.0
-    tau = np.linspace(0.0, period, max(2, math.ceil(period / 0.1) + 1)) if period else np.zeros(1)
-    xs, ys, thetas, *_ = propagate(x3, y3, theta3, v3, w3, 0.0, 0.0, tau)
-    c, s = np.cos(thetas), np.sin(thetas)
-    line_x, line_y = xs + c * dx - s * dy, ys + s * dx + c * dy
-    heading = thetas + dtheta
-    ux, uy = np.cos(heading), np.sin(heading)
-    gx, gy = goal[0] - line_x, goal[1] - line_y
-    miss = ux * gy - uy * gx  # signed distance of the goal from each line
-    ahead = ux * gx + uy * gy
-    if not period:
-        return (0.0, float(ahead[0]) / v3) if abs(miss[0]) < 1e-3 and ahead[0] >= 0.0 else None
-    sign_change = np.flatnonzero((np.sign(miss[:-1]) != np.sign(miss[1:])) & (ahead[:-1] > 0.0) & (ahead[1:] > 0.0))
-    if not sign_change.size:
+    c3, s3 = math.cos(theta3), math.sin(theta3)
+    qx, qy = x3 + c3 * dx - s3 * dy, y3 + s3 * dx + c3 * dy
+    heading = theta3 + dtheta
+    ux, uy = math.cos(heading), math.sin(heading)
+    if not w3:  # a straight C_un: the line does not turn
+        gx, gy = goal[0] - qx, goal[1] - qy
+        ahead = ux * gx + uy * gy
+        return (0.0, ahead / v3) if abs(ux * gy - uy * gx) < 1e-3 and ahead >= 0.0 else None
+    radius = v3 / w3  # signed: the centre is on the left for w3 > 0
+    cx, cy = x3 - s3 * radius, y3 + c3 * radius
+    gx, gy = goal[0] - cx, goal[1] - cy
+    r = math.hypot(gx, gy)
+    m = ux * (qy - cy) - uy * (qx - cx)
+    if abs(m) > r:
         return None
-    i = int(sign_change[0])
-    # Linear interpolation of the miss between the samples: the line's error is well below a centimetre.
-    share = miss[i] / (miss[i] - miss[i + 1])
-    duration = float(tau[i] + share * (tau[i + 1] - tau[i]))
-    return duration, float(ahead[i] + share * (ahead[i + 1] - ahead[i])) / v3
+    base = math.asin(m / r)
+    gamma = math.atan2(gy, gx)
+    along = ux * (qx - cx) + uy * (qy - cy)
+    best: tuple[float, float] | None = None
+    for psi in (base, math.pi - base):
+        ahead = r * math.cos(psi) - along
+        tau = math.remainder(gamma - heading - psi, 2.0 * math.pi)
+        tau = (tau if w3 > 0.0 else -tau) % (2.0 * math.pi) / abs(w3)
+        if ahead > 0.0 and tau <= _LONGEST_ARC and (best is None or tau < best[0]):
+            best = (tau, ahead / v3)
+    return best
 
 
 @dataclass(frozen=True)
@@ -151,12 +160,14 @@ def generate_traj(
     goal: tuple[float, float],
     robot: DifferentialDriveRobot,
     holds: Sequence[float],
-) -> list[Seed]:
-    """Return the seed trajectories from ``state`` to ``target`` in ``situation``, in the robot frame.
+) -> Iterator[Seed]:
+    """Yield the seed trajectories from ``state`` to ``target`` in ``situation``, in the robot frame, one at a
+    time (the caller stops at the first that suits it).
 
     S1: Cl-C_ac-C_un-Cl-S through the goal on the target's circle, when a line out of it passes through the goal.
-    Then, in S1 and S2 (ACl-Cl-C_ac-C_un), for each hold: the target held until then and S1 resumed from there.
-    Where S1 resumed finds no line through the goal, the seed ends with the hold.
+    Else, in S1 and S2 (ACl-Cl-C_ac-C_un), for each hold in increasing order: the target held until then and S1
+    resumed from there. Where S1 resumed finds no line through the goal, the seed ends with the hold. Holds no
+    longer than the approach are left out (if every one is, the approach is the hold).
 
     Args:
         state: (x, y, theta, v, w) now [m, m, rad, m/s, rad/s] (the robot frame: x = y = theta = 0).
@@ -164,17 +175,16 @@ def generate_traj(
         situation: S1 or S2.
         goal: the goal in the robot frame [m].
         robot: the robot's limits.
-        holds: the times the target is held before S1 resumes [s], at least the approach's duration each (the
-            planner's horizon among them).
+        holds: the times the target is held before S1 resumes [s] (the planner's horizon among them).
     """
     approach = Trajectory(state, _approach(state, target, situation, robot))
     if situation is Situation.S1 and (direct := _to_goal(approach, goal, robot)) is not None:
-        return [Seed(direct, direct.total_duration)]
-    seeds = []
-    for hold in holds:
-        held = approach.extended([Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, max(hold - approach.total_duration, 0.0))])
-        seeds.append(Seed(_resume(held, goal, robot) or held, held.total_duration))
-    return seeds
+        yield Seed(direct, direct.total_duration)
+        return
+    soonest = approach.total_duration
+    for hold in sorted(h for h in holds if h > soonest) or [soonest]:
+        held = approach.extended([Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, hold - soonest)])
+        yield Seed(_resume(held, goal, robot) or held, held.total_duration)
 
 
 def _to_goal(trajectory: Trajectory, goal: tuple[float, float], robot: DifferentialDriveRobot) -> Trajectory | None:

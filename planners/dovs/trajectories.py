@@ -29,7 +29,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dovs_gym.kinematics import propagate
+from dovs_gym.kinematics import propagate, propagate_chain
 
 __all__ = ["Stretch", "StretchKind", "Trajectory", "propagate"]
 
@@ -92,7 +92,7 @@ class Stretch:
 class Trajectory:
     """A compound trajectory: an initial state and the stretches driven from it, one after another.
 
-    The state at the start of each stretch is the end of the one before, by `propagate`. `evaluate` and
+    The state at the start of each stretch is the end of the one before, by `propagate_chain`. `evaluate` and
     `curvature` take any array of times [s] and are vectorised over it: one `propagate` call for all of them.
 
     Args:
@@ -111,14 +111,14 @@ class Trajectory:
         self._set(tuple(stretches), states, 0)
 
     def _set(self, stretches: tuple[Stretch, ...], states: FloatArray, known: int) -> None:
-        """Fill in the states after the first ``known + 1`` rows of ``states`` by `propagate`, and the table."""
+        """Fill in the states after the first ``known + 1`` rows of ``states`` by `propagate_chain`, and the
+        table."""
         self._stretches = stretches
         durations = np.array([stretch.duration for stretch in stretches], dtype=np.float64)
         dv = np.array([stretch.dv for stretch in stretches], dtype=np.float64)
         dw = np.array([stretch.dw for stretch in stretches], dtype=np.float64)
-        for i in range(known, len(stretches)):
-            x, y, theta, v, w = states[i]
-            states[i + 1] = propagate(x, y, theta, v, w, dv[i], dw[i], durations[i])
+        if known < len(stretches):
+            states[known + 1 :] = propagate_chain(states[known], dv[known:], dw[known:], durations[known:])[1:]
         self._states = states
         self._start_times = np.concatenate(([0.0], np.cumsum(durations)))
         # What `evaluate` looks up, one column per stretch: its start time, start state, dv and dw; a last

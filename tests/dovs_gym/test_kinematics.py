@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from dovs_gym.kinematics import propagate
+from dovs_gym.kinematics import propagate, propagate_chain
 
 TOLERANCE = 1e-9  # [m], [rad]
 
@@ -231,3 +231,21 @@ def test_rigid_motions_and_mirror(
     mirrored = propagate(0.0, 0.0, 0.0, v, -w, dv, -dw, t)
     np.testing.assert_allclose(mirrored[0], local[0], rtol=0, atol=TOLERANCE)
     np.testing.assert_allclose(mirrored[1], -local[1], rtol=0, atol=TOLERANCE)
+
+
+def test_propagate_chain_matches_stretch_after_stretch() -> None:
+    """A chain of stretches, one vectorised call, ends where propagating stretch after stretch does, for a batch
+    of chains with every form (series, arc, Fresnel) among their stretches."""
+    rng = np.random.default_rng(3)
+    dv = np.array([0.3, 0.0, -0.2, 0.1, 0.0])
+    dw = np.array([0.0, 1.3, -0.9, 0.4, 0.0])
+    durations = rng.uniform(0.0, 3.0, size=(4, 5))
+    start = np.array([0.5, -1.0, 0.3, 0.2, -0.4])
+    chained = propagate_chain(start, dv, dw, durations)
+    assert chained.shape == (4, 6, 5)
+    for m in range(4):
+        state = tuple(start)
+        np.testing.assert_array_equal(chained[m, 0], start)
+        for j in range(5):
+            state = tuple(float(c) for c in propagate(*state, dv[j], dw[j], durations[m, j]))
+            np.testing.assert_allclose(chained[m, j + 1], state, rtol=0.0, atol=1e-12)

@@ -63,12 +63,11 @@ def test_only_s2_is_safe_the_planner_slows_and_passes_behind() -> None:
     steps, info = drive(wall_scene(start_y=-2.2), DOVSPlanner(ROBOT, 0.2))
     assert info["is_success"] and not info["collision"]
     assert steps[0]["situation"] is Situation.S2
-    # While the bar crosses, the robot stays below full speed.
-    crossing = [s for s in steps if s["time"] < 6.0]
-    assert max(s["v"] for s in crossing) < 0.9 * ROBOT.v_max
-    # It passes the bar's line only after the bar has gone by.
+    # While the bar blocks the path, the robot holds well below full speed...
+    assert max(s["v"] for s in steps if s["time"] < 4.5) < 0.75 * ROBOT.v_max
+    # ... and it crosses the bar's line behind the bar (the bar moves +y: its back edge is at -3.2 + 0.5 t).
     passing = next(s for s in steps if s["pose"][0] > 2.5)
-    assert passing["time"] > 7.0
+    assert passing["pose"][1] + ROBOT.radius < -3.2 + 0.5 * passing["time"]
 
 
 def test_s1_is_safe_the_planner_accelerates_past() -> None:

@@ -100,7 +100,7 @@ def test_evaluate_at_the_boundaries_and_clamps(build: type[Trajectory]) -> None:
     states = trajectory.start_states
     for i, stretch in enumerate(trajectory.stretches):
         end = propagate(*states[i], stretch.dv, stretch.dw, stretch.duration)
-        np.testing.assert_array_equal(np.array(end), states[i + 1])
+        np.testing.assert_allclose(np.array(end), states[i + 1], rtol=0.0, atol=1e-12)
     np.testing.assert_array_equal(np.array(trajectory.evaluate(-1.0)), states[0])
     np.testing.assert_array_equal(np.array(trajectory.evaluate(0.0)), states[0])
     np.testing.assert_array_equal(np.array(trajectory.evaluate(trajectory.total_duration)), states[-1])
