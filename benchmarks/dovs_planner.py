@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import gymnasium as gym
@@ -37,16 +37,31 @@ clock = CLOCKS["cpu"]
 
 
 def timed(spent: dict[str, float], name: str, function: Callable[..., Any]) -> Callable[..., Any]:
-    """Return ``function`` adding its run time [s] to ``spent[name]``."""
+    """Return ``function`` adding its run time [s] to ``spent[name]``; for a generator (the seeds), the time of
+    each item it yields."""
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         start = clock()
         try:
-            return function(*args, **kwargs)
+            result = function(*args, **kwargs)
         finally:
             spent[name] += clock() - start
+        return timed_items(spent, name, result) if isinstance(result, Iterator) else result
 
     return wrapper
+
+
+def timed_items(spent: dict[str, float], name: str, items: Iterator[Any]) -> Iterator[Any]:
+    """Yield the items, adding the time [s] each takes to come to ``spent[name]``."""
+    while True:
+        start = clock()
+        try:
+            item = next(items)
+        except StopIteration:
+            return
+        finally:
+            spent[name] += clock() - start
+        yield item
 
 
 def main() -> None:

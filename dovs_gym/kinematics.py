@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import fresnel
 
-__all__ = ["propagate", "propagate_chain"]
+__all__ = ["propagate", "propagate_chain", "propagate_chain_at"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -135,33 +135,91 @@ def propagate(
 def propagate_chain(start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike) -> FloatArray:
     """Return the states at the ends of a chain of stretches of constant accelerations, driven one after another.
 
-    Every stretch's motion in its own start frame comes from one vectorised `propagate` call (its start
-    velocities are the sums of the velocity changes before it); the chain then turns and adds them up. The
-    leading axes of ``durations`` are a batch of chains, each of its own durations.
+    Every stretch's motion in its own start frame comes from one vectorised `propagate` call (a stretch's start
+    velocities are the sums of the velocity changes before it); the chain then turns and adds them up.
 
     Args:
         start: ``(..., 5)`` the state (x [m], y [m], theta [rad], v [m/s], w [rad/s]) the chain starts from.
         dv: ``(..., K)`` each stretch's linear acceleration [m/s^2].
         dw: ``(..., K)`` each stretch's angular acceleration [rad/s^2].
-        durations: ``(..., K)`` each stretch's duration [s].
+        durations: ``(..., K)`` each stretch's duration [s]; the leading axes are a batch of chains.
 
     Returns:
         ``(..., K + 1, 5)``: the start state, then the state at the end of each stretch.
     """
-    start, dv, dw, durations = (np.asarray(a, dtype=np.float64) for a in (start, dv, dw, durations))
-    shape = np.broadcast_shapes(start.shape[:-1] + (1,), dv.shape, dw.shape, durations.shape)
-    states = np.empty((*shape[:-1], shape[-1] + 1, 5))
-    states[..., 0, :] = start
-    # Velocities: v_i = v_0 + sum_{j < i} dv_j t_j, the sums in order, as stretch after stretch would give them.
-    states[..., 1:, 3] = start[..., 3:4] + np.cumsum(np.broadcast_to(dv * durations, shape), axis=-1)
-    states[..., 1:, 4] = start[..., 4:5] + np.cumsum(np.broadcast_to(dw * durations, shape), axis=-1)
-    x, y, turn, _, _ = propagate(0.0, 0.0, 0.0, states[..., :-1, 3], states[..., :-1, 4], dv, dw, durations)
-    states[..., 1:, 2] = start[..., 2:3] + np.cumsum(turn, axis=-1)
-    step = (x + 1j * y) * np.exp(1j * states[..., :-1, 2])
-    z = (start[..., 0:1] + 1j * start[..., 1:2]) + np.cumsum(step, axis=-1)
-    states[..., 1:, 0] = z.real
-    states[..., 1:, 1] = z.imag
-    return states
+    chain = _Chain(start, dv, dw, durations)
+    chain.compose(*propagate(0.0, 0.0, 0.0, chain.v, chain.w, chain.dv, chain.dw, chain.durations)[:3])
+    return chain.ends
+
+
+def propagate_chain_at(
+    start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike, times: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Return the states at the ends of a chain of stretches (`propagate_chain`) and at the given times along it.
+
+    The times' motions from the start of the stretch each falls in join the stretches' in the one `propagate`
+    call.
+
+    Args:
+        start, dv, dw, durations: the chain, as in `propagate_chain`.
+        times: ``(T,)`` times since the chain's start [s], clamped into [0, its duration]; at a boundary between
+            two stretches the state is the next one's start.
+
+    Returns:
+        ``(..., K + 1, 5)`` the states at the stretches' ends, and ``(..., T, 5)`` the states at ``times``.
+    """
+    chain = _Chain(start, dv, dw, durations)
+    times = np.asarray(times, dtype=np.float64)
+    k = chain.durations.shape[-1]
+    if not k:
+        return chain.ends, np.array(np.broadcast_to(chain.ends[..., :1, :], (*chain.ends.shape[:-2], len(times), 5)))
+    begins = np.concatenate([np.zeros((*chain.durations.shape[:-1], 1)), np.cumsum(chain.durations, axis=-1)], -1)
+    at = np.minimum(times, begins[..., -1:])
+    # The stretch each time falls in, as a flat index into the (..., K) arrays of the stretches.
+    within = np.minimum((at[..., :, None] >= begins[..., None, 1:]).sum(axis=-1), k - 1)
+    batch = within.reshape(-1, within.shape[-1]).shape[0]
+    flat = (within.reshape(batch, -1) + k * np.arange(batch)[:, None]).reshape(within.shape)
+
+    def pick(values: FloatArray) -> FloatArray:
+        """The values (..., K) of the stretch each time falls in, (..., T)."""
+        return np.ravel(values)[flat]
+
+    offsets = at - pick(begins[..., :-1])
+    v0, w0, dv0, dw0 = (np.concatenate([part, pick(part)], axis=-1) for part in (chain.v, chain.w, chain.dv, chain.dw))
+    x, y, turn, v, w = propagate(0.0, 0.0, 0.0, v0, w0, dv0, dw0, np.concatenate([chain.durations, offsets], axis=-1))
+    chain.compose(x[..., :k], y[..., :k], turn[..., :k])
+    ends = chain.ends
+    heading = pick(ends[..., :-1, 2])
+    origin = pick(ends[..., :-1, 0]) + 1j * pick(ends[..., :-1, 1])
+    sampled = origin + (x[..., k:] + 1j * y[..., k:]) * np.exp(1j * heading)
+    states = np.stack([sampled.real, sampled.imag, heading + turn[..., k:], v[..., k:], w[..., k:]], axis=-1)
+    return ends, states
+
+
+class _Chain:
+    """A batch of chains of stretches: the start velocities of every stretch, and the states at their ends once
+    `compose` has their motions."""
+
+    def __init__(self, start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike) -> None:
+        start, dv, dw, durations = (np.asarray(a, dtype=np.float64) for a in (start, dv, dw, durations))
+        shape = np.broadcast_shapes((*start.shape[:-1], 1), dv.shape, dw.shape, durations.shape)
+        self.dv, self.dw, self.durations = (np.array(np.broadcast_to(a, shape)) for a in (dv, dw, durations))
+        self.ends = np.empty((*shape[:-1], shape[-1] + 1, 5))
+        self.ends[..., 0, :] = start
+        # Velocities: v_i = v_0 + sum_{j < i} dv_j t_j, the sums in order, as stretch after stretch gives them.
+        self.ends[..., 1:, 3] = start[..., 3:4] + np.cumsum(self.dv * self.durations, axis=-1)
+        self.ends[..., 1:, 4] = start[..., 4:5] + np.cumsum(self.dw * self.durations, axis=-1)
+        self.v, self.w = self.ends[..., :-1, 3], self.ends[..., :-1, 4]
+
+    def compose(self, x: FloatArray, y: FloatArray, turn: FloatArray) -> None:
+        """Fill in the end positions and headings from each stretch's displacement (x, y) [m] and turn [rad] in
+        its own start frame."""
+        start = self.ends[..., 0, :]
+        self.ends[..., 1:, 2] = start[..., 2:3] + np.cumsum(turn, axis=-1)
+        step = (x + 1j * y) * np.exp(1j * self.ends[..., :-1, 2])
+        z = (start[..., 0:1] + 1j * start[..., 1:2]) + np.cumsum(step, axis=-1)
+        self.ends[..., 1:, 0] = z.real
+        self.ends[..., 1:, 1] = z.imag
 
 
 def _displacement(motion: tuple[FloatArray, ...]) -> ComplexArray:

@@ -26,9 +26,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from dovs_gym.kinematics import propagate_chain_at
 from dovs_gym.robot import DifferentialDriveRobot
-from dovs_gym.kinematics import propagate_chain
-from planners.dovs.trajectories import Stretch, Trajectory, propagate
+from planners.dovs.trajectories import Stretch, Trajectory
 from planners.rollout import ObstacleSet, rollout_gaps
 
 __all__ = ["OptimizationResult", "optimize"]
@@ -62,15 +62,8 @@ class _Family:
     def evaluate(self, durations: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Return, for each row of ``durations`` (M, K) [s], the states at the stretches' ends (M, K, 5) and the
         positions (M, T, 2) [m] at the sample times (clamped to each trajectory's end)."""
-        m, k = durations.shape
-        states = propagate_chain(self.start, self.dv, self.dw, durations)
-        starts = np.concatenate([np.zeros((m, 1)), np.cumsum(durations, axis=1)], axis=1)
-        t = np.minimum(self.times[None, :], starts[:, -1:])
-        index = np.clip((t[:, :, None] >= starts[:, None, 1:]).sum(axis=-1), 0, k - 1)
-        rows = np.arange(m)[:, None]
-        x0, y0, theta0, v0, w0 = np.moveaxis(states[rows, index], -1, 0)
-        x, y, *_ = propagate(x0, y0, theta0, v0, w0, self.dv[index], self.dw[index], t - starts[rows, index])
-        return states[:, 1:], np.stack([x, y], axis=-1)
+        ends, states = propagate_chain_at(self.start, self.dv, self.dw, durations, self.times)
+        return ends[:, 1:], states[..., :2]
 
 
 def optimize(

@@ -7,10 +7,13 @@ Every control period, from the observation alone:
 3. ``detect_obj``: S1 if the upper velocities near R_goal are free, else S2;
 4. S1: the free upper velocities V3 nearest R_goal; S2: ``new_goal``, the circles R_new-goal with a velocity under
    the obstacles' DOV;
-5. ``generate_traj``: the seed for each candidate in turn, nearest R_goal first, until one keeps clear of every
-   obstacle over the horizon (their polygons moved at their observed velocities);
-6. ``optimize``: the stretch times to the goal under every constraint of Section VI (S1), warm-started from the
-   previous period's solution;
+5. ``generate_traj``: the seed for each candidate in turn, nearest R_goal first, until a few keep clear of every
+   obstacle over the horizon (their polygons moved at their observed velocities). S1 drives through the goal on
+   the target's circle; S2 (and S1 on a circle that turns away from the goal) holds the target for 1, 2, 3 s or
+   the horizon and then resumes S1 toward the goal (the paper: "after the object passes, the situation S1 is
+   resumed"), the shortest hold that keeps clear;
+6. ``optimize``: the stretch times to the goal under every constraint of Section VI, warm-started from the
+   previous period's solution; it shortens the hold to what the obstacles need;
 7. apply the velocity the trajectory has one period ahead, and plan again next period.
 
 When no candidate keeps clear, it falls back on the free velocity of the dynamic window that best faces the goal,
@@ -121,10 +124,20 @@ class _Route:
 
 @dataclass
 class _WarmStart:
-    """The previous period's optimised durations, and the kinds and accelerations they belong to."""
+    """The previous period's optimised durations, one period on, and the kinds and accelerations they belong to."""
 
     signature: tuple[tuple[StretchKind, float, float], ...] = ()
     durations: FloatArray = field(default_factory=lambda: np.zeros(0))
+
+    def matching(self, seed: Trajectory) -> FloatArray | None:
+        """Return the durations to optimise the seed from when it has the same stretches, else None (the seed's
+        own)."""
+        return self.durations if self.signature and _signature(seed) == self.signature else None
+
+
+def _signature(trajectory: Trajectory) -> tuple[tuple[StretchKind, float, float], ...]:
+    """Return each stretch's kind and the signs of its accelerations."""
+    return tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in trajectory.stretches)
 
 
 class DOVSPlanner(Planner):
@@ -157,7 +170,7 @@ class DOVSPlanner(Planner):
         max_candidates: int = 8,
         spread: float = math.radians(10.0),
         switch_penalty: float = 1.0,
-        holds: Sequence[float] = (1.5, 3.0),
+        holds: Sequence[float] = (1.0, 2.0, 3.0),
         goal_tolerance: float = 0.05,
         subgoals: Sequence[tuple[float, float]] = (),
         subgoal_tolerance: float = 0.5,
@@ -370,9 +383,7 @@ class DOVSPlanner(Planner):
         if not (self.optimize_trajectory and seed.reaches_goal):
             self._warm = _WarmStart()
             return seed.trajectory, False
-        stretches = seed.trajectory.stretches
-        signature = tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in stretches)
-        warm = self._warm.durations if signature == self._warm.signature else None
+        warm = self._warm.matching(seed.trajectory)
         result = optimize(
             seed.trajectory,
             goal,
@@ -388,7 +399,7 @@ class DOVSPlanner(Planner):
         # Next period starts dt later: the first stretches are dt shorter.
         durations = np.array([s.duration for s in result.trajectory.stretches])
         elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)
-        self._warm = _WarmStart(signature, durations - elapsed)
+        self._warm = _WarmStart(_signature(result.trajectory), durations - elapsed)
         return result.trajectory, True
 
     def _fallback(self, dovs: DOVS, goal: tuple[float, float], v0: float, w0: float) -> tuple[str, tuple[float, float]]:

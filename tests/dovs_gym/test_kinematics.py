@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from dovs_gym.kinematics import propagate, propagate_chain
+from dovs_gym.kinematics import propagate, propagate_chain, propagate_chain_at
 
 TOLERANCE = 1e-9  # [m], [rad]
 
@@ -249,3 +249,25 @@ def test_propagate_chain_matches_stretch_after_stretch() -> None:
         for j in range(5):
             state = tuple(float(c) for c in propagate(*state, dv[j], dw[j], durations[m, j]))
             np.testing.assert_allclose(chained[m, j + 1], state, rtol=0.0, atol=1e-12)
+
+
+def test_propagate_chain_at_times_along_the_chain() -> None:
+    """The states at times along a batch of chains are those of propagating from the start of the stretch each
+    time falls in; a time at a boundary gives the next stretch's start, and times past the end give the end."""
+    dv = np.array([0.3, 0.0, -0.2])
+    dw = np.array([0.0, 1.3, 0.4])
+    durations = np.array([[1.0, 2.0, 0.5], [0.0, 1.5, 2.5]])
+    start = np.array([0.2, 0.1, -0.5, 0.1, 0.3])
+    times = np.array([0.0, 0.4, 1.0, 2.2, 3.4, 10.0])
+    ends, states = propagate_chain_at(start, dv, dw, durations, times)
+    np.testing.assert_allclose(ends, propagate_chain(start, dv, dw, durations), rtol=0.0, atol=1e-15)
+    assert states.shape == (2, 6, 5)
+    for m in range(2):
+        begins = np.concatenate(([0.0], np.cumsum(durations[m])))
+        for t, state in zip(times, states[m], strict=True):
+            t = min(t, begins[-1])
+            i = min(int(np.searchsorted(begins, t, side="right")) - 1, 2)
+            expected = propagate(*ends[m, i], dv[i], dw[i], t - begins[i])
+            np.testing.assert_allclose(state, expected, rtol=0.0, atol=1e-12)
+    _, still = propagate_chain_at(start, np.zeros(0), np.zeros(0), np.zeros(0), times)
+    np.testing.assert_array_equal(still, np.broadcast_to(start, (6, 5)))

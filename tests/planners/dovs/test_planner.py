@@ -116,7 +116,7 @@ def test_seed_is_continuous_admissible_and_reaches_the_goal(v0: float, w0: float
     assert kinds[-3:] == [StretchKind.ARC_UNIFORM, StretchKind.CLOTHOID, StretchKind.STRAIGHT]
     assert seed.committed == trajectory.total_duration  # straight to the goal: all of it is the plan
     x, y, _, _, w = trajectory.end_state
-    assert (x, y) == pytest.approx(goal, abs=0.02)
+    assert (x, y) == pytest.approx(goal, abs=1e-9)  # the line through the goal is solved in closed form
     assert w == pytest.approx(0.0, abs=1e-12)  # the straight line is entered with w = 0
     assert_continuous_and_admissible(trajectory)
 
@@ -135,7 +135,7 @@ def test_s2_seed_slows_holds_then_resumes_s1_to_the_goal(v0: float, w0: float) -
         _, _, _, v, w = seed.trajectory.evaluate(seed.committed - 1e-6)
         assert (v, w) == pytest.approx((target.v, target.w), abs=1e-6)  # the target is held until then
         x, y, *_ = seed.trajectory.end_state
-        assert (x, y) == pytest.approx(goal, abs=0.02)
+        assert (x, y) == pytest.approx(goal, abs=1e-9)  # the line through the goal is solved in closed form
         assert_continuous_and_admissible(seed.trajectory)
         held = seed.held()
         assert held is not None and held.trajectory.total_duration == pytest.approx(seed.committed)
