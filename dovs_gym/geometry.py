@@ -17,6 +17,7 @@ __all__ = [
     "first_contact_fraction",
     "pad_polygons",
     "point_polygon_distance",
+    "point_polygon_offset",
     "polygons_overlap",
     "to_frame",
 ]
@@ -65,6 +66,34 @@ def point_polygon_distance(points: FloatArray, polygons: FloatArray, edges: Poly
         polygons: ``(..., V, 2)`` counter-clockwise convex polygons, broadcast against ``points``.
         edges: the polygons' edges, if already computed (`PolygonEdges.of`).
     """
+    ox, oy, inside = _edge_offsets(points, polygons, edges)
+    distance = np.sqrt((ox * ox + oy * oy).min(axis=-1))
+    return np.where(inside, 0.0, distance)
+
+
+def point_polygon_offset(
+    points: FloatArray, polygons: FloatArray, edges: PolygonEdges | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Return the distance [m] from each point to its convex polygon (as `point_polygon_distance`) and its
+    gradient: ``(..., 2)`` the unit vector from the polygon's nearest point to the point, zero for a point inside
+    (or on the boundary)."""
+    ox, oy, inside = _edge_offsets(points, polygons, edges)
+    squared = ox * ox + oy * oy
+    nearest = np.argmin(squared, axis=-1)[..., None]
+    offset = np.stack(
+        [np.take_along_axis(ox, nearest, axis=-1)[..., 0], np.take_along_axis(oy, nearest, axis=-1)[..., 0]], axis=-1
+    )
+    distance = np.where(inside, 0.0, np.sqrt(np.take_along_axis(squared, nearest, axis=-1)[..., 0]))
+    outside = distance > 0.0
+    unit = np.where(outside[..., None], offset / np.where(outside, distance, 1.0)[..., None], 0.0)
+    return distance, unit
+
+
+def _edge_offsets(
+    points: FloatArray, polygons: FloatArray, edges: PolygonEdges | None
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Return, per point and edge, the offset (x, y) [m] from the edge's nearest point to the point, ``(..., V)``
+    each, and whether the point is inside its polygon, ``(...)``."""
     if edges is None:
         edges = PolygonEdges.of(polygons)
     ex, ey = edges.vectors[..., 0], edges.vectors[..., 1]
@@ -75,10 +104,9 @@ def point_polygon_distance(points: FloatArray, polygons: FloatArray, edges: Poly
     np.minimum(np.maximum(along, 0.0, out=along), 1.0, out=along)
     ox = rx - along * ex
     oy = ry - along * ey
-    distance = np.sqrt((ox * ox + oy * oy).min(axis=-1))
     # Inside a counter-clockwise polygon every edge has the point on its left (cross >= 0).
-    inside = (ex * ry >= ey * rx).all(axis=-1)
-    return np.where(inside, 0.0, distance)
+    inside = np.asarray((ex * ry >= ey * rx).all(axis=-1))
+    return ox, oy, inside
 
 
 def polygons_overlap(a: FloatArray, b: FloatArray, gap: float = 0.0) -> bool:

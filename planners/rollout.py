@@ -14,7 +14,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from dovs_gym.geometry import PolygonEdges, point_polygon_distance
+from dovs_gym.geometry import PolygonEdges, point_polygon_distance, point_polygon_offset
 from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation
@@ -25,6 +25,7 @@ __all__ = [
     "dynamic_window",
     "first_contact_time",
     "rollout_gaps",
+    "rollout_gaps_and_gradients",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -126,9 +127,28 @@ def rollout_gaps(
         radius: the robot's radius [m].
         cap: the largest gap that matters [m], > 0.
     """
+    return _gaps(points, times, obstacles, radius, cap, with_gradient=False)[0]
+
+
+def rollout_gaps_and_gradients(
+    points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float
+) -> tuple[FloatArray, FloatArray]:
+    """Return the gaps of `rollout_gaps` and their gradients with respect to the positions, ``(..., T, 2)``: the
+    unit vector from the nearest obstacle's nearest point, zero where the gap is capped or the disc's centre is
+    inside an obstacle."""
+    gaps, gradients = _gaps(points, times, obstacles, radius, cap, with_gradient=True)
+    assert gradients is not None
+    return gaps, gradients
+
+
+def _gaps(
+    points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float, with_gradient: bool
+) -> tuple[FloatArray, FloatArray | None]:
+    """Return the gaps of `rollout_gaps` and, ``with_gradient``, their gradients (`rollout_gaps_and_gradients`)."""
     gaps = np.full(points.shape[:-1], cap)
+    gradients = np.zeros(points.shape) if with_gradient else None
     if not len(obstacles):
-        return gaps
+        return gaps, gradients
     # The position relative to each obstacle's motion, (..., T, N) per coordinate; components, not einsum or
     # norm: on these small arrays that is several times faster.
     moved_x = points[..., 0, None] - times[:, None] * obstacles.velocities[:, 0]
@@ -137,13 +157,24 @@ def rollout_gaps(
     reach = obstacles.radii + radius + cap
     near = np.nonzero(off_x * off_x + off_y * off_y < reach * reach)
     if not len(near[0]):
-        return gaps
+        return gaps, gradients
     n = near[-1]
     edges = PolygonEdges(obstacles.edges.vectors[n], obstacles.edges.inverse_length_sq[n])
     moved = np.stack([moved_x[near], moved_y[near]], axis=-1)
     exact = np.full(moved_x.shape, cap)
-    exact[near] = np.minimum(point_polygon_distance(moved, obstacles.polygons[n], edges) - radius, cap)
-    return np.asarray(exact.min(axis=-1))
+    if gradients is None:
+        exact[near] = np.minimum(point_polygon_distance(moved, obstacles.polygons[n], edges) - radius, cap)
+        return np.asarray(exact.min(axis=-1)), None
+    distance, unit = point_polygon_offset(moved, obstacles.polygons[n], edges)
+    exact[near] = np.minimum(distance - radius, cap)
+    # Each position's nearest obstacle gives the gradient (none where even it is beyond the cap).
+    units = np.zeros((*moved_x.shape, 2))
+    units[near] = unit
+    nearest = np.argmin(exact, axis=-1)[..., None]
+    gaps = np.take_along_axis(exact, nearest, axis=-1)[..., 0]
+    gradients = np.take_along_axis(units, nearest[..., None], axis=-2)[..., 0, :]
+    gradients[gaps >= cap] = 0.0
+    return gaps, gradients
 
 
 def first_contact_time(gaps: FloatArray, times: FloatArray, margin: float = 0.0) -> FloatArray:

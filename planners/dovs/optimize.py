@@ -15,7 +15,8 @@ the seed. The problem:
   ``safety`` at sample times over the planning horizon for moving obstacles, and all along for static ones.
 
 scipy's SLSQP solves it from the seed (or the previous period's solution), with finite-difference gradients
-computed for all unknowns in one vectorised evaluation of the trajectory family.
+computed for all unknowns in one vectorised evaluation of the trajectory family (the clearance's from the gap's
+gradient, the unit vector from the nearest obstacle point, and the positions' differences).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from scipy.optimize import minimize
 from dovs_gym.kinematics import propagate_chain_at
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.trajectories import Stretch, Trajectory
-from planners.rollout import ObstacleSet, rollout_gaps
+from planners.rollout import ObstacleSet, rollout_gaps_and_gradients
 
 __all__ = ["OptimizationResult", "optimize"]
 
@@ -38,6 +39,10 @@ FloatArray = NDArray[np.float64]
 _STEP = 1e-6  # [s] the finite-difference step of the durations
 _STATIC_REACH = 30.0  # [s] static obstacles are checked this far along the trajectory at most
 _STATIC_REACH_FACTOR = 1.5  # ... and to this multiple of the seed's duration (the optimum is near it)
+# A warm start is kept when it meets the equalities to _KEEP_EQUAL [m, rad/s] and the inequalities to
+# _KEEP_INEQUAL [m, m/s] (an active one holds only to rounding).
+_KEEP_EQUAL = 1e-3
+_KEEP_INEQUAL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,7 @@ def optimize(
     horizon: float,
     safety: float,
     warm_start: FloatArray | None = None,
-    max_iterations: int = 15,
+    max_iterations: int = 8,
     sample_period: float = 0.1,
 ) -> OptimizationResult:
     """Return the trajectory of the seed's kinds whose stretch times minimise the time to ``goal``.
@@ -87,7 +92,8 @@ def optimize(
         horizon: the clearance is required up to this time [s].
         safety: the least gap to an obstacle [m].
         warm_start: durations to start from instead of the seed's (the previous period's solution) [s].
-        max_iterations: SLSQP's iteration limit.
+        max_iterations: SLSQP's iteration limit (a feasible iterate short of convergence is still a result, and
+            the next period, warm-started from it, goes on).
         sample_period: the clearance's sample spacing [s].
     """
     start = seed.start_states[0]
@@ -115,8 +121,8 @@ def optimize(
             clearance = (
                 np.concatenate(
                     [
-                        rollout_gaps(points[:, within], times[within], moving, robot.radius, cap=1.0),
-                        rollout_gaps(points, times, standing, robot.radius, cap=1.0),
+                        _stepped_gaps(points[:, within], times[within], moving, robot.radius),
+                        _stepped_gaps(points, times, standing, robot.radius),
                     ],
                     axis=1,
                 )
@@ -131,7 +137,11 @@ def optimize(
 
     # An equality that no duration moves and that already holds (y and w on a straight seed) is dropped: SLSQP
     # takes a row of zeros for a dependent constraint.
-    equal0 = values(x0)[0]
+    equal0, inequal0 = values(x0)
+    if warm_start is not None and np.abs(equal0[0]).max() < _KEEP_EQUAL and inequal0[0].min() > -_KEEP_INEQUAL:
+        # The last period's optimum, one period on, still reaches the goal and meets every constraint: the obstacles
+        # moved as predicted, so it is still the optimum and is kept without iterating.
+        return OptimizationResult(_trajectory(seed, x0), True, 0, "warm start kept")
     live = (np.abs(jacobian(equal0)).max(axis=1) > 1e-9) | (np.abs(equal0[0]) > 1e-9)
 
     result = minimize(
@@ -149,5 +159,18 @@ def optimize(
     durations = np.maximum(result.x, 0.0)
     equal, inequal = values(durations)
     feasible = bool(np.abs(equal[0]).max() < 0.05 and inequal[0].min() > -1e-3)
+    return OptimizationResult(_trajectory(seed, durations), feasible, int(result.nit), str(result.message))
+
+
+def _stepped_gaps(points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float) -> FloatArray:
+    """Return the gaps [m] (capped at 1 m) of the positions ``points`` (M, T, 2) of a trajectory (row 0) and of
+    its variants a tiny step away (rows 1..): row 0's exactly, the others to first order in the step from row 0's
+    gradients (what the finite differences make of them, at a ninth of the distance queries)."""
+    gaps, gradients = rollout_gaps_and_gradients(points[0], times, obstacles, radius, cap=1.0)
+    return gaps + np.einsum("ti,mti->mt", gradients, points - points[0])
+
+
+def _trajectory(seed: Trajectory, durations: FloatArray) -> Trajectory:
+    """Return the trajectory of the seed's start and stretches with the given durations [s]."""
     stretches = [Stretch(s.kind, s.dv, s.dw, float(t)) for s, t in zip(seed.stretches, durations, strict=True)]
-    return OptimizationResult(Trajectory(start, stretches), feasible, int(result.nit), str(result.message))
+    return Trajectory(seed.start_states[0], stretches)

@@ -322,10 +322,8 @@ class DOVSPlanner(Planner):
                 break
             situation = Situation.S1 if target.upper else Situation.S2
             # The shortest hold that keeps clear reaches the goal soonest: the first clear seed is the target's.
-            seeds = (
-                self._clear_part(seed, obstacles)
-                for seed in generate_traj(state, target, situation, goal, self.robot, self._holds)
-            )
+            candidates = generate_traj(state, target, situation, goal, self.robot, self._holds)
+            seeds = (self._clear_part(seed, obstacles) for seed in candidates)
             clear_seed = next((seed for seed in seeds if seed is not None), None)
             if clear_seed is None:
                 continue
@@ -365,12 +363,16 @@ class DOVSPlanner(Planner):
         reaches_goal = trajectory.stretches[-1].kind is StretchKind.STRAIGHT
         if not reaches_goal and trajectory.total_duration < self.horizon - 1e-9:
             return False  # a plan that stops short of the horizon commits to nothing after it
-        end = trajectory.total_duration if reaches_goal else self.horizon
+        return self._clear_until(trajectory, obstacles, trajectory.total_duration if reaches_goal else self.horizon)
+
+    def _clear_until(self, trajectory: Trajectory, obstacles: ObstacleSet, until: float) -> bool:
+        """Return whether the trajectory keeps the safety gap, at the 0.1 s samples up to ``until`` [s], to every
+        static obstacle, and to every moving one within the horizon."""
         moving, standing = obstacles.moving_and_static
-        for subset, until in ((moving, min(end, self.horizon)), (standing, end)):
+        for subset, end in ((moving, min(until, self.horizon)), (standing, until)):
             if not len(subset):
                 continue
-            times = np.arange(0.1, until + 1e-9, 0.1)
+            times = np.arange(0.1, end + 1e-9, 0.1)
             x, y, *_ = trajectory.evaluate(times)
             gaps = rollout_gaps(np.stack([x, y], axis=-1), times, subset, self.robot.radius, cap=1.0)
             if gaps.min(initial=np.inf) < self.safety:

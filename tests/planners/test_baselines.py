@@ -18,7 +18,14 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners import DWAPlanner, GoalSeeker, Planner, VelocityObstaclePlanner
 from planners.base import Observation
 from planners.dwa import choose, goal_heading_error
-from planners.rollout import ObstacleSet, arc_rollout, dynamic_window, first_contact_time, rollout_gaps
+from planners.rollout import (
+    ObstacleSet,
+    arc_rollout,
+    dynamic_window,
+    first_contact_time,
+    rollout_gaps,
+    rollout_gaps_and_gradients,
+)
 from planners.velocity_obstacle import contact_times, to_unicycle, velocity_candidates
 
 ROBOT = DifferentialDriveRobot()
@@ -150,6 +157,29 @@ def test_gaps_match_brute_force() -> None:
             moved = points - times[:, None] * u
             expected = np.minimum(expected, point_polygon_distance(moved, polygon[None, None]) - ROBOT.radius)
         assert rollout_gaps(points, times, obstacles, ROBOT.radius, cap) == pytest.approx(expected, abs=1e-12)
+
+
+def test_gap_gradients_match_finite_differences() -> None:
+    """The gradients of the gaps with respect to the positions are the finite differences of the gaps, and the
+    gaps come out as `rollout_gaps` gives them."""
+    rng = np.random.default_rng(2)
+    checked = 0
+    for _ in range(20):
+        obstacles = ObstacleSet.from_observation(random_observation(rng))
+        times = np.linspace(0.0, 3.0, 7)
+        points = rng.uniform(-3.0, 3.0, (5, len(times), 2))
+        gaps, gradients = rollout_gaps_and_gradients(points, times, obstacles, ROBOT.radius, 1.0)
+        np.testing.assert_array_equal(gaps, rollout_gaps(points, times, obstacles, ROBOT.radius, 1.0))
+        step = 1e-7
+        for axis in range(2):
+            shifted = points.copy()
+            shifted[..., axis] += step
+            numeric = (rollout_gaps(shifted, times, obstacles, ROBOT.radius, 1.0) - gaps) / step
+            clear = (gaps < 1.0 - 1e-6) & (gaps > -ROBOT.radius)  # below the cap, the centre outside
+            np.testing.assert_allclose(gradients[..., axis][clear], numeric[clear], atol=1e-5)
+            checked += int(clear.sum())
+        assert np.all(gradients[gaps >= 1.0] == 0.0)
+    assert checked > 100
 
 
 def test_gaps_without_obstacles_are_the_cap() -> None:

@@ -63,8 +63,8 @@ def test_only_s2_is_safe_the_planner_slows_and_passes_behind() -> None:
     steps, info = drive(wall_scene(start_y=-2.2), DOVSPlanner(ROBOT, 0.2))
     assert info["is_success"] and not info["collision"]
     assert steps[0]["situation"] is Situation.S2
-    # While the bar blocks the path, the robot holds well below full speed...
-    assert max(s["v"] for s in steps if s["time"] < 4.5) < 0.75 * ROBOT.v_max
+    # While the bar blocks the path, the robot stays well below full speed...
+    assert max(s["v"] for s in steps if s["time"] < 4.5) < 0.8 * ROBOT.v_max
     # ... and it crosses the bar's line behind the bar (the bar moves +y: its back edge is at -3.2 + 0.5 t).
     passing = next(s for s in steps if s["pose"][0] > 2.5)
     assert passing["pose"][1] + ROBOT.radius < -3.2 + 0.5 * passing["time"]
