@@ -88,7 +88,8 @@ def _aim_at_goal(
     turned line when ``cross(u, R(-phi) (g - c) - (q - c)) = 0``, that is ``r sin(gamma - phi - heading) = m``
     with ``g - c = r e^{i gamma}``, ``m = cross(u, q - c)`` and ``heading`` u's angle: two solutions
     ``psi = gamma - phi - heading`` per turn, of which the first ahead of the line's point (``r cos(psi) >
-    u . (q - c)``) within one turn and ``_LONGEST_ARC`` wins.
+    u . (q - c)``) within one turn and ``_LONGEST_ARC`` wins. Each solution is checked on the line recomputed from
+    the arc's end (the centre is far away on a slight turn, and the closed form loses digits there).
     """
     x3, y3, theta3, v3, w3 = arc_start
     if v3 <= 0.0:
@@ -113,13 +114,23 @@ def _aim_at_goal(
         return None
     base = math.asin(m / r)
     gamma = math.atan2(gy, gx)
-    along = ux * (qx - cx) + uy * (qy - cy)
     best: tuple[float, float] | None = None
     for psi in (base, math.pi - base):
-        ahead = r * math.cos(psi) - along
         tau = math.remainder(gamma - heading - psi, 2.0 * math.pi)
         tau = (tau if w3 > 0.0 else -tau) % (2.0 * math.pi) / abs(w3)
-        if ahead > 0.0 and tau <= _LONGEST_ARC and (best is None or tau < best[0]):
+        if tau > _LONGEST_ARC or (best is not None and tau >= best[0]):
+            continue
+        # The line after holding tau, from the arc's end (not the centre, which is far for a slight turn): it
+        # must pass through the goal ahead, else the solution lost itself to rounding.
+        phi = w3 * tau
+        along_arc, aside = v3 * math.sin(phi) / w3, 2.0 * v3 * math.sin(0.5 * phi) ** 2 / w3
+        turn_c, turn_s = math.cos(theta3 + phi), math.sin(theta3 + phi)
+        lx = x3 + c3 * along_arc - s3 * aside + turn_c * dx - turn_s * dy
+        ly = y3 + s3 * along_arc + c3 * aside + turn_s * dx + turn_c * dy
+        vx, vy = math.cos(heading + phi), math.sin(heading + phi)
+        to_goal_x, to_goal_y = goal[0] - lx, goal[1] - ly
+        ahead = vx * to_goal_x + vy * to_goal_y
+        if ahead > 0.0 and abs(vx * to_goal_y - vy * to_goal_x) < 1e-3:
             best = (tau, ahead / v3)
     return best
 

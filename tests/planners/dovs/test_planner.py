@@ -250,3 +250,17 @@ def test_drives_through_subgoals_in_order() -> None:
             break
     assert info["is_success"]
     assert max(closest) < 0.5 + 0.05  # within the subgoal tolerance of each (dead reckoning drifts a little)
+
+
+def test_seed_on_a_nearly_straight_arc_stays_finite() -> None:
+    """At full speed with w = 6.6e-24 rad/s (a circle 1e23 m across, as a static episode produced) the goal off
+    the line is out of reach: the seed must not find a spurious line to it 9e6 s long (a regression of the closed
+    form)."""
+    goal = (2.18, 0.92)
+    w = 6.6e-24
+    target = Target(alpha=math.atan2(1.0, w / 0.7), kappa=w / 0.7, v=0.7, upper=True)
+    for seed in generate_traj((0.0, 0.0, 0.0, 0.7, w), target, Situation.S1, goal, ROBOT, holds=(1.0, 5.0)):
+        assert seed.trajectory.total_duration < 60.0
+        if seed.reaches_goal:
+            x, y, *_ = seed.trajectory.end_state
+            assert (x, y) == pytest.approx(goal, abs=1e-6)
