@@ -153,7 +153,8 @@ class DOVSPlanner(Planner):
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
         switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
         holds: the times a target may be held before S1 resumes toward the goal, besides the horizon [s]: each
-            target's seeds hold it this long (and to the horizon), the clear one reaching the goal soonest wins.
+            target's seeds hold it this long (and to the horizon), shortest first, and the first that keeps clear
+            is the target's.
         goal_tolerance: the goal counts as reached this close [m] (the planner then stops).
         subgoals: points to drive through, in order, before the observation's goal, in the frame of the robot's
             pose at the episode's start (x forward, y left) [m]: what a global planner would hand it.
