@@ -22,6 +22,7 @@ from planners.base import Observation
 __all__ = [
     "ObstacleSet",
     "arc_rollout",
+    "clearance_times",
     "dynamic_window",
     "first_contact_time",
     "rollout_gaps",
@@ -108,6 +109,15 @@ def arc_rollout(v: FloatArray, w: FloatArray, times: FloatArray) -> tuple[FloatA
     velocities (v [m/s], w [rad/s]) from the origin for each of the ``T`` times [s]: exact circular arcs."""
     x, y, theta, _, _ = propagate(0.0, 0.0, 0.0, v[:, None], w[:, None], 0.0, 0.0, times[None, :])
     return x, y, theta
+
+
+def clearance_times(until: float, horizon: float, period: float = 0.1, beyond: float = 0.5) -> FloatArray:
+    """Return the times [s] at which a plan's clearance is checked, up to ``until``: every ``period`` within the
+    ``horizon``, every ``beyond`` after it. Only static obstacles are checked past the horizon, and that part of the
+    plan is checked every ``period`` again once it comes within the horizon."""
+    near = np.arange(period, min(until, horizon) + 1e-9, period)
+    far = np.arange(horizon + beyond, until + 1e-9, beyond) if until > horizon else np.zeros(0)
+    return np.concatenate([near, far])
 
 
 def rollout_gaps(

@@ -12,7 +12,8 @@ the seed. The problem:
 - (6): ``v >= 0`` at every stretch's end;
 - (7): ``t >= 0``, as bounds;
 - (8): the clearance to every obstacle, the polygon at its predicted place: the robot's gap is at least
-  ``safety`` at sample times over the planning horizon for moving obstacles, and all along for static ones.
+  ``safety`` at sample times over the planning horizon for moving obstacles, and all along for static ones
+  (more sparsely past the horizon: `clearance_times`).
 
 scipy's SLSQP solves it from the seed (or the previous period's solution), with finite-difference gradients
 computed for all unknowns in one vectorised evaluation of the trajectory family (the clearance's from the gap's
@@ -30,7 +31,7 @@ from scipy.optimize import minimize
 from dovs_gym.kinematics import propagate_chain_at
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.trajectories import Stretch, Trajectory
-from planners.rollout import ObstacleSet, rollout_gaps_and_gradients
+from planners.rollout import ObstacleSet, clearance_times, rollout_gaps_and_gradients
 
 __all__ = ["OptimizationResult", "optimize"]
 
@@ -94,13 +95,13 @@ def optimize(
         warm_start: durations to start from instead of the seed's (the previous period's solution) [s].
         max_iterations: SLSQP's iteration limit (a feasible iterate short of convergence is still a result, and
             the next period, warm-started from it, goes on).
-        sample_period: the clearance's sample spacing [s].
+        sample_period: the clearance's sample spacing within the horizon [s] (`clearance_times`).
     """
     start = seed.start_states[0]
     # Moving obstacles count over the horizon; static ones, whose prediction never goes stale, all the way.
     moving, standing = obstacles.moving_and_static
     reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH)) if len(standing) else horizon
-    times = np.arange(sample_period, reach + 1e-9, sample_period)
+    times = clearance_times(reach, horizon, sample_period)
     within = times <= horizon + 1e-9
     family = _Family(start, seed, times)
     k = len(seed.stretches)

@@ -44,7 +44,7 @@ from planners.dovs.strategy import (
     upper_velocities,
 )
 from planners.dovs.trajectories import StretchKind, Trajectory, propagate
-from planners.rollout import ObstacleSet, rollout_gaps
+from planners.rollout import ObstacleSet, clearance_times, rollout_gaps
 
 __all__ = ["DOVSPlanner", "Plan"]
 
@@ -359,21 +359,21 @@ class DOVSPlanner(Planner):
 
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
         """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
-        every static one all along (a trajectory that does not reach the goal is checked up to the horizon); a
-        trajectory that reaches the goal is checked only until it does."""
+        every static one all along, more sparsely past the horizon (a trajectory that does not reach the goal is
+        checked up to the horizon); a trajectory that reaches the goal is checked only until it does."""
         reaches_goal = trajectory.stretches[-1].kind is StretchKind.STRAIGHT
         if not reaches_goal and trajectory.total_duration < self.horizon - 1e-9:
             return False  # a plan that stops short of the horizon commits to nothing after it
         return self._clear_until(trajectory, obstacles, trajectory.total_duration if reaches_goal else self.horizon)
 
     def _clear_until(self, trajectory: Trajectory, obstacles: ObstacleSet, until: float) -> bool:
-        """Return whether the trajectory keeps the safety gap, at the 0.1 s samples up to ``until`` [s], to every
-        static obstacle, and to every moving one within the horizon."""
+        """Return whether the trajectory keeps the safety gap, at the samples of `clearance_times` up to ``until``
+        [s], to every static obstacle, and to every moving one within the horizon."""
         moving, standing = obstacles.moving_and_static
         for subset, end in ((moving, min(until, self.horizon)), (standing, until)):
             if not len(subset):
                 continue
-            times = np.arange(0.1, end + 1e-9, 0.1)
+            times = clearance_times(end, self.horizon)
             x, y, *_ = trajectory.evaluate(times)
             gaps = rollout_gaps(np.stack([x, y], axis=-1), times, subset, self.robot.radius, cap=1.0)
             if gaps.min(initial=np.inf) < self.safety:

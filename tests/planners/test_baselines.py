@@ -21,6 +21,7 @@ from planners.dwa import choose, goal_heading_error
 from planners.rollout import (
     ObstacleSet,
     arc_rollout,
+    clearance_times,
     dynamic_window,
     first_contact_time,
     rollout_gaps,
@@ -180,6 +181,14 @@ def test_gap_gradients_match_finite_differences() -> None:
             checked += int(clear.sum())
         assert np.all(gradients[gaps >= 1.0] == 0.0)
     assert checked > 100
+
+
+def test_clearance_times_are_dense_within_the_horizon_and_sparse_after() -> None:
+    np.testing.assert_allclose(clearance_times(0.35, 5.0), [0.1, 0.2, 0.3])
+    times = clearance_times(7.0, 5.0)
+    np.testing.assert_allclose(times[:50], np.arange(1, 51) * 0.1)
+    np.testing.assert_allclose(times[50:], [5.5, 6.0, 6.5, 7.0])
+    assert clearance_times(3.0, 5.0, period=0.5).tolist() == pytest.approx([0.5, 1.0, 1.5, 2.0, 2.5, 3.0])
 
 
 def test_gaps_without_obstacles_are_the_cap() -> None:
