@@ -177,7 +177,7 @@ def propagate_chain_at(
     at = np.minimum(times, begins[..., -1:])
     # The stretch each time falls in, as a flat index into the (..., K) arrays of the stretches.
     within = np.minimum((at[..., :, None] >= begins[..., None, 1:]).sum(axis=-1), k - 1)
-    batch = within.reshape(-1, within.shape[-1]).shape[0]
+    batch = math.prod(within.shape[:-1])
     flat = (within.reshape(batch, -1) + k * np.arange(batch)[:, None]).reshape(within.shape)
 
     def pick(values: FloatArray) -> FloatArray:

@@ -33,7 +33,7 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import OBSERVATION_KEYS, Observation, Planner, batch_size, check_number
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
-from planners.dovs.seed import Seed, generate_traj
+from planners.dovs.seed import Seed, generate_traj, reaches_goal
 from planners.dovs.strategy import (
     Situation,
     Target,
@@ -339,7 +339,7 @@ class DOVSPlanner(Planner):
     def _time_to_goal(self, trajectory: Trajectory, goal: tuple[float, float]) -> float:
         """Return the time [s] the trajectory takes to the goal, or for one that does not reach it, its duration
         and an estimate of the rest: the distance left at full speed and the turn left at full rate."""
-        if trajectory.stretches[-1].kind is StretchKind.STRAIGHT:
+        if reaches_goal(trajectory):
             return trajectory.total_duration
         x, y, theta, _, _ = trajectory.end_state
         turn = abs(math.remainder(math.atan2(goal[1] - y, goal[0] - x) - theta, 2.0 * math.pi))
@@ -361,10 +361,10 @@ class DOVSPlanner(Planner):
         """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
         every static one all along, more sparsely past the horizon (a trajectory that does not reach the goal is
         checked up to the horizon); a trajectory that reaches the goal is checked only until it does."""
-        reaches_goal = trajectory.stretches[-1].kind is StretchKind.STRAIGHT
-        if not reaches_goal and trajectory.total_duration < self.horizon - 1e-9:
+        ends_at_goal = reaches_goal(trajectory)
+        if not ends_at_goal and trajectory.total_duration < self.horizon - 1e-9:
             return False  # a plan that stops short of the horizon commits to nothing after it
-        return self._clear_until(trajectory, obstacles, trajectory.total_duration if reaches_goal else self.horizon)
+        return self._clear_until(trajectory, obstacles, trajectory.total_duration if ends_at_goal else self.horizon)
 
     def _clear_until(self, trajectory: Trajectory, obstacles: ObstacleSet, until: float) -> bool:
         """Return whether the trajectory keeps the safety gap, at the samples of `clearance_times` up to ``until``

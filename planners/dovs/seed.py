@@ -30,7 +30,7 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.strategy import Situation, Target, admissible_speed
 from planners.dovs.trajectories import Stretch, StretchKind, Trajectory, propagate
 
-__all__ = ["Seed", "generate_traj"]
+__all__ = ["Seed", "generate_traj", "reaches_goal"]
 
 State = tuple[float, float, float, float, float]
 
@@ -135,6 +135,11 @@ def _aim_at_goal(
     return best
 
 
+def reaches_goal(trajectory: Trajectory) -> bool:
+    """Return whether a trajectory of this module ends on the straight line through the goal (S), as S1's do."""
+    return bool(trajectory.stretches) and trajectory.stretches[-1].kind is StretchKind.STRAIGHT
+
+
 @dataclass(frozen=True)
 class Seed:
     """A seed trajectory and how much of it the plan commits to.
@@ -152,7 +157,7 @@ class Seed:
     @property
     def reaches_goal(self) -> bool:
         """Whether the seed ends on the straight line through the goal."""
-        return self.trajectory.stretches[-1].kind is StretchKind.STRAIGHT
+        return reaches_goal(self.trajectory)
 
     def held(self) -> Seed | None:
         """Return the seed cut to what it commits to (the target held, without the way to the goal after it), or
