@@ -79,11 +79,10 @@ def point_polygon_offset(
     (or on the boundary)."""
     ox, oy, inside = _edge_offsets(points, polygons, edges)
     squared = ox * ox + oy * oy
-    nearest = np.argmin(squared, axis=-1)[..., None]
-    offset = np.stack(
-        [np.take_along_axis(ox, nearest, axis=-1)[..., 0], np.take_along_axis(oy, nearest, axis=-1)[..., 0]], axis=-1
-    )
-    distance = np.where(inside, 0.0, np.sqrt(np.take_along_axis(squared, nearest, axis=-1)[..., 0]))
+    # The nearest edge's offset, picked by flat index (take_along_axis costs more on these small arrays).
+    nearest = np.argmin(squared, axis=-1).ravel() + squared.shape[-1] * np.arange(squared[..., 0].size)
+    offset = np.stack([ox.ravel()[nearest], oy.ravel()[nearest]], axis=-1).reshape((*squared.shape[:-1], 2))
+    distance = np.where(inside, 0.0, np.sqrt(squared.ravel()[nearest].reshape(squared.shape[:-1])))
     outside = distance > 0.0
     unit = np.where(outside[..., None], offset / np.where(outside, distance, 1.0)[..., None], 0.0)
     return distance, unit

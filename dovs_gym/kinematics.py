@@ -202,8 +202,13 @@ class _Chain:
 
     def __init__(self, start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike) -> None:
         start, dv, dw, durations = (np.asarray(a, dtype=np.float64) for a in (start, dv, dw, durations))
-        shape = np.broadcast_shapes((*start.shape[:-1], 1), dv.shape, dw.shape, durations.shape)
-        self.dv, self.dw, self.durations = (np.array(np.broadcast_to(a, shape)) for a in (dv, dw, durations))
+        shape = durations.shape
+        if not (dv.shape == dw.shape == shape and start.shape[:-1] == shape[:-1]):
+            shape = np.broadcast_shapes((*start.shape[:-1], 1), dv.shape, dw.shape, shape)
+        # Read-only views where an argument needs broadcasting: nothing here writes to them.
+        self.dv, self.dw, self.durations = (
+            a if a.shape == shape else np.broadcast_to(a, shape) for a in (dv, dw, durations)
+        )
         self.ends = np.empty((*shape[:-1], shape[-1] + 1, 5))
         self.ends[..., 0, :] = start
         # Velocities: v_i = v_0 + sum_{j < i} dv_j t_j, the sums in order, as stretch after stretch gives them.
@@ -240,12 +245,13 @@ def _displacement(motion: tuple[FloatArray, ...]) -> ComplexArray:
     if far.all():
         return _fresnel(*motion)
     shape = np.broadcast_shapes(*(a.shape for a in motion))
-    motion = tuple(a if a.shape == shape else np.broadcast_to(a, shape) for a in motion)
+    # A scalar argument (a chain's stretches all start at heading 0) goes to every form as it is.
+    motion = tuple(a if a.shape in (shape, ()) else np.broadcast_to(a, shape) for a in motion)
     dz = np.empty(shape, dtype=np.complex128)
     for form, mask in ((_double_series, short), (_arc_series, arc), (_fresnel, far)):
         mask = mask if mask.shape == shape else np.broadcast_to(mask, shape)
         if mask.any():
-            dz[mask] = form(*(a[mask] for a in motion))
+            dz[mask] = form(*(a[mask] if a.shape else a for a in motion))
     return dz
 
 

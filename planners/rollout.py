@@ -180,9 +180,9 @@ def _gaps(
     # Each position's nearest obstacle gives the gradient (none where even it is beyond the cap).
     units = np.zeros((*moved_x.shape, 2))
     units[near] = unit
-    nearest = np.argmin(exact, axis=-1)[..., None]
-    gaps = np.take_along_axis(exact, nearest, axis=-1)[..., 0]
-    gradients = np.take_along_axis(units, nearest[..., None], axis=-2)[..., 0, :]
+    gaps = exact.min(axis=-1)
+    nearest = np.argmin(exact, axis=-1).ravel()
+    gradients = units.reshape(-1, len(obstacles), 2)[np.arange(len(nearest)), nearest].reshape(points.shape)
     gradients[gaps >= cap] = 0.0
     return gaps, gradients
 

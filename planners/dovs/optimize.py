@@ -38,6 +38,7 @@ __all__ = ["OptimizationResult", "optimize"]
 FloatArray = NDArray[np.float64]
 
 _STEP = 1e-6  # [s] the finite-difference step of the durations
+_GAP_CAP = 1.0  # [m] gaps are capped here: an obstacle farther off constrains nothing
 _STATIC_REACH = 30.0  # [s] static obstacles are checked this far along the trajectory at most
 _STATIC_REACH_FACTOR = 1.5  # ... and to this multiple of the seed's duration (the optimum is near it)
 # A warm start is kept when it meets the equalities to _KEEP_EQUAL [m, rad/s] and the inequalities to
@@ -167,7 +168,9 @@ def _stepped_gaps(points: FloatArray, times: FloatArray, obstacles: ObstacleSet,
     """Return the gaps [m] (capped at 1 m) of the positions ``points`` (M, T, 2) of a trajectory (row 0) and of
     its variants a tiny step away (rows 1..): row 0's exactly, the others to first order in the step from row 0's
     gradients (what the finite differences make of them, at a ninth of the distance queries)."""
-    gaps, gradients = rollout_gaps_and_gradients(points[0], times, obstacles, radius, cap=1.0)
+    if not len(obstacles):
+        return np.full(points.shape[:2], _GAP_CAP)
+    gaps, gradients = rollout_gaps_and_gradients(points[0], times, obstacles, radius, cap=_GAP_CAP)
     return gaps + np.einsum("ti,mti->mt", gradients, points - points[0])
 
 

@@ -111,23 +111,26 @@ class Trajectory:
         self._set(tuple(stretches), states, 0)
 
     def _set(self, stretches: tuple[Stretch, ...], states: FloatArray, known: int) -> None:
-        """Fill in the states after the first ``known + 1`` rows of ``states`` by `propagate_chain`, and the
-        table."""
+        """Fill in the states after the first ``known + 1`` rows of ``states`` by `propagate_chain`."""
         self._stretches = stretches
-        durations = np.array([stretch.duration for stretch in stretches], dtype=np.float64)
-        dv = np.array([stretch.dv for stretch in stretches], dtype=np.float64)
-        dw = np.array([stretch.dw for stretch in stretches], dtype=np.float64)
+        durations, dv, dw = np.array([(s.duration, s.dv, s.dw) for s in stretches], dtype=np.float64).reshape(-1, 3).T
         if known < len(stretches):
             states[known + 1 :] = propagate_chain(states[known], dv[known:], dw[known:], durations[known:])[1:]
         self._states = states
         self._start_times = np.concatenate(([0.0], np.cumsum(durations)))
-        # What `evaluate` looks up, one column per stretch: its start time, start state, dv and dw; a last
-        # column holds the end state, so that the end time gives it exactly.
-        self._table = np.zeros((8, len(stretches) + 1))
-        self._table[0] = self._start_times
-        self._table[1:6] = states.T
-        self._table[6, :-1] = dv
-        self._table[7, :-1] = dw
+        self._accelerations = (dv, dw)
+        self._table: FloatArray | None = None
+
+    def _lookup_table(self) -> FloatArray:
+        """Return what `evaluate` looks up, one column per stretch: its start time, start state, dv and dw; a last
+        column holds the end state, so that the end time gives it exactly (built on the first evaluation: the
+        pieces a seed is built from never are)."""
+        if self._table is None:
+            self._table = np.zeros((8, len(self._stretches) + 1))
+            self._table[0] = self._start_times
+            self._table[1:6] = self._states.T
+            self._table[6, :-1], self._table[7, :-1] = self._accelerations
+        return self._table
 
     def extended(self, stretches: Sequence[Stretch]) -> Trajectory:
         """Return this trajectory followed by ``stretches`` (its own states are not computed again)."""
@@ -198,6 +201,6 @@ class Trajectory:
         """Return the state at times ``t`` [s] (clamped into [0, total_duration]) and the column of the table
         of the stretch each falls in (start time, start state, dv, dw), along a first axis."""
         times = np.clip(np.asarray(t, dtype=np.float64), 0.0, self._start_times[-1])
-        rows = self._table[:, np.searchsorted(self._start_times, times, side="right") - 1]
+        rows = self._lookup_table()[:, np.searchsorted(self._start_times, times, side="right") - 1]
         start_time, x, y, theta, v, w, dv, dw = rows
         return propagate(x, y, theta, v, w, dv, dw, times - start_time), rows
