@@ -29,19 +29,26 @@ accurate for its ``(q, phi)``, whatever the kind:
   ``int exp(i theta)`` into Fresnel integrals, and ``u exp(i theta) = [(w0 + dw u) - w0] exp(i theta) / dw``
   turns ``int u exp(i theta)`` into them and ``exp(i theta)`` itself. They are written through the Fresnel
   tails ``int_xi^inf exp(i pi u^2 / 2) du``, so that the phase ``w0^2 / (2 dw)``, huge for small ``dw``,
-  never appears alone and the ``1 / dw`` of the second integral cancels analytically.
+  never appears alone and the ``1 / dw`` of the second integral cancels analytically. The tails, which do not
+  oscillate, come from two Chebyshev interpolants of degree 24 (`fresnel_tail_table`).
+
+The forms are compiled by numba into one ufunc (`_displacement`) that picks each element's form: a call costs a
+few microseconds whatever the mix of forms, where numpy's cost per call on the planner's small arrays dominated.
+The compiled code is cached beside the module, so only the first import after a change compiles it (about 2 s).
 
 Against DOP853 integration the positions agree to a few 1e-12 m over 30 s in every regime and at every seam.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
+from collections.abc import Callable
+from typing import Any
 
+import numba
 import numpy as np
+from numpy.polynomial import chebyshev
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import fresnel
 
 __all__ = ["propagate", "propagate_chain", "propagate_chain_at"]
 
@@ -53,8 +60,7 @@ ComplexArray = NDArray[np.complex128]
 _Q_FRESNEL = 0.05
 _Q_TERMS = 10
 # _Q_LIMITS[n]: the largest |q| for which the terms q^j / j! with j > n are below 1e-17 (n + 1 terms suffice).
-_Q_LIMITS = [(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(_Q_TERMS)]
-_Q_COEF = np.array([1j**n / math.factorial(n) for n in range(_Q_TERMS)])
+_Q_LIMITS = np.array([(1e-17 * math.factorial(n + 1)) ** (1.0 / (n + 1)) for n in range(_Q_TERMS)])
 
 # Below |phi| = |w0 t| = _PHI_SERIES the arc's moments are power series in phi, of which _PHI_TERMS terms reach
 # 1e-18.
@@ -63,34 +69,95 @@ _PHI_TERMS = 19
 
 
 def _double_series_coef() -> FloatArray:
-    """Return the real matrix [k, (n, part)] of the double series of the sums S0, S1 (see `_double_series`).
+    """Return the real coefficients [n, part, k] of the double series of the sums S0, S1 (see `_double_series`).
 
     Term (n, k) of S_j is (i q)^n / n! (i phi)^k / k! / (2n + k + j + 1); the parts are Re S0, Im S0, Re S1,
     Im S1.
     """
-    coef = np.empty((_PHI_TERMS, _Q_TERMS, 4))
-    for k in range(_PHI_TERMS):
-        for n in range(_Q_TERMS):
+    coef = np.empty((_Q_TERMS, 4, _PHI_TERMS))
+    for n in range(_Q_TERMS):
+        for k in range(_PHI_TERMS):
             unit = 1j ** (n + k) / (math.factorial(n) * math.factorial(k))
             for j in range(2):
                 term = unit / (2 * n + k + j + 1)
-                coef[k, n, 2 * j : 2 * j + 2] = term.real, term.imag
-    return coef.reshape(_PHI_TERMS, -1)
+                coef[n, 2 * j, k], coef[n, 2 * j + 1, k] = term.real, term.imag
+    return coef
 
 
 _DOUBLE_SERIES_COEF = _double_series_coef()
 
-# Fresnel tails above _XI_ASYMPTOTIC come from their asymptotic series, 20 terms of which reach 1e-18.
-_XI_ASYMPTOTIC = 6.0
-_TAIL_COEF = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n if n else 0.0 for n in range(21)])
+# The Fresnel tails' interpolants (`fresnel_tail_table`): T on [0, _XI_NEAR] in x, P on [_XI_NEAR, inf) in 1 / x.
+_XI_NEAR = 2.0
+_TAIL_DEGREE = 24
+# Column by column: Re T, Im T, Re P, Im P; row k multiplies the Chebyshev polynomial T_k.
+_FRESNEL_TAILS_TEXT = """
+         0.15173421985325583      0.31101936471247255    -0.004602537052731872     -0.02847157247086727
+        -0.21173398113202702       -0.182571725058304    -0.007270717941760649    -0.037468668162894535
+         0.09729300319313718     0.024911503551807462   -0.0034540460252797845    -0.008557635272182387
+        -0.03184064820002615      0.00803125969431413   -0.0008326922042670646    0.0005593636208671512
+        0.007118396724453512    -0.006921838263384598    -2.09870327630169e-05   0.00013036772472684626
+      -0.0007076158841444636     0.002717275826901477    2.834579105290719e-05    6.893877212620075e-06
+      -0.0002256942354354026   -0.0007142255321170665   1.8683647082702438e-06   -4.337615455938022e-06
+       0.0001462489035712059   0.00012085686265596288   -8.134589175323248e-07   -6.378411438304678e-07
+     -4.5613999083445035e-05   -4.823381442762883e-06   -1.529461060396713e-07   1.7161193704229516e-07
+        9.38180065537048e-06   -4.997686254153424e-06    3.404720971498528e-08    3.764530664469641e-08
+      -1.090589542456092e-06   2.1039451162454503e-06    9.808052390965925e-09   -7.578372500596104e-09
+      -6.718144945932666e-08   -5.053068195431517e-07  -1.8255432549499605e-09   -2.474755618823423e-09
+       7.222634469076673e-08    7.767701382692118e-08    -6.37324779968299e-10    4.533793325959723e-10
+      -2.097399186652857e-08   -4.231191320397245e-09   1.2139668049823767e-10   1.6799902726431378e-10
+       3.812890089137939e-09  -1.7433979959969589e-09    4.432819213223217e-11   -3.437805648588905e-11
+      -3.897010769541739e-10    6.979089957155021e-10  -1.0097570961502196e-11  -1.1780012538347776e-11
+      -1.892477994323294e-11  -1.4729913799276698e-10   -3.138242305899895e-12   3.0777957825110084e-12
+      1.8719753758603453e-11   1.9351157261922284e-11    9.623977117067252e-13    8.272616676767149e-13
+      -4.709875622444057e-12   -7.466232208563133e-13   2.1349752244762965e-13  -3.0529603842484094e-13
+       7.285226160361549e-13  -3.8953345385180144e-13   -9.805344124688794e-14   -5.282962177889459e-14
+      -5.827853105429909e-14    1.274055188408646e-13  -1.2132773200965588e-14   3.1854771012435557e-14
+      -4.990915245106633e-15   -2.252230642313771e-14   1.0134408548287388e-14   2.5187297745486992e-15
+      2.6243102516379306e-15   1.9324578640315366e-15   2.3326149059518717e-16  -3.4497140450843808e-15
+     -2.3394109934405877e-16   2.6703381960035436e-16    -9.82700894777812e-16   1.1884568841019983e-16
+     -3.2209546455144573e-16    -6.15839656844624e-16    1.375690595849266e-16    8.220668335976381e-16
+"""
+_FRESNEL_TAILS = np.array([float(c) for c in _FRESNEL_TAILS_TEXT.split()]).reshape(-1, 4).T.copy()
 
 
-def _powers(x: FloatArray, count: int) -> FloatArray:
-    """Return x^0, ..., x^(count - 1) along a new last axis (a running product: ``**`` is slow here)."""
-    power = np.empty((*x.shape, count))
-    power[..., 0] = 1.0
-    power[..., 1:] = x[..., None]
-    return np.multiply.accumulate(power, axis=-1, out=power)
+def fresnel_tail_table() -> FloatArray:
+    """Return the Chebyshev coefficients of `_fresnel_tails`, shape (4, _TAIL_DEGREE + 1): Re T, Im T in
+    ``u = x - 1`` on x in [0, 2], then Re P, Im P in ``u = 4 / x - 1`` on x in [2, inf) (see `_fresnel_tails`).
+
+    They interpolate scipy's Fresnel integrals below x = 6 and 20 terms of the asymptotic series
+    ``P = sum_{n=1}^{20} (2n - 1)!! (-i / (pi x^2))^n`` above it (below 1e-18 there); `_FRESNEL_TAILS` holds them,
+    written out so that the compiled code does not depend on scipy's version. The tests rebuild them.
+    """
+    from scipy.special import fresnel
+
+    asymptotic = np.array([math.prod(range(1, 2 * n, 2)) * (-1j) ** n if n else 0.0 for n in range(21)])
+
+    def tail(x: FloatArray) -> ComplexArray:
+        sine, cosine = fresnel(x)
+        return np.exp(-0.5j * np.pi * x * x) * ((0.5 - cosine) + 1j * (0.5 - sine))
+
+    def rest(x: FloatArray) -> ComplexArray:
+        large = np.maximum(x, 6.0)
+        series = (1.0 / (np.pi * large * large))[..., None] ** np.arange(len(asymptotic)) @ asymptotic
+        return np.where(x >= 6.0, series, -1j * np.pi * x * tail(x) - 1.0)
+
+    def near(u: FloatArray) -> ComplexArray:
+        return tail(u + 1.0)
+
+    def far(u: FloatArray) -> ComplexArray:
+        return rest(4.0 / (u + 1.0))
+
+    def interpolants(piece: Callable[[FloatArray], ComplexArray]) -> list[FloatArray]:
+        # numpy's stubs type chebinterpolate's function as returning a scalar; it gets and returns arrays.
+        def real(u: FloatArray) -> Any:
+            return piece(u).real
+
+        def imag(u: FloatArray) -> Any:
+            return piece(u).imag
+
+        return [chebyshev.chebinterpolate(part, _TAIL_DEGREE) for part in (real, imag)]
+
+    return np.array([*interpolants(near), *interpolants(far)])
 
 
 def propagate(
@@ -119,10 +186,8 @@ def propagate(
         t: time since the initial state [s] (either sign).
     """
     x, y, theta, v, w, dv, dw, t = (np.asarray(a, dtype=np.float64) for a in (x, y, theta, v, w, dv, dw, t))
-    q = 0.5 * dw * t * t
-    phi = w * t
-    dz = _displacement((theta, v, w, dv, dw, t, q, phi))
-    state = (x + dz.real, y + dz.imag, theta + phi + q, v + dv * t, w + dw * t)
+    dz = _displacement(theta, v, w, dv, dw, t)
+    state = (x + dz.real, y + dz.imag, theta + w * t + 0.5 * dw * t * t, v + dv * t, w + dw * t)
     # x's part and y's part broadcast every argument between them.
     shape = state[0].shape
     if shape == state[1].shape == state[2].shape == state[3].shape == state[4].shape:
@@ -227,102 +292,64 @@ class _Chain:
         self.ends[..., 1:, 1] = z.imag
 
 
-def _displacement(motion: tuple[FloatArray, ...]) -> ComplexArray:
-    """Return the displacement x + i y [m], each element by the form accurate for its q = dw t^2 / 2 and
-    phi = w0 t.
+@numba.njit(cache=True)
+def _unit(angle: float) -> complex:
+    """Return exp(i angle)."""
+    return complex(math.cos(angle), math.sin(angle))
 
-    Args:
-        motion: (theta0, v0, w0, dv, dw, t, q, phi), as the forms take them.
+
+@numba.njit(cache=True)
+def _q_terms(q: float) -> int:
+    """Return how many terms of a series in q = dw t^2 / 2 reach 1e-17 (`_Q_LIMITS`)."""
+    terms = 1
+    while terms < _Q_TERMS and _Q_LIMITS[terms - 1] < abs(q):
+        terms += 1
+    return terms
+
+
+@numba.njit(cache=True)
+def _double_series(q: float, phi: float) -> tuple[complex, complex]:
+    """Return the sums S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds, j = 0, 1, as a double power series in q and
+    phi (Horner's scheme in each), for |q| < _Q_FRESNEL and |phi| < _PHI_SERIES.
+
+    z - z0 = t exp(i theta0) (v0 S0 + dv t S1).
     """
-    q, phi = motion[-2:]
-    near = np.abs(q) < _Q_FRESNEL
-    short = near & (np.abs(phi) < _PHI_SERIES)
-    if short.all():  # the common case: one env step
-        return _double_series(*motion)
-    arc, far = near & ~short, ~near
-    if arc.all():
-        return _arc_series(*motion)
-    if far.all():
-        return _fresnel(*motion)
-    shape = np.broadcast_shapes(*(a.shape for a in motion))
-    # A scalar argument (a chain's stretches all start at heading 0) goes to every form as it is.
-    motion = tuple(a if a.shape in (shape, ()) else np.broadcast_to(a, shape) for a in motion)
-    dz = np.empty(shape, dtype=np.complex128)
-    for form, mask in ((_double_series, short), (_arc_series, arc), (_fresnel, far)):
-        mask = mask if mask.shape == shape else np.broadcast_to(mask, shape)
-        if mask.any():
-            dz[mask] = form(*(a[mask] if a.shape else a for a in motion))
-    return dz
+    sums = [0.0, 0.0, 0.0, 0.0]  # Re S0, Im S0, Re S1, Im S1
+    for n in range(_q_terms(q) - 1, -1, -1):
+        for part in range(4):
+            partial = 0.0
+            for k in range(_PHI_TERMS - 1, -1, -1):
+                partial = partial * phi + _DOUBLE_SERIES_COEF[n, part, k]
+            sums[part] = sums[part] * q + partial
+    return complex(sums[0], sums[1]), complex(sums[2], sums[3])
 
 
-def _double_series(
-    theta: FloatArray,
-    v: FloatArray,
-    w: FloatArray,
-    dv: FloatArray,
-    dw: FloatArray,
-    t: FloatArray,
-    q: FloatArray,
-    phi: FloatArray,
-) -> ComplexArray:
-    """Return the displacement x + i y [m] as a double power series in q and phi, for |q| < _Q_FRESNEL and
-    |phi| < _PHI_SERIES.
-
-    z - z0 = t exp(i theta0) (v0 S0 + dv t S1) with S_j = int_0^1 s^j exp(i (phi s + q s^2)) ds.
-    """
-    if q.any():
-        partial = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF).reshape((*phi.shape, _Q_TERMS, 4))
-        sums = (_powers(q[..., None], _Q_TERMS) @ partial)[..., 0, :].view(np.complex128)
-    else:  # only the terms n = 0 are left
-        sums = (_powers(phi, _PHI_TERMS) @ _DOUBLE_SERIES_COEF[:, :4]).view(np.complex128)
-    return _from_sums(theta, v, dv, t, sums)
-
-
-def _from_sums(theta: FloatArray, v: FloatArray, dv: FloatArray, t: FloatArray, sums: ComplexArray) -> ComplexArray:
-    """Return the displacement z - z0 = t exp(i theta0) (v0 S0 + dv t S1) [m] from sums = (S0, S1) along a
-    last axis."""
-    return (v * sums[..., 0] + (dv * t) * sums[..., 1]) * (np.exp(1j * theta) * t)
-
-
-def _arc_series(
-    theta: FloatArray,
-    v: FloatArray,
-    w: FloatArray,
-    dv: FloatArray,
-    dw: FloatArray,
-    t: FloatArray,
-    q: FloatArray,
-    phi: FloatArray,
-) -> ComplexArray:
-    """Return the displacement x + i y [m] as a series in q around the arc, for |q| < _Q_FRESNEL and
+@numba.njit(cache=True)
+def _arc_series(q: float, phi: float) -> tuple[complex, complex]:
+    """Return the sums S0, S1 of `_double_series` as a series in q around the arc, for |q| < _Q_FRESNEL and
     |phi| >= _PHI_SERIES.
 
-    z - z0 = t exp(i theta0) sum_n (i q)^n / n! (v0 E_2n(phi) + dv t E_2n+1(phi)), with the moments
-    E_m(phi) = int_0^1 s^m exp(i phi s) ds from the recurrence E_m = (exp(i phi) - m E_m-1) / (i phi), stable
-    for |phi| >= 1 up to the m the q^n / n! leave to matter. Only the first term is left when dw = 0.
+    S_j = sum_n (i q)^n / n! E_2n+j(phi), with the moments E_m(phi) = int_0^1 s^m exp(i phi s) ds from the
+    recurrence E_m = (exp(i phi) - m E_m-1) / (i phi), stable for |phi| >= 1 up to the m the q^n / n! leave to
+    matter. Only the first term is left when dw = 0.
     """
-    terms = bisect.bisect_left(_Q_LIMITS, float(np.abs(q).max())) + 1
-    turn = np.exp(1j * phi)
+    turn = _unit(phi)
     inverse = -1j / phi
-    moments = np.empty((*phi.shape, terms, 2), dtype=np.complex128)
-    moments[..., 0, 0] = previous = (turn - 1.0) * inverse
-    for m in range(1, 2 * terms):
-        previous = (turn - m * previous) * inverse
-        moments[..., m // 2, m % 2] = previous
-    sums = np.sum(moments * (_powers(q, terms) * _Q_COEF[:terms])[..., None], axis=-2)
-    return _from_sums(theta, v, dv, t, sums)
+    moment = (turn - 1.0) * inverse
+    weight = 1.0 + 0j  # (i q)^n / n!
+    s0, s1 = moment, 0j
+    for m in range(1, 2 * _q_terms(q)):
+        moment = (turn - m * moment) * inverse
+        if m % 2:
+            s1 += weight * moment
+        else:
+            weight *= 1j * q / (m // 2)
+            s0 += weight * moment
+    return s0, s1
 
 
-def _fresnel(
-    theta: FloatArray,
-    v: FloatArray,
-    w: FloatArray,
-    dv: FloatArray,
-    dw: FloatArray,
-    t: FloatArray,
-    q: FloatArray,
-    phi: FloatArray,
-) -> ComplexArray:
+@numba.njit(cache=True)
+def _fresnel(theta: float, v: float, w: float, dv: float, dw: float, t: float, q: float, phi: float) -> complex:
     """Return the displacement x + i y [m] by Fresnel integrals, for |dw| t^2 / 2 >= _Q_FRESNEL.
 
     With s = sign(dw), k = sqrt(|dw| / pi) and xi(u) = s (w0 + dw u) / sqrt(pi |dw|) (so that
@@ -337,44 +364,71 @@ def _fresnel(
     and z - z0 = v0 I0 + dv I1. The terms in theta_c are there only when w changes sign, where w0^2 / |dw| is
     at most |dw| t^2.
     """
-    s = np.sign(dw)
-    root = np.sqrt(np.pi * np.abs(dw))
-    k = root / np.pi
+    s = 1.0 if dw > 0.0 else -1.0
+    root = math.sqrt(math.pi * abs(dw))
+    k = root / math.pi
     kt = k * t
     xi0 = s * w / root
-    # The two ends u = 0 and u = t along a first axis.
-    xi = xi0 + np.stack((np.zeros_like(kt), kt))
-    tail, rest = _fresnel_tails(xi, s)
-    sign = np.where(xi < 0.0, -1.0, 1.0)
-    turned = phi + q
-    turn = np.exp(1j * (theta + np.stack((np.zeros_like(turned), turned))))
-    signed = sign * tail * turn
-    k_i0 = signed[0] - signed[1]
-    k2_i1 = turn[1] * rest[1] - kt * signed[1] - turn[0] * rest[0]
-    crossing = sign[0] != sign[1]
-    if crossing.any():
-        vertex = (0.5 * (sign[1] - sign[0])) * (1.0 + 1j * s) * np.exp(1j * (theta - 0.5 * w * w / dw))
+    xi1 = xi0 + kt
+    tail0, rest0 = _fresnel_tails(abs(xi0), s)
+    tail1, rest1 = _fresnel_tails(abs(xi1), s)
+    sign0 = -1.0 if xi0 < 0.0 else 1.0
+    sign1 = -1.0 if xi1 < 0.0 else 1.0
+    turn0, turn1 = _unit(theta), _unit(theta + (phi + q))
+    signed0, signed1 = sign0 * tail0 * turn0, sign1 * tail1 * turn1
+    k_i0 = signed0 - signed1
+    k2_i1 = turn1 * rest1 - kt * signed1 - turn0 * rest0
+    if sign0 != sign1:
+        vertex = (0.5 * (sign1 - sign0)) * complex(1.0, s) * _unit(theta - 0.5 * w * w / dw)
         k_i0 += vertex
         k2_i1 -= xi0 * vertex
     return (v * k_i0 + dv * k2_i1 / k) / k
 
 
-def _fresnel_tails(xi: FloatArray, s: FloatArray) -> tuple[ComplexArray, ComplexArray]:
+@numba.njit(cache=True)
+def _fresnel_tails(x: float, s: float) -> tuple[complex, complex]:
     """Return the Fresnel tails T = exp(-i s pi x^2 / 2) int_x^inf exp(i s pi u^2 / 2) du and
-    R = 1 / (i s pi) + x T at x = |xi|.
+    R = 1 / (i s pi) + x T at x >= 0, to ~1e-15.
 
-    Below _XI_ASYMPTOTIC they come from scipy's Fresnel integrals, above it from the asymptotic series
-    T = (i s / (pi x)) (1 + P), R = (i s / pi) P, P = sum_{n=1}^{20} (2n - 1)!! (-i s / (pi x^2))^n.
+    T does not oscillate (its factor cancels the integral's oscillation) and goes like i s (1 + P) / (pi x), with
+    P = sum_n (2n - 1)!! (-i s / (pi x^2))^n asymptotically. Below x = _XI_NEAR, T is a Chebyshev interpolant in
+    x; above, P is one in 1 / x, and R = i s P / pi without cancellation (`fresnel_tail_table`). The tails of
+    s = -1 are the conjugates of those of s = +1.
     """
-    x = np.abs(xi)
-    sine, cosine = fresnel(x)
-    tail = np.exp((-0.5j * np.pi) * s * x * x) * ((0.5 - cosine) + 1j * s * (0.5 - sine))
-    rest = x * tail - (1j / np.pi) * s
-    large = x >= _XI_ASYMPTOTIC
-    if large.any():
-        x_large = np.where(large, x, _XI_ASYMPTOTIC)
-        series = _powers(1.0 / (np.pi * x_large * x_large), len(_TAIL_COEF)) @ _TAIL_COEF
-        series = series.real + 1j * s * series.imag
-        tail = np.where(large, (1j / np.pi) * s * (1.0 + series) / x_large, tail)
-        rest = np.where(large, (1j / np.pi) * s * series, rest)
+    if x < _XI_NEAR:
+        u = x - 1.0
+        tail = complex(_chebyshev(_FRESNEL_TAILS[0], u), _chebyshev(_FRESNEL_TAILS[1], u))
+        rest = x * tail - 1j / math.pi
+    else:
+        u = 4.0 / x - 1.0
+        p = complex(_chebyshev(_FRESNEL_TAILS[2], u), _chebyshev(_FRESNEL_TAILS[3], u))
+        tail = 1j * (1.0 + p) / (math.pi * x)
+        rest = 1j * p / math.pi
+    if s < 0.0:
+        return tail.conjugate(), rest.conjugate()
     return tail, rest
+
+
+@numba.njit(cache=True)
+def _chebyshev(coef: FloatArray, u: float) -> float:
+    """Return sum_k coef[k] T_k(u) by Clenshaw's recurrence."""
+    later, latest = 0.0, 0.0
+    for c in coef[:0:-1]:
+        later, latest = latest, 2.0 * u * latest - later + c
+    return u * latest - later + coef[0]
+
+
+# Compiled on import (or loaded from numba's cache), after the functions it calls.
+@numba.vectorize(["complex128(float64, float64, float64, float64, float64, float64)"], cache=True)
+def _displacement(theta: float, v: float, w: float, dv: float, dw: float, t: float) -> complex:
+    """Return the displacement x + i y [m] of one motion (theta0, v0, w0, dv, dw, t), by the form accurate for its
+    q = dw t^2 / 2 and phi = w0 t: a compiled ufunc, so a call costs microseconds whatever the mix of forms."""
+    q = 0.5 * dw * t * t
+    phi = w * t
+    if abs(q) >= _Q_FRESNEL:
+        return _fresnel(theta, v, w, dv, dw, t, q, phi)
+    if abs(phi) < _PHI_SERIES:
+        s0, s1 = _double_series(q, phi)
+    else:
+        s0, s1 = _arc_series(q, phi)
+    return (v * s0 + (dv * t) * s1) * (_unit(theta) * t)

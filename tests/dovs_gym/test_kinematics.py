@@ -9,7 +9,14 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from dovs_gym.kinematics import propagate, propagate_chain, propagate_chain_at
+from dovs_gym.kinematics import (
+    _FRESNEL_TAILS,
+    _fresnel_tails,
+    fresnel_tail_table,
+    propagate,
+    propagate_chain,
+    propagate_chain_at,
+)
 
 TOLERANCE = 1e-9  # [m], [rad]
 
@@ -92,11 +99,12 @@ def _regimes() -> dict[str, Motion]:
     regimes["|w t| near 1"] = random_motion(
         rng, n, t=t, w=_signs(rng, n) * rng.uniform(0.9, 1.1, n) / t, dw=rng.uniform(-1e-4, 1e-4, n)
     )
-    # The seam of the Fresnel tails at |xi0| = |w0| / sqrt(pi |dw|) = 6.
-    dw = rng.uniform(-0.3, 0.3, n)
-    regimes["|xi| near 6"] = random_motion(
-        rng, n, dw=dw, w=_signs(rng, n) * 6.0 * np.sqrt(np.pi * np.abs(dw)) * rng.uniform(0.8, 1.2, n)
-    )
+    # The seam of the Fresnel tails' two interpolants at |xi0| = |w0| / sqrt(pi |dw|) = 2, and |xi0| near 6.
+    for seam in (2.0, 6.0):
+        dw = rng.uniform(-0.3, 0.3, n)
+        regimes[f"|xi| near {seam:g}"] = random_motion(
+            rng, n, dw=dw, w=_signs(rng, n) * seam * np.sqrt(np.pi * np.abs(dw)) * rng.uniform(0.8, 1.2, n)
+        )
     # w changes sign during the stretch: the Fresnel form passes the vertex of theta(t).
     dw = _signs(rng, n) * rng.uniform(0.01, 2.0, n)
     regimes["w through 0"] = random_motion(rng, n, dw=dw, w=-dw * t * rng.uniform(0.0, 1.0, n), t=t)
@@ -158,6 +166,31 @@ def test_clothoid_of_zero_initial_curvature_is_the_fresnel_curve() -> None:
     sine, cosine = fresnel(np.sqrt(dw / np.pi) * t)
     np.testing.assert_allclose(x, v0 * np.sqrt(np.pi / dw) * cosine, atol=1e-12)
     np.testing.assert_allclose(y, v0 * np.sqrt(np.pi / dw) * sine, atol=1e-12)
+
+
+def test_fresnel_tail_table_is_the_interpolant_it_says() -> None:
+    np.testing.assert_allclose(fresnel_tail_table(), _FRESNEL_TAILS, rtol=0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("s", [1.0, -1.0])
+def test_fresnel_tails_match_scipy_and_the_asymptotic_series(s: float) -> None:
+    """T and R of the interpolants against scipy's Fresnel integrals up to x = 6, and against 20 terms of the
+    asymptotic series (below 1e-18 there) beyond, where 0.5 - C(x) in scipy's loses digits."""
+    from scipy.special import fresnel
+
+    x = np.linspace(0.0, 6.0, 6001)
+    sine, cosine = fresnel(x)
+    tail = np.exp(-0.5j * s * np.pi * x * x) * ((0.5 - cosine) + 1j * s * (0.5 - sine))
+    got = np.array([_fresnel_tails(value, s) for value in x])
+    assert np.abs(got[:, 0] - tail).max() < 3e-15
+    assert np.abs(got[:, 1] - (x * tail - 1j * s / np.pi)).max() < 2e-14
+    x = np.geomspace(6.0, 1e6, 2001)
+    n = np.arange(1, 21)
+    double_factorial = np.cumprod(2.0 * n - 1.0)
+    series = (double_factorial * (-1j * s / (np.pi * x[:, None] ** 2)) ** n).sum(axis=1)
+    got = np.array([_fresnel_tails(value, s) for value in x])
+    np.testing.assert_allclose(got[:, 0], 1j * s * (1.0 + series) / (np.pi * x), rtol=2e-15, atol=0.0)
+    np.testing.assert_allclose(got[:, 1], 1j * s * series / np.pi, rtol=0.0, atol=1e-15)
 
 
 def test_broadcasting_and_types() -> None:
