@@ -43,7 +43,7 @@ from planners.dovs.strategy import (
     new_goal,
     upper_velocities,
 )
-from planners.dovs.trajectories import StretchKind, Trajectory, propagate
+from planners.dovs.trajectories import Stretch, StretchKind, Trajectory, propagate
 from planners.rollout import ObstacleSet, clearance_times, rollout_gaps
 
 __all__ = ["DOVSPlanner", "Plan"]
@@ -53,6 +53,8 @@ FloatArray = NDArray[np.float64]
 _FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
 _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
+_KEEP_PLAN = 1.5  # [s] the last plan, still clear, is kept unless the best new seed reaches the goal this much later
+_PLAN_MISS = 0.1  # [m] the last plan, driven on from where the robot is, must still end this close to the goal
 State = tuple[float, float, float, float, float]
 
 
@@ -124,15 +126,23 @@ class _Route:
 
 @dataclass
 class _WarmStart:
-    """The previous period's optimised durations, one period on, and the kinds and accelerations they belong to."""
+    """The previous period's optimised plan, one period on: its target, its stretches and their durations left."""
 
     signature: tuple[tuple[StretchKind, float, float], ...] = ()
     durations: FloatArray = field(default_factory=lambda: np.zeros(0))
+    target: Target | None = None
+    stretches: tuple[Stretch, ...] = ()
 
     def matching(self, seed: Trajectory) -> FloatArray | None:
         """Return the durations to optimise the seed from when it has the same stretches, else None (the seed's
         own)."""
         return self.durations if self.signature and _signature(seed) == self.signature else None
+
+    def continued(self, state: State) -> Trajectory | None:
+        """Return the plan's stretches not yet over, driven from ``state``, or None without a plan."""
+        left = zip(self.stretches, self.durations, strict=True)
+        stretches = [Stretch(s.kind, s.dv, s.dw, float(t)) for s, t in left if t > 1e-9]
+        return Trajectory(state, stretches) if stretches else None
 
 
 def _signature(trajectory: Trajectory) -> tuple[tuple[StretchKind, float, float], ...]:
@@ -272,12 +282,18 @@ class DOVSPlanner(Planner):
         )
         upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
         situation = detect_obj(upper, alpha_goal, self.spread)
-        # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other.
+        # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other. The
+        # last plan, still clear, stays unless the new one is better by far (no dithering between plans).
+        kept = self._kept_plan(state, goal, obstacles)
         for targets in (upper, under) if situation is Situation.S1 else (under, upper):
             chosen = self._choose(state, self._ranked(targets, goal), goal, obstacles)
+            if kept is not None and (chosen is None or kept[0] <= chosen[0] - _KEEP_PLAN):
+                chosen = kept
             if chosen is not None:
-                target, seed = chosen
-                trajectory, optimized = self._optimized(seed, goal, obstacles)
+                _, target, seed = chosen
+                # The kept plan starts from its own durations, as a warm start (kept as it is if it still holds).
+                warm = _durations(seed.trajectory) if chosen is kept else self._warm.matching(seed.trajectory)
+                trajectory, optimized = self._optimized(target, seed, goal, obstacles, warm)
                 self._turn = _turn_side(target.w)
                 strategy = Situation.S1 if target.upper else Situation.S2
                 return Plan(
@@ -312,9 +328,9 @@ class DOVSPlanner(Planner):
 
     def _choose(
         self, state: State, ranked: list[Target], goal: tuple[float, float], obstacles: ObstacleSet
-    ) -> tuple[Target, Seed] | None:
-        """Return the best of the first few targets whose seed keeps clear (of the first ``max_candidates``), and
-        its seed: the one whose seed reaches the goal soonest, a switch of turning side costing
+    ) -> tuple[float, Target, Seed] | None:
+        """Return the best of the first few targets whose seed keeps clear (of the first ``max_candidates``), with
+        its cost [s] and its seed: the one whose seed reaches the goal soonest, a switch of turning side costing
         ``switch_penalty``."""
         best: tuple[float, Target, Seed] | None = None
         clear = 0
@@ -334,7 +350,20 @@ class DOVSPlanner(Planner):
                 cost += self.switch_penalty
             if best is None or cost < best[0]:
                 best = (cost, target, clear_seed)
-        return None if best is None else (best[1], best[2])
+        return best
+
+    def _kept_plan(
+        self, state: State, goal: tuple[float, float], obstacles: ObstacleSet
+    ) -> tuple[float, Target, Seed] | None:
+        """Return the last period's optimised plan driven on from the current state, with its time to the goal [s]
+        and its target, when it still ends within ``_PLAN_MISS`` of the goal and keeps clear; else None."""
+        trajectory = self._warm.continued(state)
+        if trajectory is None or self._warm.target is None or not reaches_goal(trajectory):
+            return None
+        x, y, *_ = trajectory.end_state
+        if math.hypot(x - goal[0], y - goal[1]) > _PLAN_MISS or not self._keeps_clear(trajectory, obstacles):
+            return None
+        return trajectory.total_duration, self._warm.target, Seed(trajectory, trajectory.total_duration)
 
     def _time_to_goal(self, trajectory: Trajectory, goal: tuple[float, float]) -> float:
         """Return the time [s] the trajectory takes to the goal, or for one that does not reach it, its duration
@@ -380,13 +409,20 @@ class DOVSPlanner(Planner):
                 return False
         return True
 
-    def _optimized(self, seed: Seed, goal: tuple[float, float], obstacles: ObstacleSet) -> tuple[Trajectory, bool]:
-        """Return the optimised trajectory when the seed reaches the goal and the optimiser succeeds, else the
-        seed; keep the solution as the next period's warm start."""
+    def _optimized(
+        self,
+        target: Target,
+        seed: Seed,
+        goal: tuple[float, float],
+        obstacles: ObstacleSet,
+        warm_start: FloatArray | None,
+    ) -> tuple[Trajectory, bool]:
+        """Return the optimised trajectory when the seed (of ``target``) reaches the goal and the optimiser
+        succeeds (from ``warm_start``'s durations, if any), else the seed; keep the solution as the next period's
+        warm start."""
         if not (self.optimize_trajectory and seed.reaches_goal):
             self._warm = _WarmStart()
             return seed.trajectory, False
-        warm = self._warm.matching(seed.trajectory)
         result = optimize(
             seed.trajectory,
             goal,
@@ -394,15 +430,15 @@ class DOVSPlanner(Planner):
             self.robot,
             self.horizon,
             self.safety,
-            warm_start=warm,
+            warm_start=warm_start,
         )
         if not result.success:
             self._warm = _WarmStart()
             return seed.trajectory, False
         # Next period starts dt later: the first stretches are dt shorter.
-        durations = np.array([s.duration for s in result.trajectory.stretches])
+        durations = _durations(result.trajectory)
         elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)
-        self._warm = _WarmStart(_signature(result.trajectory), durations - elapsed)
+        self._warm = _WarmStart(_signature(result.trajectory), durations - elapsed, target, result.trajectory.stretches)
         return result.trajectory, True
 
     def _fallback(self, dovs: DOVS, goal: tuple[float, float], v0: float, w0: float) -> tuple[str, tuple[float, float]]:
@@ -419,6 +455,11 @@ class DOVSPlanner(Planner):
         ttc = np.asarray(dovs.time_to_collision(v, w))
         best = int(np.argmax(ttc))
         return "safest", (float(v[best]), float(w[best]))
+
+
+def _durations(trajectory: Trajectory) -> FloatArray:
+    """Return the durations [s] of the trajectory's stretches."""
+    return np.array([s.duration for s in trajectory.stretches])
 
 
 def _turn_side(w: float) -> int:

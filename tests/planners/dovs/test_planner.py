@@ -264,3 +264,28 @@ def test_seed_on_a_nearly_straight_arc_stays_finite() -> None:
         if seed.reaches_goal:
             x, y, *_ = seed.trajectory.end_state
             assert (x, y) == pytest.approx(goal, abs=1e-6)
+
+
+def test_the_last_plan_is_driven_on_from_where_the_robot_is() -> None:
+    """After an optimised period the planner holds its plan one period on: the stretches not yet over, from the
+    robot's observed velocity, a period shorter and still ending near the goal (what it keeps while no new plan is
+    much faster)."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    planner = DOVSPlanner.from_env(env)
+    observation, _ = env.reset(seed=1)
+    for _ in range(20):
+        observation, *_ = env.step(planner.act(observation))
+        plan = planner.last_plan
+        if plan is not None and plan.optimized:
+            break
+    assert plan is not None and plan.optimized and plan.trajectory is not None
+    v, w = (float(c) for c in observation["velocity"])
+    continued = planner._warm.continued((0.0, 0.0, 0.0, v, w))
+    assert continued is not None
+    np.testing.assert_array_equal(continued.start_states[0], [0.0, 0.0, 0.0, v, w])
+    assert continued.total_duration == pytest.approx(plan.trajectory.total_duration - 0.2)
+    kinds = [s.kind for s in plan.trajectory.stretches]
+    assert [s.kind for s in continued.stretches] == kinds[len(kinds) - len(continued.stretches) :]
+    x, y, *_ = continued.end_state
+    goal = observation["goal"]
+    assert math.hypot(x - goal[0], y - goal[1]) < 0.1
