@@ -53,7 +53,7 @@ FloatArray = NDArray[np.float64]
 _FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
 _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
-_KEEP_PLAN = 1.5  # [s] the last plan, still clear, is kept unless the best new seed reaches the goal this much later
+_KEEP_PLAN = 1.5  # [s] the last plan, still clear, is kept when the best new seed reaches the goal this much later
 _PLAN_MISS = 0.1  # [m] the last plan, driven on from where the robot is, must still end this close to the goal
 State = tuple[float, float, float, float, float]
 
@@ -283,7 +283,7 @@ class DOVSPlanner(Planner):
         upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
         situation = detect_obj(upper, alpha_goal, self.spread)
         # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other. The
-        # last plan, still clear, stays unless the new one is better by far (no dithering between plans).
+        # last plan, still clear, stays when the new choice is far worse (a jump to a detour) or there is none.
         kept = self._kept_plan(state, goal, obstacles)
         for targets in (upper, under) if situation is Situation.S1 else (under, upper):
             chosen = self._choose(state, self._ranked(targets, goal), goal, obstacles)
