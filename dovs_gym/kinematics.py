@@ -314,14 +314,20 @@ def _double_series(q: float, phi: float) -> tuple[complex, complex]:
 
     z - z0 = t exp(i theta0) (v0 S0 + dv t S1).
     """
-    sums = [0.0, 0.0, 0.0, 0.0]  # Re S0, Im S0, Re S1, Im S1
+    s0 = s1 = 0j
     for n in range(_q_terms(q) - 1, -1, -1):
-        for part in range(4):
-            partial = 0.0
-            for k in range(_PHI_TERMS - 1, -1, -1):
-                partial = partial * phi + _DOUBLE_SERIES_COEF[n, part, k]
-            sums[part] = sums[part] * q + partial
-    return complex(sums[0], sums[1]), complex(sums[2], sums[3])
+        s0 = s0 * q + complex(_horner(_DOUBLE_SERIES_COEF[n, 0], phi), _horner(_DOUBLE_SERIES_COEF[n, 1], phi))
+        s1 = s1 * q + complex(_horner(_DOUBLE_SERIES_COEF[n, 2], phi), _horner(_DOUBLE_SERIES_COEF[n, 3], phi))
+    return s0, s1
+
+
+@numba.njit(cache=True)
+def _horner(coef: FloatArray, x: float) -> float:
+    """Return sum_k coef[k] x^k by Horner's scheme."""
+    value = 0.0
+    for c in coef[::-1]:
+        value = value * x + c
+    return value
 
 
 @numba.njit(cache=True)

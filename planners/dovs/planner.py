@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -128,15 +129,19 @@ class _Route:
 class _WarmStart:
     """The previous period's optimised plan, one period on: its target, its stretches and their durations left."""
 
-    signature: tuple[tuple[StretchKind, float, float], ...] = ()
+    stretches: tuple[Stretch, ...] = ()
     durations: FloatArray = field(default_factory=lambda: np.zeros(0))
     target: Target | None = None
-    stretches: tuple[Stretch, ...] = ()
+
+    @cached_property
+    def signature(self) -> tuple[tuple[StretchKind, float, float], ...]:
+        """The plan's kinds of stretch and the signs of their accelerations (empty without a plan)."""
+        return _signature(self.stretches)
 
     def matching(self, seed: Trajectory) -> FloatArray | None:
         """Return the durations to optimise the seed from when it has the same stretches, else None (the seed's
         own)."""
-        return self.durations if self.signature and _signature(seed) == self.signature else None
+        return self.durations if self.signature and _signature(seed.stretches) == self.signature else None
 
     def continued(self, state: State) -> Trajectory | None:
         """Return the plan's stretches not yet over, driven from ``state``, or None without a plan."""
@@ -145,9 +150,9 @@ class _WarmStart:
         return Trajectory(state, stretches) if stretches else None
 
 
-def _signature(trajectory: Trajectory) -> tuple[tuple[StretchKind, float, float], ...]:
+def _signature(stretches: Sequence[Stretch]) -> tuple[tuple[StretchKind, float, float], ...]:
     """Return each stretch's kind and the signs of its accelerations."""
-    return tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in trajectory.stretches)
+    return tuple((s.kind, math.copysign(1.0, s.dv), math.copysign(1.0, s.dw)) for s in stretches)
 
 
 class DOVSPlanner(Planner):
@@ -438,7 +443,7 @@ class DOVSPlanner(Planner):
         # Next period starts dt later: the first stretches are dt shorter.
         durations = _durations(result.trajectory)
         elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)
-        self._warm = _WarmStart(_signature(result.trajectory), durations - elapsed, target, result.trajectory.stretches)
+        self._warm = _WarmStart(result.trajectory.stretches, durations - elapsed, target)
         return result.trajectory, True
 
     def _fallback(self, dovs: DOVS, goal: tuple[float, float], v0: float, w0: float) -> tuple[str, tuple[float, float]]:
