@@ -200,9 +200,6 @@ def propagate(
 def propagate_chain(start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike) -> FloatArray:
     """Return the states at the ends of a chain of stretches of constant accelerations, driven one after another.
 
-    Every stretch's motion in its own start frame comes from one vectorised `propagate` call (a stretch's start
-    velocities are the sums of the velocity changes before it); the chain then turns and adds them up.
-
     Args:
         start: ``(..., 5)`` the state (x [m], y [m], theta [rad], v [m/s], w [rad/s]) the chain starts from.
         dv: ``(..., K)`` each stretch's linear acceleration [m/s^2].
@@ -212,9 +209,7 @@ def propagate_chain(start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: A
     Returns:
         ``(..., K + 1, 5)``: the start state, then the state at the end of each stretch.
     """
-    chain = _Chain(start, dv, dw, durations)
-    chain.compose(*propagate(0.0, 0.0, 0.0, chain.v, chain.w, chain.dv, chain.dw, chain.durations)[:3])
-    return chain.ends
+    return propagate_chain_at(start, dv, dw, durations, np.zeros(0))[0]
 
 
 def propagate_chain_at(
@@ -222,8 +217,8 @@ def propagate_chain_at(
 ) -> tuple[FloatArray, FloatArray]:
     """Return the states at the ends of a chain of stretches (`propagate_chain`) and at the given times along it.
 
-    The times' motions from the start of the stretch each falls in join the stretches' in the one `propagate`
-    call.
+    Each stretch's motion in its own start frame is `propagate`'s (its start velocities are the sums of the
+    velocity changes before it); the chain turns and adds them up, in one compiled loop (`_chain`).
 
     Args:
         start, dv, dw, durations: the chain, as in `propagate_chain`.
@@ -233,63 +228,81 @@ def propagate_chain_at(
     Returns:
         ``(..., K + 1, 5)`` the states at the stretches' ends, and ``(..., T, 5)`` the states at ``times``.
     """
-    chain = _Chain(start, dv, dw, durations)
-    times = np.asarray(times, dtype=np.float64)
-    k = chain.durations.shape[-1]
-    if not k:
-        return chain.ends, np.array(np.broadcast_to(chain.ends[..., :1, :], (*chain.ends.shape[:-2], len(times), 5)))
-    begins = np.concatenate([np.zeros((*chain.durations.shape[:-1], 1)), np.cumsum(chain.durations, axis=-1)], -1)
-    at = np.minimum(times, begins[..., -1:])
-    # The stretch each time falls in, as a flat index into the (..., K) arrays of the stretches.
-    within = np.minimum((at[..., :, None] >= begins[..., None, 1:]).sum(axis=-1), k - 1)
-    batch = math.prod(within.shape[:-1])
-    flat = (within.reshape(batch, -1) + k * np.arange(batch)[:, None]).reshape(within.shape)
+    start, dv, dw, durations = (np.asarray(a, dtype=np.float64) for a in (start, dv, dw, durations))
+    times = np.ascontiguousarray(times, dtype=np.float64)
+    shape = durations.shape
+    if not (dv.shape == dw.shape == shape and start.shape[:-1] == shape[:-1]):
+        shape = np.broadcast_shapes((*start.shape[:-1], 1), dv.shape, dw.shape, shape)
+    batch, k = math.prod(shape[:-1]), shape[-1]
 
-    def pick(values: FloatArray) -> FloatArray:
-        """The values (..., K) of the stretch each time falls in, (..., T)."""
-        return np.ravel(values)[flat]
+    def flat(a: FloatArray, last: int) -> FloatArray:
+        full = a if a.shape[:-1] == shape[:-1] and a.shape[-1] == last else np.broadcast_to(a, (*shape[:-1], last))
+        return np.ascontiguousarray(full).reshape(batch, last)
 
-    offsets = at - pick(begins[..., :-1])
-    v0, w0, dv0, dw0 = (np.concatenate([part, pick(part)], axis=-1) for part in (chain.v, chain.w, chain.dv, chain.dw))
-    x, y, turn, v, w = propagate(0.0, 0.0, 0.0, v0, w0, dv0, dw0, np.concatenate([chain.durations, offsets], axis=-1))
-    chain.compose(x[..., :k], y[..., :k], turn[..., :k])
-    ends = chain.ends
-    heading = pick(ends[..., :-1, 2])
-    origin = pick(ends[..., :-1, 0]) + 1j * pick(ends[..., :-1, 1])
-    sampled = origin + (x[..., k:] + 1j * y[..., k:]) * np.exp(1j * heading)
-    states = np.stack([sampled.real, sampled.imag, heading + turn[..., k:], v[..., k:], w[..., k:]], axis=-1)
-    return ends, states
+    ends = np.empty((batch, k + 1, 5))
+    states = np.empty((batch, len(times), 5))
+    _chain(flat(start, 5), flat(dv, k), flat(dw, k), flat(durations, k), times, ends, states)
+    return ends.reshape(*shape[:-1], k + 1, 5), states.reshape(*shape[:-1], len(times), 5)
 
 
-class _Chain:
-    """A batch of chains of stretches: the start velocities of every stretch, and the states at their ends once
-    `compose` has their motions."""
+@numba.njit(cache=True)
+def _chain(
+    start: FloatArray,
+    dv: FloatArray,
+    dw: FloatArray,
+    durations: FloatArray,
+    times: FloatArray,
+    ends: FloatArray,
+    states: FloatArray,
+) -> None:
+    """Fill ``ends`` (M, K + 1, 5) and ``states`` (M, T, 5) for the chains ``start`` (M, 5), ``dv``, ``dw``,
+    ``durations`` (M, K) at ``times`` (T,) (see `propagate_chain_at`).
 
-    def __init__(self, start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: ArrayLike) -> None:
-        start, dv, dw, durations = (np.asarray(a, dtype=np.float64) for a in (start, dv, dw, durations))
-        shape = durations.shape
-        if not (dv.shape == dw.shape == shape and start.shape[:-1] == shape[:-1]):
-            shape = np.broadcast_shapes((*start.shape[:-1], 1), dv.shape, dw.shape, shape)
-        # Read-only views where an argument needs broadcasting: nothing here writes to them.
-        self.dv, self.dw, self.durations = (
-            a if a.shape == shape else np.broadcast_to(a, shape) for a in (dv, dw, durations)
-        )
-        self.ends = np.empty((*shape[:-1], shape[-1] + 1, 5))
-        self.ends[..., 0, :] = start
-        # Velocities: v_i = v_0 + sum_{j < i} dv_j t_j, the sums in order, as stretch after stretch gives them.
-        self.ends[..., 1:, 3] = start[..., 3:4] + np.cumsum(self.dv * self.durations, axis=-1)
-        self.ends[..., 1:, 4] = start[..., 4:5] + np.cumsum(self.dw * self.durations, axis=-1)
-        self.v, self.w = self.ends[..., :-1, 3], self.ends[..., :-1, 4]
-
-    def compose(self, x: FloatArray, y: FloatArray, turn: FloatArray) -> None:
-        """Fill in the end positions and headings from each stretch's displacement (x, y) [m] and turn [rad] in
-        its own start frame."""
-        start = self.ends[..., 0, :]
-        self.ends[..., 1:, 2] = start[..., 2:3] + np.cumsum(turn, axis=-1)
-        step = (x + 1j * y) * np.exp(1j * self.ends[..., :-1, 2])
-        z = (start[..., 0:1] + 1j * start[..., 1:2]) + np.cumsum(step, axis=-1)
-        self.ends[..., 1:, 0] = z.real
-        self.ends[..., 1:, 1] = z.imag
+    The sums run in the order of the stretches: the velocities ``v_i = v_0 + sum_{j < i} dv_j t_j``, the headings
+    and the positions, each stretch's displacement turned by the heading it starts with.
+    """
+    k = durations.shape[1]
+    for m in range(durations.shape[0]):
+        x, y, theta, v, w = start[m, 0], start[m, 1], start[m, 2], start[m, 3], start[m, 4]
+        ends[m, 0, :] = start[m]
+        gained_v = gained_w = turned = 0.0
+        moved = 0j
+        for i in range(k):
+            t = durations[m, i]
+            v_i, w_i = ends[m, i, 3], ends[m, i, 4]
+            moved += _motion(0.0, v_i, w_i, dv[m, i], dw[m, i], t) * _unit(ends[m, i, 2])
+            turned += w_i * t + 0.5 * dw[m, i] * t * t
+            gained_v += dv[m, i] * t
+            gained_w += dw[m, i] * t
+            ends[m, i + 1, 0] = x + moved.real
+            ends[m, i + 1, 1] = y + moved.imag
+            ends[m, i + 1, 2] = theta + turned
+            ends[m, i + 1, 3] = v + gained_v
+            ends[m, i + 1, 4] = w + gained_w
+        if not k:
+            states[m, :, :] = start[m]
+            continue
+        begin = 0.0  # the start time of stretch i, as the running sum of the durations before it
+        i = 0
+        total = 0.0
+        for j in range(k):
+            total += durations[m, j]
+        for j in range(times.shape[0]):
+            at = min(times[j], total)
+            # The stretch the time falls in (the times come in any order): past every stretch that ends by then.
+            i, begin = 0, 0.0
+            while i < k - 1 and at >= begin + durations[m, i]:
+                begin += durations[m, i]
+                i += 1
+            offset = at - begin
+            v_i, w_i, dv_i, dw_i = ends[m, i, 3], ends[m, i, 4], dv[m, i], dw[m, i]
+            heading = ends[m, i, 2]
+            place = complex(ends[m, i, 0], ends[m, i, 1]) + _motion(0.0, v_i, w_i, dv_i, dw_i, offset) * _unit(heading)
+            states[m, j, 0] = place.real
+            states[m, j, 1] = place.imag
+            states[m, j, 2] = heading + (w_i * offset + 0.5 * dw_i * offset * offset)
+            states[m, j, 3] = v_i + dv_i * offset
+            states[m, j, 4] = w_i + dw_i * offset
 
 
 @numba.njit(cache=True)
@@ -424,11 +437,10 @@ def _chebyshev(coef: FloatArray, u: float) -> float:
     return u * latest - later + coef[0]
 
 
-# Compiled on import (or loaded from numba's cache), after the functions it calls.
-@numba.vectorize(["complex128(float64, float64, float64, float64, float64, float64)"], cache=True)
-def _displacement(theta: float, v: float, w: float, dv: float, dw: float, t: float) -> complex:
+@numba.njit(cache=True)
+def _motion(theta: float, v: float, w: float, dv: float, dw: float, t: float) -> complex:
     """Return the displacement x + i y [m] of one motion (theta0, v0, w0, dv, dw, t), by the form accurate for its
-    q = dw t^2 / 2 and phi = w0 t: a compiled ufunc, so a call costs microseconds whatever the mix of forms."""
+    q = dw t^2 / 2 and phi = w0 t."""
     q = 0.5 * dw * t * t
     phi = w * t
     if abs(q) >= _Q_FRESNEL:
@@ -438,3 +450,10 @@ def _displacement(theta: float, v: float, w: float, dv: float, dw: float, t: flo
     else:
         s0, s1 = _arc_series(q, phi)
     return (v * s0 + (dv * t) * s1) * (_unit(theta) * t)
+
+
+# Compiled on import (or loaded from numba's cache), after the functions it calls.
+@numba.vectorize(["complex128(float64, float64, float64, float64, float64, float64)"], cache=True)
+def _displacement(theta: float, v: float, w: float, dv: float, dw: float, t: float) -> complex:
+    """`_motion` as a compiled ufunc, so a call costs microseconds whatever the mix of forms."""
+    return _motion(theta, v, w, dv, dw, t)

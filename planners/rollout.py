@@ -8,13 +8,15 @@ moved by ``u_n t``. A robot position ``p`` at time ``t`` is then compared with t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from dovs_gym.geometry import PolygonEdges, point_polygon_distance, point_polygon_offset
+from dovs_gym.geometry import PolygonEdges, point_polygon_distance
 from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation
@@ -155,36 +157,74 @@ def _gaps(
     points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float, with_gradient: bool
 ) -> tuple[FloatArray, FloatArray | None]:
     """Return the gaps of `rollout_gaps` and, ``with_gradient``, their gradients (`rollout_gaps_and_gradients`)."""
-    gaps = np.full(points.shape[:-1], cap)
-    gradients = np.zeros(points.shape) if with_gradient else None
-    if not len(obstacles):
-        return gaps, gradients
-    # The position relative to each obstacle's motion, (..., T, N) per coordinate; components, not einsum or
-    # norm: on these small arrays that is several times faster.
-    moved_x = points[..., 0, None] - times[:, None] * obstacles.velocities[:, 0]
-    moved_y = points[..., 1, None] - times[:, None] * obstacles.velocities[:, 1]
-    off_x, off_y = moved_x - obstacles.centres[:, 0], moved_y - obstacles.centres[:, 1]
-    reach = obstacles.radii + radius + cap
-    near = np.nonzero(off_x * off_x + off_y * off_y < reach * reach)
-    if not len(near[0]):
-        return gaps, gradients
-    n = near[-1]
-    edges = PolygonEdges(obstacles.edges.vectors[n], obstacles.edges.inverse_length_sq[n])
-    moved = np.stack([moved_x[near], moved_y[near]], axis=-1)
-    exact = np.full(moved_x.shape, cap)
-    if gradients is None:
-        exact[near] = np.minimum(point_polygon_distance(moved, obstacles.polygons[n], edges) - radius, cap)
-        return np.asarray(exact.min(axis=-1)), None
-    distance, unit = point_polygon_offset(moved, obstacles.polygons[n], edges)
-    exact[near] = np.minimum(distance - radius, cap)
-    # Each position's nearest obstacle gives the gradient (none where even it is beyond the cap).
-    units = np.zeros((*moved_x.shape, 2))
-    units[near] = unit
-    gaps = exact.min(axis=-1)
-    nearest = np.argmin(exact, axis=-1).ravel()
-    gradients = units.reshape(-1, len(obstacles), 2)[np.arange(len(nearest)), nearest].reshape(points.shape)
-    gradients[gaps >= cap] = 0.0
-    return gaps, gradients
+    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, len(times), 2)
+    gaps = np.empty(flat.shape[:2])
+    gradients = np.empty(flat.shape)
+    _gap_kernel(
+        flat,
+        np.ascontiguousarray(times, dtype=np.float64),
+        obstacles.velocities,
+        obstacles.centres,
+        obstacles.radii + radius + cap,
+        obstacles.polygons,
+        obstacles.edges.vectors,
+        obstacles.edges.inverse_length_sq,
+        radius,
+        cap,
+        gaps,
+        gradients,
+    )
+    return gaps.reshape(points.shape[:-1]), gradients.reshape(points.shape) if with_gradient else None
+
+
+@numba.njit(cache=True)
+def _gap_kernel(
+    points: FloatArray,
+    times: FloatArray,
+    velocities: FloatArray,
+    centres: FloatArray,
+    reach: FloatArray,
+    polygons: FloatArray,
+    edges: FloatArray,
+    inverse_length_sq: FloatArray,
+    radius: float,
+    cap: float,
+    gaps: FloatArray,
+    gradients: FloatArray,
+) -> None:
+    """Fill ``gaps`` (M, T) and ``gradients`` (M, T, 2) for the positions ``points`` (M, T, 2) at ``times`` (T,).
+
+    Each position is compared with every obstacle's polygon as it is now, at the position less the obstacle's
+    motion ``u_n t``; only the obstacles whose bounding circle (``centres``, grown to ``reach`` [m]) holds it are
+    measured exactly (`point_polygon_offset`'s arithmetic, edge by edge). The gradient is the unit vector from the
+    nearest obstacle's nearest point, zero where the gap is capped or the centre is inside.
+    """
+    for m in range(points.shape[0]):
+        for k in range(points.shape[1]):
+            best, unit_x, unit_y = cap, 0.0, 0.0
+            for n in range(polygons.shape[0]):
+                moved_x = points[m, k, 0] - times[k] * velocities[n, 0]
+                moved_y = points[m, k, 1] - times[k] * velocities[n, 1]
+                off_x, off_y = moved_x - centres[n, 0], moved_y - centres[n, 1]
+                if not off_x * off_x + off_y * off_y < reach[n] * reach[n]:
+                    continue
+                nearest_sq, near_x, near_y, inside = math.inf, 0.0, 0.0, True
+                for v in range(polygons.shape[1]):
+                    ex, ey = edges[n, v, 0], edges[n, v, 1]
+                    rx, ry = moved_x - polygons[n, v, 0], moved_y - polygons[n, v, 1]
+                    along = min(max((rx * ex + ry * ey) * inverse_length_sq[n, v], 0.0), 1.0)
+                    ox, oy = rx - along * ex, ry - along * ey
+                    squared = ox * ox + oy * oy
+                    if squared < nearest_sq:
+                        nearest_sq, near_x, near_y = squared, ox, oy
+                    inside = inside and ex * ry >= ey * rx
+                distance = 0.0 if inside else math.sqrt(nearest_sq)
+                gap = min(distance - radius, cap)
+                if gap < best:
+                    best = gap
+                    unit_x, unit_y = (near_x / distance, near_y / distance) if distance > 0.0 else (0.0, 0.0)
+            gaps[m, k] = best
+            gradients[m, k, 0], gradients[m, k, 1] = (unit_x, unit_y) if best < cap else (0.0, 0.0)
 
 
 def first_contact_time(gaps: FloatArray, times: FloatArray, margin: float = 0.0) -> FloatArray:

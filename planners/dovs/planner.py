@@ -54,7 +54,6 @@ FloatArray = NDArray[np.float64]
 _FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
 _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
-_KEEP_PLAN = 1.5  # [s] the last plan, still clear, is kept when the best new seed reaches the goal this much later
 _PLAN_MISS = 0.1  # [m] the last plan, driven on from where the robot is, must still end this close to the goal
 State = tuple[float, float, float, float, float]
 
@@ -287,31 +286,28 @@ class DOVSPlanner(Planner):
         )
         upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
         situation = detect_obj(upper, alpha_goal, self.spread)
-        # S1 tries to pass before the obstacles first, S2 to let them pass first; each falls back on the other. The
-        # last plan, still clear, stays when the new choice is far worse (a jump to a detour) or there is none.
-        kept = self._kept_plan(state, goal, obstacles)
-        for targets in (upper, under) if situation is Situation.S1 else (under, upper):
-            chosen = self._choose(state, self._ranked(targets, goal), goal, obstacles)
-            if kept is not None and (chosen is None or kept[0] <= chosen[0] - _KEEP_PLAN):
-                chosen = kept
-            if chosen is not None:
-                _, target, seed = chosen
-                # The kept plan starts from its own durations, as a warm start (kept as it is if it still holds).
-                warm = _durations(seed.trajectory) if chosen is kept else self._warm.matching(seed.trajectory)
-                trajectory, optimized = self._optimized(target, seed, goal, obstacles, warm)
-                self._turn = _turn_side(target.w)
-                strategy = Situation.S1 if target.upper else Situation.S2
-                return Plan(
-                    dovs,
-                    r_goal,
-                    strategy,
-                    target,
-                    seed.trajectory,
-                    trajectory,
-                    optimized,
-                    None,
-                    _command(trajectory, self.dt),
-                )
+        # Each situation's best clear seed (the detected one's first) and the last plan, still clear, are optimised;
+        # the one that then reaches the goal soonest is the plan.
+        order = (upper, under) if situation is Situation.S1 else (under, upper)
+        options = [
+            option for targets in order if (option := self._choose(state, self._ranked(targets, goal), goal, obstacles))
+        ]
+        best = self._fastest(options, self._kept_plan(state, goal, obstacles), goal, obstacles)
+        if best is not None:
+            target, seed, trajectory, optimized, self._warm = best
+            self._turn = _turn_side(target.w)
+            strategy = Situation.S1 if target.upper else Situation.S2
+            return Plan(
+                dovs,
+                r_goal,
+                strategy,
+                target,
+                seed.trajectory,
+                trajectory,
+                optimized,
+                None,
+                _command(trajectory, self.dt),
+            )
         self._warm = _WarmStart()
         fallback, command = self._fallback(dovs, goal, v0, w0)
         return Plan(dovs, r_goal, situation, None, None, None, False, fallback, command)
@@ -351,11 +347,34 @@ class DOVSPlanner(Planner):
                 continue
             clear += 1
             cost = self._time_to_goal(clear_seed.trajectory, goal)
-            if self._turn and _turn_side(target.w) == -self._turn:
-                cost += self.switch_penalty
-            if best is None or cost < best[0]:
+            if best is None or cost + self._switch_cost(target) < best[0] + self._switch_cost(best[1]):
                 best = (cost, target, clear_seed)
         return best
+
+    def _switch_cost(self, target: Target) -> float:
+        """Return what driving toward ``target`` costs for turning to the other side than last period [s]."""
+        return self.switch_penalty if self._turn and _turn_side(target.w) == -self._turn else 0.0
+
+    def _fastest(
+        self,
+        options: list[tuple[float, Target, Seed]],
+        kept: tuple[float, Target, Seed] | None,
+        goal: tuple[float, float],
+        obstacles: ObstacleSet,
+    ) -> tuple[Target, Seed, Trajectory, bool, _WarmStart] | None:
+        """Return, of the options (their seed's cost, target and seed) and the kept plan, the one whose optimised
+        trajectory (its seed where the optimiser fails) reaches the goal soonest, a switch of turning side costing
+        ``switch_penalty``: its target, seed, trajectory, whether that is optimised, and the next warm start."""
+        best: tuple[float, Target, Seed, Trajectory, bool, _WarmStart] | None = None
+        for option in [*options, kept] if kept is not None else options:
+            seed_cost, target, seed = option
+            # The kept plan starts from its own durations (and stays as it is if it still meets every constraint).
+            warm = _durations(seed.trajectory) if option is kept else self._warm.matching(seed.trajectory)
+            trajectory, optimized, warm_next = self._optimized(target, seed, goal, obstacles, warm)
+            cost = (trajectory.total_duration if optimized else seed_cost) + self._switch_cost(target)
+            if best is None or cost < best[0]:
+                best = (cost, target, seed, trajectory, optimized, warm_next)
+        return best[1:] if best is not None else None
 
     def _kept_plan(
         self, state: State, goal: tuple[float, float], obstacles: ObstacleSet
@@ -421,13 +440,12 @@ class DOVSPlanner(Planner):
         goal: tuple[float, float],
         obstacles: ObstacleSet,
         warm_start: FloatArray | None,
-    ) -> tuple[Trajectory, bool]:
+    ) -> tuple[Trajectory, bool, _WarmStart]:
         """Return the optimised trajectory when the seed (of ``target``) reaches the goal and the optimiser
-        succeeds (from ``warm_start``'s durations, if any), else the seed; keep the solution as the next period's
-        warm start."""
+        succeeds (from ``warm_start``'s durations, if any), else the seed; whether it is the optimiser's; and the
+        warm start it leaves the next period (none for the seed)."""
         if not (self.optimize_trajectory and seed.reaches_goal):
-            self._warm = _WarmStart()
-            return seed.trajectory, False
+            return seed.trajectory, False, _WarmStart()
         result = optimize(
             seed.trajectory,
             goal,
@@ -438,13 +456,11 @@ class DOVSPlanner(Planner):
             warm_start=warm_start,
         )
         if not result.success:
-            self._warm = _WarmStart()
-            return seed.trajectory, False
+            return seed.trajectory, False, _WarmStart()
         # Next period starts dt later: the first stretches are dt shorter.
         durations = _durations(result.trajectory)
         elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)
-        self._warm = _WarmStart(result.trajectory.stretches, durations - elapsed, target)
-        return result.trajectory, True
+        return result.trajectory, True, _WarmStart(result.trajectory.stretches, durations - elapsed, target)
 
     def _fallback(self, dovs: DOVS, goal: tuple[float, float], v0: float, w0: float) -> tuple[str, tuple[float, float]]:
         """Return the fallback and its command: the free window velocity that brings the robot closest to the goal
