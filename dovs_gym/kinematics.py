@@ -34,6 +34,7 @@ accurate for its ``(q, phi)``, whatever the kind:
 
 The forms are compiled by numba into one ufunc (`_displacement`) that picks each element's form: a call costs a
 few microseconds whatever the mix of forms, where numpy's cost per call on the planner's small arrays dominated.
+Chains of stretches (`propagate_chain_at`) are driven in one compiled loop over the same scalar form (`_motion`).
 The compiled code is cached beside the module, so only the first import after a change compiles it (about 2 s).
 
 Against DOP853 integration the positions agree to a few 1e-12 m over 30 s in every regime and at every seam.
@@ -282,14 +283,13 @@ def _chain(
         if not k:
             states[m, :, :] = start[m]
             continue
-        begin = 0.0  # the start time of stretch i, as the running sum of the durations before it
-        i = 0
         total = 0.0
-        for j in range(k):
-            total += durations[m, j]
+        for i in range(k):
+            total += durations[m, i]
         for j in range(times.shape[0]):
             at = min(times[j], total)
-            # The stretch the time falls in (the times come in any order): past every stretch that ends by then.
+            # The stretch the time falls in (the times come in any order): past every stretch that ends by then,
+            # ``begin`` its start time, the running sum of the durations before it.
             i, begin = 0, 0.0
             while i < k - 1 and at >= begin + durations[m, i]:
                 begin += durations[m, i]

@@ -289,3 +289,39 @@ def test_the_last_plan_is_driven_on_from_where_the_robot_is() -> None:
     x, y, *_ = continued.end_state
     goal = observation["goal"]
     assert math.hypot(x - goal[0], y - goal[1]) < 0.1
+
+
+def test_the_plan_is_the_option_that_reaches_the_goal_soonest_once_optimised(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Each period the best clear seed of each situation and the kept plan are optimised, and the plan is the one
+    whose trajectory then reaches the goal soonest (a switch of turning side costing its penalty): over a crossing
+    episode, in every period, and not always the first one tried (the detected situation's)."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
+    planner = DOVSPlanner.from_env(env)
+    optimised: list[tuple[float, Trajectory]] = []
+    original = DOVSPlanner._optimized
+
+    def recorded(self, target, seed, goal, obstacles, warm_start):  # type: ignore[no-untyped-def]
+        trajectory, optimized, warm = original(self, target, seed, goal, obstacles, warm_start)
+        cost = trajectory.total_duration if optimized else self._time_to_goal(seed.trajectory, goal)
+        optimised.append((cost + self._switch_cost(target), trajectory))
+        return trajectory, optimized, warm
+
+    monkeypatch.setattr(DOVSPlanner, "_optimized", recorded)
+    observation, _ = env.reset(seed=3)
+    not_first = 0
+    for _ in range(60):
+        optimised.clear()
+        observation, _, terminated, truncated, _ = env.step(planner.act(observation))
+        plan = planner.last_plan
+        assert plan is not None
+        if plan.trajectory is None or not optimised:
+            continue
+        costs = [cost for cost, _ in optimised]
+        chosen = next(i for i, (_, trajectory) in enumerate(optimised) if trajectory is plan.trajectory)
+        assert costs[chosen] == min(costs)
+        not_first += chosen > 0
+        if terminated or truncated:
+            break
+    assert not_first > 0
