@@ -295,7 +295,7 @@ class DOVSPlanner(Planner):
         options = [
             option for targets in order if (option := self._choose(state, self._ranked(targets, goal), goal, obstacles))
         ]
-        best = self._fastest(options, self._kept_plan(state, goal, obstacles), goal, obstacles)
+        best = self._fastest(options, self._kept_plan(state, goal), goal, obstacles)
         if best is not None:
             target, seed, trajectory, optimized, self._warm = best
             self._turn = _turn_side(target.w)
@@ -367,28 +367,32 @@ class DOVSPlanner(Planner):
     ) -> tuple[Target, Seed, Trajectory, bool, _WarmStart] | None:
         """Return, of the options (their seed's cost, target and seed) and the kept plan, the one whose optimised
         trajectory (its seed where the optimiser fails) reaches the goal soonest, a switch of turning side costing
-        ``switch_penalty``: its target, seed, trajectory, whether that is optimised, and the next warm start."""
+        ``switch_penalty``: its target, seed, trajectory, whether that is optimised, and the next warm start.
+
+        The kept plan need not keep clear: the optimiser may move it clear of what has come into the horizon since
+        it was planned (it is left out where the optimiser fails)."""
         best: tuple[float, Target, Seed, Trajectory, bool, _WarmStart] | None = None
+        kept_clear = kept is not None and self._keeps_clear(kept[2].trajectory, obstacles)
         for option in [*options, kept] if kept is not None else options:
             seed_cost, target, seed = option
             # The kept plan starts from its own durations (and stays as it is if it still meets every constraint).
             warm = _durations(seed.trajectory) if option is kept else self._warm.matching(seed.trajectory)
             trajectory, optimized, warm_next = self._optimized(target, seed, goal, obstacles, warm)
+            if option is kept and not (kept_clear or optimized):
+                continue
             cost = (trajectory.total_duration if optimized else seed_cost) + self._switch_cost(target)
             if best is None or cost < best[0]:
                 best = (cost, target, seed, trajectory, optimized, warm_next)
         return best[1:] if best is not None else None
 
-    def _kept_plan(
-        self, state: State, goal: tuple[float, float], obstacles: ObstacleSet
-    ) -> tuple[float, Target, Seed] | None:
+    def _kept_plan(self, state: State, goal: tuple[float, float]) -> tuple[float, Target, Seed] | None:
         """Return the last period's optimised plan driven on from the current state, with its time to the goal [s]
-        and its target, when it still ends within ``_PLAN_MISS`` of the goal and keeps clear; else None."""
+        and its target, when it still ends within ``_PLAN_MISS`` of the goal; else None."""
         trajectory = self._warm.continued(state)
         if trajectory is None or self._warm.target is None or not reaches_goal(trajectory):
             return None
         x, y, *_ = trajectory.end_state
-        if math.hypot(x - goal[0], y - goal[1]) > _PLAN_MISS or not self._keeps_clear(trajectory, obstacles):
+        if math.hypot(x - goal[0], y - goal[1]) > _PLAN_MISS:
             return None
         return trajectory.total_duration, self._warm.target, Seed(trajectory, trajectory.total_duration)
 
