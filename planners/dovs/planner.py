@@ -15,8 +15,9 @@ Every control period, from the observation alone:
 6. ``optimize``: the stretch times to the goal under every constraint of Section VI, warm-started from the
    previous period's solution; it shortens the hold to what the obstacles need. The best clear seed of each
    situation (the detected one's first) is optimised, and so is the last period's plan, driven on from where the
-   robot now is, while it keeps clear and still ends at the goal: the one that then reaches the goal soonest is
-   the plan (the seeds' own times mislead, their holds being far from what the obstacles need);
+   robot now is, while it still ends at the goal (the optimiser moves it clear of what has come into the horizon
+   since): the one that then reaches the goal soonest is the plan (the seeds' own times mislead, their holds
+   being far from what the obstacles need);
 7. apply the velocity the trajectory has one period ahead, and plan again next period.
 
 When no candidate keeps clear, it falls back on the free velocity of the dynamic window that best faces the goal,

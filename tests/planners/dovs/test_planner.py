@@ -325,3 +325,30 @@ def test_the_plan_is_the_option_that_reaches_the_goal_soonest_once_optimised(
         if terminated or truncated:
             break
     assert not_first > 0
+
+
+def test_a_kept_plan_no_longer_clear_is_moved_clear_by_the_optimiser() -> None:
+    """The last plan, driven on, meets an obstacle that was not there when it was planned: it is still an option,
+    moved clear by the optimiser, and none without the optimiser."""
+    far = observation_of(wall_scene(start_y=-30.0))  # the bar reaches the path after a minute: a free run
+    goal = (8.0, 0.0)
+    for optimise in (True, False):
+        planner = DOVSPlanner(ROBOT, 0.2, optimize_trajectory=optimise)
+        plan = planner.plan(far)
+        assert plan.trajectory is not None and plan.optimized is optimise
+        # A period on, the bar is across the path until about 4 s, when the free run would graze its back.
+        blocked = dict(observation_of(wall_scene(start_y=-0.75)))
+        blocked["velocity"] = np.array(plan.command, dtype=np.float32)
+        state = (0.0, 0.0, 0.0, *plan.command)
+        obstacles = ObstacleSet.from_observation(blocked)
+        kept = planner._kept_plan(state, goal)
+        if not optimise:
+            assert kept is None  # an unoptimised plan is not kept
+            continue
+        assert kept is not None and not planner._keeps_clear(kept[2].trajectory, obstacles)
+        chosen = planner._fastest([], kept, goal, obstacles)
+        assert chosen is not None
+        _, _, trajectory, optimized, _ = chosen
+        assert optimized and planner._keeps_clear(trajectory, obstacles)
+        assert trajectory.total_duration > kept[0]  # it waits for the bar
+        assert [s.kind for s in trajectory.stretches] == [s.kind for s in kept[2].trajectory.stretches]
