@@ -260,49 +260,88 @@ def _chain(
     ``durations`` (M, K) at ``times`` (T,) (see `propagate_chain_at`).
 
     The sums run in the order of the stretches: the velocities ``v_i = v_0 + sum_{j < i} dv_j t_j``, the headings
-    and the positions, each stretch's displacement turned by the heading it starts with.
+    and the positions, each stretch's displacement turned by the heading it starts with. A chain that starts as the
+    first one does (the same start and first stretches, as the optimiser's finite-difference variants do) copies
+    the first one's states over those stretches instead of computing them again: the same numbers.
     """
     k = durations.shape[1]
+    # The first chain's running sums after each stretch: position, heading, v, w, time.
+    moved0 = np.zeros(k + 1, dtype=np.complex128)
+    sums0 = np.zeros((k + 1, 4))
     for m in range(durations.shape[0]):
-        x, y, theta, v, w = start[m, 0], start[m, 1], start[m, 2], start[m, 3], start[m, 4]
+        shared = _shared_stretches(start, dv, dw, durations, m)
         ends[m, 0, :] = start[m]
-        gained_v = gained_w = turned = 0.0
-        moved = 0j
-        for i in range(k):
+        ends[m, 1 : shared + 1, :] = ends[0, 1 : shared + 1, :]
+        moved = moved0[shared]
+        turned, gained_v, gained_w, begin = sums0[shared, 0], sums0[shared, 1], sums0[shared, 2], sums0[shared, 3]
+        x, y, theta, v, w = start[m, 0], start[m, 1], start[m, 2], start[m, 3], start[m, 4]
+        for i in range(shared, k):
             t = durations[m, i]
             v_i, w_i = ends[m, i, 3], ends[m, i, 4]
             moved += _motion(0.0, v_i, w_i, dv[m, i], dw[m, i], t) * _unit(ends[m, i, 2])
             turned += w_i * t + 0.5 * dw[m, i] * t * t
             gained_v += dv[m, i] * t
             gained_w += dw[m, i] * t
+            begin += t
             ends[m, i + 1, 0] = x + moved.real
             ends[m, i + 1, 1] = y + moved.imag
             ends[m, i + 1, 2] = theta + turned
             ends[m, i + 1, 3] = v + gained_v
             ends[m, i + 1, 4] = w + gained_w
+            if m == 0:
+                moved0[i + 1] = moved
+                sums0[i + 1, 0], sums0[i + 1, 1], sums0[i + 1, 2], sums0[i + 1, 3] = turned, gained_v, gained_w, begin
         if not k:
             states[m, :, :] = start[m]
             continue
-        total = 0.0
-        for i in range(k):
-            total += durations[m, i]
         for j in range(times.shape[0]):
-            at = min(times[j], total)
-            # The stretch the time falls in (the times come in any order): past every stretch that ends by then,
-            # ``begin`` its start time, the running sum of the durations before it.
-            i, begin = 0, 0.0
-            while i < k - 1 and at >= begin + durations[m, i]:
-                begin += durations[m, i]
-                i += 1
-            offset = at - begin
-            v_i, w_i, dv_i, dw_i = ends[m, i, 3], ends[m, i, 4], dv[m, i], dw[m, i]
-            heading = ends[m, i, 2]
-            place = complex(ends[m, i, 0], ends[m, i, 1]) + _motion(0.0, v_i, w_i, dv_i, dw_i, offset) * _unit(heading)
-            states[m, j, 0] = place.real
-            states[m, j, 1] = place.imag
-            states[m, j, 2] = heading + (w_i * offset + 0.5 * dw_i * offset * offset)
-            states[m, j, 3] = v_i + dv_i * offset
-            states[m, j, 4] = w_i + dw_i * offset
+            # Before the first stretch this chain does not share, its states are the first chain's.
+            if m and times[j] < sums0[shared, 3]:
+                states[m, j, :] = states[0, j, :]
+                continue
+            _sample(ends[m], dv[m], dw[m], durations[m], begin, times[j], states[m, j])
+
+
+@numba.njit(cache=True)
+def _shared_stretches(start: FloatArray, dv: FloatArray, dw: FloatArray, durations: FloatArray, m: int) -> int:
+    """Return how many first stretches chain ``m`` has in common with chain 0 (none if it starts elsewhere)."""
+    if m == 0:
+        return 0
+    for c in range(5):
+        if start[m, c] != start[0, c]:
+            return 0
+    shared = 0
+    while shared < durations.shape[1] and (
+        durations[m, shared] == durations[0, shared]
+        and dv[m, shared] == dv[0, shared]
+        and dw[m, shared] == dw[0, shared]
+    ):
+        shared += 1
+    return shared
+
+
+@numba.njit(cache=True)
+def _sample(
+    ends: FloatArray, dv: FloatArray, dw: FloatArray, durations: FloatArray, total: float, time: float, out: FloatArray
+) -> None:
+    """Fill ``out`` (5,) with the state of the chain (its ``ends`` (K + 1, 5), ``dv``, ``dw``, ``durations`` (K,),
+    ``total`` [s] long) at ``time`` [s], clamped into [0, total]."""
+    k = durations.shape[0]
+    at = min(time, total)
+    # The stretch the time falls in: past every stretch that ends by then, ``begin`` its start time (the running sum
+    # of the durations before it).
+    i, begin = 0, 0.0
+    while i < k - 1 and at >= begin + durations[i]:
+        begin += durations[i]
+        i += 1
+    offset = at - begin
+    v_i, w_i, dv_i, dw_i, heading = ends[i, 3], ends[i, 4], dv[i], dw[i], ends[i, 2]
+    place = complex(ends[i, 0], ends[i, 1]) + _motion(0.0, v_i, w_i, dv_i, dw_i, offset) * _unit(heading)
+    out[0] = place.real
+    out[1] = place.imag
+    out[2] = heading + (w_i * offset + 0.5 * dw_i * offset * offset)
+    out[3] = v_i + dv_i * offset
+    out[4] = w_i + dw_i * offset
 
 
 @numba.njit(cache=True)

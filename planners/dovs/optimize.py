@@ -60,15 +60,16 @@ class OptimizationResult:
 class _Family:
     """Trajectories with fixed stretch accelerations and variable durations, evaluated many at a time."""
 
-    def __init__(self, start: FloatArray, seed: Trajectory, times: FloatArray) -> None:
-        self.start = start
-        self.dv = np.array([s.dv for s in seed.stretches])
-        self.dw = np.array([s.dw for s in seed.stretches])
+    def __init__(self, start: FloatArray, seed: Trajectory, times: FloatArray, rows: int) -> None:
+        # The start and the accelerations repeated for the rows evaluated at once (no broadcasting per call).
+        self.start = np.tile(start, (rows, 1))
+        self.dv = np.tile([s.dv for s in seed.stretches], (rows, 1))
+        self.dw = np.tile([s.dw for s in seed.stretches], (rows, 1))
         self.times = times
 
     def evaluate(self, durations: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Return, for each row of ``durations`` (M, K) [s], the states at the stretches' ends (M, K, 5) and the
-        positions (M, T, 2) [m] at the sample times (clamped to each trajectory's end)."""
+        """Return, for each of the ``rows`` rows of ``durations`` (rows, K) [s], the states at the stretches' ends
+        (rows, K, 5) and the positions (rows, T, 2) [m] at the sample times (clamped to each trajectory's end)."""
         ends, states = propagate_chain_at(self.start, self.dv, self.dw, durations, self.times)
         return ends[:, 1:], states[..., :2]
 
@@ -104,8 +105,8 @@ def optimize(
     reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH)) if len(standing) else horizon
     times = clearance_times(reach, horizon, sample_period)
     within = times <= horizon + 1e-9
-    family = _Family(start, seed, times)
     k = len(seed.stretches)
+    family = _Family(start, seed, times, rows=k + 1)
     x0 = np.array([s.duration for s in seed.stretches]) if warm_start is None else np.maximum(warm_start, 0.0)
     half_base = 0.5 * robot.wheel_base
     cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}

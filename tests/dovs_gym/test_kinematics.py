@@ -304,3 +304,26 @@ def test_propagate_chain_at_times_along_the_chain() -> None:
             np.testing.assert_allclose(state, expected, rtol=0.0, atol=1e-12)
     _, still = propagate_chain_at(start, np.zeros(0), np.zeros(0), np.zeros(0), times)
     np.testing.assert_array_equal(still, np.broadcast_to(start, (6, 5)))
+
+
+def test_chains_sharing_their_first_stretches_match_each_computed_alone() -> None:
+    """The optimiser's finite-difference variants (each row one duration a step longer) share their first stretches
+    with the first row, whose states they reuse: every row's ends and samples are those of the row computed alone,
+    to the bit; a row that starts elsewhere shares nothing."""
+    dv = np.array([0.3, 0.0, -0.2, 0.0])
+    dw = np.array([0.0, 1.3, 0.4, 0.0])
+    durations = np.array([1.0, 2.0, 0.5, 3.0])
+    rows = np.vstack([durations, durations + 1e-6 * np.eye(4)])
+    start = np.array([0.2, 0.1, -0.5, 0.1, 0.3])
+    times = np.linspace(0.0, 8.0, 41)
+    ends, states = propagate_chain_at(start, dv, dw, rows, times)
+    for m, row in enumerate(rows):
+        alone_ends, alone_states = propagate_chain_at(start, dv, dw, row, times)
+        np.testing.assert_array_equal(ends[m], alone_ends)
+        np.testing.assert_array_equal(states[m], alone_states)
+    turned = start.copy()
+    turned[2] += 0.1
+    starts = np.array([start, turned])
+    ends, states = propagate_chain_at(starts, dv, dw, durations, times)
+    np.testing.assert_array_equal(ends[1], propagate_chain_at(starts[1], dv, dw, durations, times)[0])
+    np.testing.assert_array_equal(states[1], propagate_chain_at(starts[1], dv, dw, durations, times)[1])
