@@ -290,7 +290,7 @@ class DOVSPlanner(Planner):
         )
         upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
         situation = detect_obj(upper, alpha_goal, self.spread)
-        # Each situation's best clear seed (the detected one's first) and the last plan, still clear, are optimised;
+        # Each situation's best clear seed (the detected one's first) and the last plan, driven on, are optimised;
         # the one that then reaches the goal soonest is the plan.
         order = (upper, under) if situation is Situation.S1 else (under, upper)
         options = [
