@@ -35,7 +35,8 @@ accurate for its ``(q, phi)``, whatever the kind:
 The forms are compiled by numba into one ufunc (`_displacement`) that picks each element's form: a call costs a
 few microseconds whatever the mix of forms, where numpy's cost per call on the planner's small arrays dominated.
 Chains of stretches (`propagate_chain_at`) are driven in one compiled loop over the same scalar form (`_motion`).
-The compiled code is cached beside the module, so only the first import after a change compiles it (about 2 s).
+The compiled code is cached beside the module, so only the first use after a change compiles it (the ufunc on
+import, about 2 s; the chain loop on its first call, a few seconds more).
 
 Against DOP853 integration the positions agree to a few 1e-12 m over 30 s in every regime and at every seam.
 """
