@@ -266,7 +266,7 @@ def _chain(
     the first one's states over those stretches instead of computing them again: the same numbers.
     """
     k = durations.shape[1]
-    # The first chain's running sums after each stretch: position, heading, v, w, time.
+    # The first chain's running sums after each stretch: its displacement, turn, gains of v and w, and duration.
     moved0 = np.zeros(k + 1, dtype=np.complex128)
     sums0 = np.zeros((k + 1, 4))
     for m in range(durations.shape[0]):
@@ -274,7 +274,7 @@ def _chain(
         ends[m, 0, :] = start[m]
         ends[m, 1 : shared + 1, :] = ends[0, 1 : shared + 1, :]
         moved = moved0[shared]
-        turned, gained_v, gained_w, begin = sums0[shared, 0], sums0[shared, 1], sums0[shared, 2], sums0[shared, 3]
+        turned, gained_v, gained_w, total = sums0[shared, 0], sums0[shared, 1], sums0[shared, 2], sums0[shared, 3]
         x, y, theta, v, w = start[m, 0], start[m, 1], start[m, 2], start[m, 3], start[m, 4]
         for i in range(shared, k):
             t = durations[m, i]
@@ -283,7 +283,7 @@ def _chain(
             turned += w_i * t + 0.5 * dw[m, i] * t * t
             gained_v += dv[m, i] * t
             gained_w += dw[m, i] * t
-            begin += t
+            total += t
             ends[m, i + 1, 0] = x + moved.real
             ends[m, i + 1, 1] = y + moved.imag
             ends[m, i + 1, 2] = theta + turned
@@ -291,16 +291,16 @@ def _chain(
             ends[m, i + 1, 4] = w + gained_w
             if m == 0:
                 moved0[i + 1] = moved
-                sums0[i + 1, 0], sums0[i + 1, 1], sums0[i + 1, 2], sums0[i + 1, 3] = turned, gained_v, gained_w, begin
+                sums0[i + 1, 0], sums0[i + 1, 1], sums0[i + 1, 2], sums0[i + 1, 3] = turned, gained_v, gained_w, total
         if not k:
             states[m, :, :] = start[m]
             continue
         for j in range(times.shape[0]):
             # Before the first stretch this chain does not share, its states are the first chain's.
-            if m and times[j] < sums0[shared, 3]:
+            if shared and times[j] < sums0[shared, 3]:
                 states[m, j, :] = states[0, j, :]
                 continue
-            _sample(ends[m], dv[m], dw[m], durations[m], begin, times[j], states[m, j])
+            _sample(ends[m], dv[m], dw[m], durations[m], total, times[j], states[m, j])
 
 
 @numba.njit(cache=True)
@@ -328,7 +328,7 @@ def _sample(
     """Fill ``out`` (5,) with the state of the chain (its ``ends`` (K + 1, 5), ``dv``, ``dw``, ``durations`` (K,),
     ``total`` [s] long) at ``time`` [s], clamped into [0, total]."""
     k = durations.shape[0]
-    at = min(time, total)
+    at = min(max(time, 0.0), total)
     # The stretch the time falls in: past every stretch that ends by then, ``begin`` its start time (the running sum
     # of the durations before it).
     i, begin = 0, 0.0

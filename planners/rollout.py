@@ -157,9 +157,11 @@ def _gaps(
     points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float, with_gradient: bool
 ) -> tuple[FloatArray, FloatArray | None]:
     """Return the gaps of `rollout_gaps` and, ``with_gradient``, their gradients (`rollout_gaps_and_gradients`)."""
-    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, len(times), 2)
+    if points.shape[-2:] != (len(times), 2):
+        raise ValueError(f"points must be (..., {len(times)}, 2) for {len(times)} times, got {points.shape}")
+    flat = np.ascontiguousarray(points, dtype=np.float64).reshape(math.prod(points.shape[:-2]), len(times), 2)
     gaps = np.empty(flat.shape[:2])
-    gradients = np.empty(flat.shape)
+    gradients = np.empty(flat.shape if with_gradient else (0, 0, 2))
     _gap_kernel(
         flat,
         np.ascontiguousarray(times, dtype=np.float64),
@@ -171,6 +173,7 @@ def _gaps(
         obstacles.edges.inverse_length_sq,
         radius,
         cap,
+        with_gradient,
         gaps,
         gradients,
     )
@@ -189,10 +192,12 @@ def _gap_kernel(
     inverse_length_sq: FloatArray,
     radius: float,
     cap: float,
+    with_gradient: bool,
     gaps: FloatArray,
     gradients: FloatArray,
 ) -> None:
-    """Fill ``gaps`` (M, T) and ``gradients`` (M, T, 2) for the positions ``points`` (M, T, 2) at ``times`` (T,).
+    """Fill ``gaps`` (M, T) and, ``with_gradient``, ``gradients`` (M, T, 2) for the positions ``points`` (M, T, 2) at
+    ``times`` (T,).
 
     Each position is compared with every obstacle's polygon as it is now, at the position less the obstacle's
     motion ``u_n t``; only the obstacles whose bounding circle (``centres``, grown to ``reach`` [m]) holds it are
@@ -222,9 +227,11 @@ def _gap_kernel(
                 gap = min(distance - radius, cap)
                 if gap < best:
                     best = gap
-                    unit_x, unit_y = (near_x / distance, near_y / distance) if distance > 0.0 else (0.0, 0.0)
+                    if with_gradient:
+                        unit_x, unit_y = (near_x / distance, near_y / distance) if distance > 0.0 else (0.0, 0.0)
             gaps[m, k] = best
-            gradients[m, k, 0], gradients[m, k, 1] = (unit_x, unit_y) if best < cap else (0.0, 0.0)
+            if with_gradient:
+                gradients[m, k, 0], gradients[m, k, 1] = (unit_x, unit_y) if best < cap else (0.0, 0.0)
 
 
 def first_contact_time(gaps: FloatArray, times: FloatArray, margin: float = 0.0) -> FloatArray:

@@ -371,7 +371,8 @@ class DOVSPlanner(Planner):
         ``switch_penalty``: its target, seed, trajectory, whether that is optimised, and the next warm start.
 
         The kept plan need not keep clear: the optimiser may move it clear of what has come into the horizon since
-        it was planned (it is left out where the optimiser fails)."""
+        it was planned (to the optimiser's tolerance, a millimetre inside the safety gap, as for every optimised
+        option); one that does not keep clear is left out where the optimiser fails."""
         best: tuple[float, Target, Seed, Trajectory, bool, _WarmStart] | None = None
         kept_clear = kept is not None and self._keeps_clear(kept[2].trajectory, obstacles)
         for option in [*options, kept] if kept is not None else options:

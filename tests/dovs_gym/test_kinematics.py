@@ -309,7 +309,7 @@ def test_propagate_chain_at_times_along_the_chain() -> None:
 def test_chains_sharing_their_first_stretches_match_each_computed_alone() -> None:
     """The optimiser's finite-difference variants (each row one duration a step longer) share their first stretches
     with the first row, whose states they reuse: every row's ends and samples are those of the row computed alone,
-    to the bit; a row that starts elsewhere shares nothing."""
+    to the bit; a row that starts elsewhere shares nothing, not even its state at a time before the start."""
     dv = np.array([0.3, 0.0, -0.2, 0.0])
     dw = np.array([0.0, 1.3, 0.4, 0.0])
     durations = np.array([1.0, 2.0, 0.5, 3.0])
@@ -324,6 +324,8 @@ def test_chains_sharing_their_first_stretches_match_each_computed_alone() -> Non
     turned = start.copy()
     turned[2] += 0.1
     starts = np.array([start, turned])
+    times = np.concatenate(([-0.5], times))  # clamped to the start
     ends, states = propagate_chain_at(starts, dv, dw, durations, times)
+    np.testing.assert_array_equal(states[:, 0], starts)
     np.testing.assert_array_equal(ends[1], propagate_chain_at(starts[1], dv, dw, durations, times)[0])
     np.testing.assert_array_equal(states[1], propagate_chain_at(starts[1], dv, dw, durations, times)[1])

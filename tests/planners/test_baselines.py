@@ -160,6 +160,17 @@ def test_gaps_match_brute_force() -> None:
         assert rollout_gaps(points, times, obstacles, ROBOT.radius, cap) == pytest.approx(expected, abs=1e-12)
 
 
+def test_gaps_of_no_times_and_of_mismatched_points() -> None:
+    """No sample times give no gaps (a plan shorter than one sample period); positions that are not one per time
+    are an error, not a silent reshape."""
+    obstacles = ObstacleSet.from_observation(observation([SQUARE], [(0.0, 0.0)]))
+    gaps, gradients = rollout_gaps_and_gradients(np.zeros((3, 0, 2)), np.zeros(0), obstacles, ROBOT.radius, 1.0)
+    assert gaps.shape == (3, 0) and gradients.shape == (3, 0, 2)
+    assert rollout_gaps(np.zeros((0, 2)), np.zeros(0), obstacles, ROBOT.radius, 1.0).shape == (0,)
+    with pytest.raises(ValueError, match="points must be"):
+        rollout_gaps(np.zeros((4, 6, 2)), np.zeros(3), obstacles, ROBOT.radius, 1.0)
+
+
 def test_gap_gradients_match_finite_differences() -> None:
     """The gradients of the gaps with respect to the positions are the finite differences of the gaps, and the
     gaps come out as `rollout_gaps` gives them."""

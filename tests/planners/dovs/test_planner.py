@@ -295,35 +295,46 @@ def test_the_plan_is_the_option_that_reaches_the_goal_soonest_once_optimised(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """Each period the best clear seed of each situation and the kept plan are optimised, and the plan is the one
-    whose trajectory then reaches the goal soonest (a switch of turning side costing its penalty): over a crossing
-    episode, in every period, and not always the first one tried (the detected situation's)."""
+    whose trajectory then reaches the goal soonest (a switch of turning side costing its penalty; a kept plan that
+    no longer keeps clear and that the optimiser fails to move clear is out): over crossing episodes, in every
+    period, and not always the first one tried (the detected situation's)."""
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
     planner = DOVSPlanner.from_env(env)
-    optimised: list[tuple[float, Trajectory]] = []
-    original = DOVSPlanner._optimized
+    options: list[tuple[float, Trajectory]] = []
+    kept_seeds: list[Trajectory] = []
+    original_kept, original_optimized = DOVSPlanner._kept_plan, DOVSPlanner._optimized
 
-    def recorded(self, target, seed, goal, obstacles, warm_start):  # type: ignore[no-untyped-def]
-        trajectory, optimized, warm = original(self, target, seed, goal, obstacles, warm_start)
-        cost = trajectory.total_duration if optimized else self._time_to_goal(seed.trajectory, goal)
-        optimised.append((cost + self._switch_cost(target), trajectory))
-        return trajectory, optimized, warm
+    def kept_plan(self, state, goal):  # type: ignore[no-untyped-def]
+        kept = original_kept(self, state, goal)
+        kept_seeds[:] = [] if kept is None else [kept[2].trajectory]
+        return kept
 
-    monkeypatch.setattr(DOVSPlanner, "_optimized", recorded)
-    observation, _ = env.reset(seed=3)
+    def optimized(self, target, seed, goal, obstacles, warm_start):  # type: ignore[no-untyped-def]
+        trajectory, done, warm = original_optimized(self, target, seed, goal, obstacles, warm_start)
+        dropped = seed.trajectory in kept_seeds and not done and not self._keeps_clear(seed.trajectory, obstacles)
+        if not dropped:
+            cost = trajectory.total_duration if done else self._time_to_goal(seed.trajectory, goal)
+            options.append((cost + self._switch_cost(target), trajectory))
+        return trajectory, done, warm
+
+    monkeypatch.setattr(DOVSPlanner, "_kept_plan", kept_plan)
+    monkeypatch.setattr(DOVSPlanner, "_optimized", optimized)
     not_first = 0
-    for _ in range(60):
-        optimised.clear()
-        observation, _, terminated, truncated, _ = env.step(planner.act(observation))
-        plan = planner.last_plan
-        assert plan is not None
-        if plan.trajectory is None or not optimised:
-            continue
-        costs = [cost for cost, _ in optimised]
-        chosen = next(i for i, (_, trajectory) in enumerate(optimised) if trajectory is plan.trajectory)
-        assert costs[chosen] == min(costs)
-        not_first += chosen > 0
-        if terminated or truncated:
-            break
+    for seed in range(4):
+        observation, _ = env.reset(seed=seed)
+        planner.reset()
+        for _ in range(250):
+            options.clear()
+            observation, _, terminated, truncated, _ = env.step(planner.act(observation))
+            plan = planner.last_plan
+            assert plan is not None
+            if plan.trajectory is not None and options:
+                costs = [cost for cost, _ in options]
+                chosen = next(i for i, (_, trajectory) in enumerate(options) if trajectory is plan.trajectory)
+                assert costs[chosen] == min(costs)
+                not_first += chosen > 0
+            if terminated or truncated:
+                break
     assert not_first > 0
 
 
