@@ -17,7 +17,6 @@ __all__ = [
     "first_contact_fraction",
     "pad_polygons",
     "point_polygon_distance",
-    "point_polygon_offset",
     "polygons_overlap",
     "to_frame",
 ]
@@ -69,23 +68,6 @@ def point_polygon_distance(points: FloatArray, polygons: FloatArray, edges: Poly
     ox, oy, inside = _edge_offsets(points, polygons, edges)
     distance = np.sqrt((ox * ox + oy * oy).min(axis=-1))
     return np.where(inside, 0.0, distance)
-
-
-def point_polygon_offset(
-    points: FloatArray, polygons: FloatArray, edges: PolygonEdges | None = None
-) -> tuple[FloatArray, FloatArray]:
-    """Return the distance [m] from each point to its convex polygon (as `point_polygon_distance`) and its
-    gradient: ``(..., 2)`` the unit vector from the polygon's nearest point to the point, zero for a point inside
-    (or on the boundary)."""
-    ox, oy, inside = _edge_offsets(points, polygons, edges)
-    squared = ox * ox + oy * oy
-    # The nearest edge's offset, picked by flat index (take_along_axis costs more on these small arrays).
-    nearest = np.argmin(squared, axis=-1).ravel() + squared.shape[-1] * np.arange(squared[..., 0].size)
-    offset = np.stack([ox.ravel()[nearest], oy.ravel()[nearest]], axis=-1).reshape((*squared.shape[:-1], 2))
-    distance = np.where(inside, 0.0, np.sqrt(squared.ravel()[nearest].reshape(squared.shape[:-1])))
-    outside = distance > 0.0
-    unit = np.where(outside[..., None], offset / np.where(outside, distance, 1.0)[..., None], 0.0)
-    return distance, unit
 
 
 def _edge_offsets(

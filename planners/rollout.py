@@ -201,7 +201,7 @@ def _gap_kernel(
 
     Each position is compared with every obstacle's polygon as it is now, at the position less the obstacle's
     motion ``u_n t``; only the obstacles whose bounding circle (``centres``, grown to ``reach`` [m]) holds it are
-    measured exactly (`point_polygon_offset`'s arithmetic, edge by edge). The gradient is the unit vector from the
+    measured exactly (`point_polygon_distance`'s arithmetic, edge by edge). The gradient is the unit vector from the
     nearest obstacle's nearest point, zero where the gap is capped or the centre is inside.
     """
     for m in range(points.shape[0]):
