@@ -26,10 +26,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from scipy import stats
 
 import dovs_gym
+from dovs_gym import ENV_ID
 from dovs_gym.evaluation import evaluate, source_fingerprint
 
 __all__ = [
@@ -143,24 +145,28 @@ def run_suite(
     entries: Sequence[str] | None = None,
     suite: str = "standard",
     policy_kwargs: Mapping[str, Any] | None = None,
+    shield: Mapping[str, Any] | None = None,
 ) -> dict[tuple[str, str], dict[str, Any]]:
     """Run every policy on every entry of the suite (or only those named in ``entries``), or read the run back
-    from ``out`` where the same run is there; return the documents by (policy label, entry name)."""
+    from ``out`` where the same run is there; return the documents by (policy label, entry name).
+
+    With ``shield`` (the options of the DOVS shield, ``{}`` its defaults), every policy runs behind the shield,
+    labelled ``LABEL+shield``."""
     cells = _suite(suite)
     names = [entry.name for entry in cells]
     unknown = sorted(set(entries or ()) - set(names))
     if unknown:
         raise ValueError(f"unknown entries {unknown}; the {suite} suite has {', '.join(names)}")
     chosen = [entry for entry in cells if entries is None or entry.name in entries]
-    labels = [_label(policy) for policy in policies]
+    labels = [_label(policy) + ("" if shield is None else "+shield") for policy in policies]
     shared = sorted({label for label in labels if labels.count(label) > 1})
     if shared:
         raise ValueError(f"policies {shared} would share their result files: give the agents' files distinct names")
     out.mkdir(parents=True, exist_ok=True)
     options = dict(policy_kwargs or {})
     documents = {}
-    for policy in policies:
-        label, source = _label(policy), source_fingerprint(policy)
+    for policy, label in zip(policies, labels, strict=True):
+        source = source_fingerprint(policy, shielded=shield is not None)
         for entry in chosen:
             path = out / f"{label}__{entry.name}.json"
             wanted = _key(
@@ -169,7 +175,7 @@ def run_suite(
                     "seed": seed,
                     "env_kwargs": _jsonable(entry.env_kwargs),
                     "policy_kwargs": options,
-                    "shield": None,
+                    "shield": None if shield is None else _shield_settings(shield, entry),
                     "version": dovs_gym.__version__,
                     "source": source,
                 }
@@ -187,12 +193,22 @@ def run_suite(
                     jobs=jobs,
                     env_kwargs=entry.env_kwargs,
                     policy_kwargs=options,
+                    shield=shield,
                     progress=progress,
                 )
                 result.write_json(path)
                 document = result.to_dict()
             documents[(label, entry.name)] = document
     return documents
+
+
+def _shield_settings(options: Mapping[str, Any], entry: SuiteEntry) -> dict[str, Any]:
+    """Return the settings that the DOVS shield with ``options`` records on the entry's env (its horizon follows
+    the robot)."""
+    from planners.shield import Shield
+
+    env: Any = gym.make(ENV_ID, scenario=entry.scenario, n_obstacles=entry.n_obstacles, **entry.env_kwargs)
+    return _jsonable(Shield(env.unwrapped.robot, env.unwrapped.dt, **options).settings())
 
 
 def _jsonable(kwargs: Mapping[str, Any]) -> dict[str, Any]:

@@ -98,6 +98,7 @@ def evaluate(args: argparse.Namespace) -> None:
             jobs=args.jobs,
             env_kwargs=env_kwargs,
             policy_kwargs=_json_object("evaluate", "--policy-kwargs", args.policy_kwargs),
+            shield=_shield_options("evaluate", args),
             progress=not args.quiet,
         )
     except (ValueError, TypeError) as error:
@@ -109,6 +110,14 @@ def evaluate(args: argparse.Namespace) -> None:
     if args.csv:
         result.write_csv(args.csv)
         print(f"wrote {args.csv}")
+
+
+def _shield_options(command: str, args: argparse.Namespace) -> dict[str, Any] | None:
+    """Return the shield's options of ``--shield`` and ``--shield-kwargs`` (None: no shield), or exit."""
+    options = _json_object(command, "--shield-kwargs", args.shield_kwargs)
+    if options and not args.shield:
+        raise SystemExit(f"dovs-gym {command}: --shield-kwargs sets the shield's options: give --shield too")
+    return options if args.shield else None
 
 
 def _json_object(command: str, flag: str, text: str | None) -> dict[str, Any]:
@@ -149,6 +158,7 @@ def benchmark(args: argparse.Namespace) -> None:
             entries=args.entries,
             suite=args.suite,
             policy_kwargs=options,
+            shield=_shield_options("benchmark", args),
         )
     except (ValueError, TypeError) as error:
         raise SystemExit(f"dovs-gym benchmark: {error}") from error
@@ -292,6 +302,13 @@ def scene_check(args: argparse.Namespace) -> None:
     print(summary)
 
 
+def _shield_flags(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--shield", action="store_true", help="run the policy behind the DOVS safety shield")
+    command.add_argument(
+        "--shield-kwargs", metavar="JSON", help="the shield's options, a JSON object (e.g. '{\"horizon\": 3.0}')"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and run the command."""
     parser = argparse.ArgumentParser(prog="dovs-gym", description="dovs-gym: planners among moving obstacles")
@@ -320,6 +337,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_evaluate.add_argument("--json", help="write the metrics and per-episode records here")
     run_evaluate.add_argument("--csv", help="write the per-episode records here")
     run_evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
+    _shield_flags(run_evaluate)
     run_evaluate.set_defaults(run=evaluate)
     run_benchmark = commands.add_parser("benchmark", help="a suite (standard or ladder): every policy, tables, plots")
     run_benchmark.add_argument("--suite", choices=("standard", "ladder"), default="standard")
@@ -331,6 +349,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_benchmark.add_argument("--entries", nargs="+", help="run only these entries of the suite (default: all)")
     run_benchmark.add_argument("--policy-kwargs", help="options of every policy's factory, a JSON object")
     run_benchmark.add_argument("--quiet", action="store_true", help="no progress bars")
+    _shield_flags(run_benchmark)
     run_benchmark.set_defaults(run=benchmark)
     run_render = commands.add_parser("render", help="write one episode of a policy as an animated GIF")
     run_render.add_argument("--policy", required=True, help=policy_help)

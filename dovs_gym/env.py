@@ -30,10 +30,13 @@ from dovs_gym.scenarios import (
 )
 from dovs_gym.world import World
 
-__all__ = ["REWARD_PARTS", "ROBOTS", "SPEED_LIMIT", "DynamicObstaclesEnv"]
+__all__ = ["DEFAULT_DT", "REWARD_PARTS", "ROBOTS", "SPEED_LIMIT", "DynamicObstaclesEnv"]
 
 _DEFAULT_TURN_RATES = (0.0, 0.52)  # [rad/s]
 _MIN_GOAL_DISTANCE = 2.5  # [m] the scenarios place obstacles between 1.5 m and the goal
+
+DEFAULT_DT = 0.2
+"""The default control period [s]."""
 
 MAX_OBSTACLE_WIDTH = 1.2
 """The widest obstacle of every scenario [m]."""
@@ -155,7 +158,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
         n_static: int | None = None,
         obstacle_speed: tuple[float, float] | None = None,
         goal_distance: float = 8.0,
-        dt: float = 0.2,
+        dt: float = DEFAULT_DT,
         substeps: int = 4,
         goal_radius: float = 0.3,
         sensor_range: float = 20.0,

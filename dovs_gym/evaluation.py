@@ -93,6 +93,7 @@ class EpisodeRecord:
         decision_ms_mean: the policy's mean time per decision [ms].
         decision_ms_max: the policy's longest decision [ms].
         decision_ms: every decision's time [ms] (kept for the aggregate percentiles, not written to files).
+        shield_steps: the decisions whose action a safety shield replaced (0 without one).
     """
 
     seed: int
@@ -105,6 +106,7 @@ class EpisodeRecord:
     decision_ms_mean: float
     decision_ms_max: float
     decision_ms: tuple[float, ...] = field(default=(), repr=False)
+    shield_steps: int = 0
 
     def row(self) -> dict[str, Any]:
         """Return the record as a flat dict, without the per-decision times."""
@@ -116,8 +118,10 @@ class EpisodeRecord:
 def run_episode(policy: Policy, env: gym.Env[Any, Any], seed: int) -> EpisodeRecord:
     """Return the record of one episode of ``policy`` on ``env`` reset with ``seed``.
 
-    The policy's own time per decision is measured around ``predict`` alone, apart from the simulation.
+    The policy's own time per decision is measured around ``predict`` alone, apart from the simulation. A policy
+    that counts its ``interventions`` (a shielded one, `planners.shield.DOVSShield`) has this episode's recorded.
     """
+    interventions = getattr(policy, "interventions", None)
     observation, info = env.reset(seed=seed)
     decisions: list[float] = []
     path_length = 0.0
@@ -150,34 +154,40 @@ def run_episode(policy: Policy, env: gym.Env[Any, Any], seed: int) -> EpisodeRec
         discomfort_steps=discomfort_steps,
         decision_ms_mean=float(np.mean(decisions)),
         decision_ms_max=float(np.max(decisions)),
+        shield_steps=0 if interventions is None else int(policy.interventions) - int(interventions),  # type: ignore[attr-defined]
         decision_ms=tuple(decisions),
     )
 
 
-def summarize(records: list[EpisodeRecord]) -> dict[str, float]:
-    """Return the contract's metrics of a set of episodes.
+def summarize(records: list[EpisodeRecord], shielded: bool = False) -> dict[str, float]:
+    """Return the contract's metrics of a set of episodes (and, ``shielded``, ``shield_rate``).
 
     ``time_to_goal`` and ``path_length`` are means over the successful episodes (NaN if none succeeded),
     ``min_clearance`` the mean over episodes of each one's smallest gap [m], ``discomfort_frequency`` the share of
     all steps that ended closer than `DISCOMFORT_DISTANCE` to an obstacle (CrowdNav's "frequency of being in
-    danger"), and the decision times the median and 95th percentile over every decision of every episode [ms].
+    danger"), the decision times the median and 95th percentile over every decision of every episode [ms], and
+    ``shield_rate`` the share of all decisions whose action the shield replaced.
     """
     if not records:
         raise ValueError("no episodes to summarize")
     n = len(records)
     successes = [r for r in records if r.outcome == "success"]
     decisions = np.concatenate([np.asarray(r.decision_ms) for r in records])
-    return {
+    steps = sum(r.steps for r in records)
+    metrics = {
         "success_rate": len(successes) / n,
         "collision_rate": sum(r.outcome == "collision" for r in records) / n,
         "timeout_rate": sum(r.outcome == "timeout" for r in records) / n,
         "time_to_goal": float(np.mean([r.time for r in successes])) if successes else math.nan,
         "path_length": float(np.mean([r.path_length for r in successes])) if successes else math.nan,
         "min_clearance": float(np.mean([r.min_clearance for r in records])),
-        "discomfort_frequency": sum(r.discomfort_steps for r in records) / sum(r.steps for r in records),
+        "discomfort_frequency": sum(r.discomfort_steps for r in records) / steps,
         "decision_ms_median": float(np.median(decisions)),
         "decision_ms_p95": float(np.percentile(decisions, 95)),
     }
+    if shielded:
+        metrics["shield_rate"] = sum(r.shield_steps for r in records) / steps
+    return metrics
 
 
 @dataclass(frozen=True)
@@ -193,7 +203,8 @@ class Evaluation:
         env_kwargs: the env's other arguments (besides ``scenario`` and ``n_obstacles``).
         policy_kwargs: the options given to the policy's factory.
         records: each episode's record, in seed order.
-        shield: the settings of the safety shield the policy ran behind, None for none.
+        shield: the settings of the DOVS safety shield the policy ran behind (`planners.shield.Shield.settings`),
+            None for none.
         version: the version of dovs_gym that ran it.
         commit: the git commit of the source that ran it, None where it is not a git checkout.
         source: the fingerprint of the code that ran it (`source_fingerprint`).
@@ -214,8 +225,8 @@ class Evaluation:
 
     @property
     def metrics(self) -> dict[str, float]:
-        """The contract's metrics over the records (`summarize`)."""
-        return summarize(self.records)
+        """The contract's metrics over the records (`summarize`), with ``shield_rate`` behind a shield."""
+        return summarize(self.records, shielded=self.shield is not None)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON document of the contract, with the per-episode records."""
@@ -315,11 +326,12 @@ def _entry_points(group: str) -> dict[str, EntryPoint]:
     return {entry.name: entry for entry in entry_points(group=group)}
 
 
-def source_fingerprint(policy: str | None = None) -> str:
+def source_fingerprint(policy: str | None = None, shielded: bool = False) -> str:
     """Return a SHA-256 (16 hex digits) of the code that makes a result of ``policy``: every Python file of the
     simulator, the files of the policy's own module and of the modules it imports from its own top-level package
     and from dovs_gym (for a named policy, its entry point's module; for a saved one, its loader's module and the
-    file itself), so that a change to one planner leaves the other planners' results standing. Other packages
+    file itself), and ``shielded``, the files of the DOVS shield's module and its imports, so that a change to one
+    planner leaves the other planners' results standing. Other packages
     (numpy, pymunk, ...) are not read: their versions are the environment's, not the source's."""
     digest = hashlib.sha256()
     simulator = Path(__file__).resolve().parent
@@ -332,6 +344,8 @@ def source_fingerprint(policy: str | None = None) -> str:
         digest.update(Path(policy).read_bytes())
     if entry is not None:
         files |= _imported_files(entry.module, {simulator.name, entry.module.partition(".")[0]})
+    if shielded:
+        files |= _imported_files("planners.shield", {simulator.name, "planners"})
     for path in sorted(files, key=_project_name):
         digest.update(_project_name(path).encode())
         digest.update(path.read_bytes())
@@ -411,10 +425,20 @@ _worker: tuple[Policy, gym.Env[Any, Any]] | None = None
 _ENV_ARGUMENTS = ("scenario", "n_obstacles")  # evaluate's own arguments, not env_kwargs'
 
 
-def _start_worker(policy: str | Policy, env_kwargs: dict[str, Any], policy_kwargs: dict[str, Any]) -> None:
+def _start_worker(
+    policy: str | Policy, env_kwargs: dict[str, Any], policy_kwargs: dict[str, Any], shield: dict[str, Any] | None
+) -> None:
     global _worker
     env = gym.make(ENV_ID, **env_kwargs)
-    _worker = (make_policy(policy, env, **policy_kwargs) if isinstance(policy, str) else policy, env)
+    made = make_policy(policy, env, **policy_kwargs) if isinstance(policy, str) else policy
+    _worker = (made if shield is None else _shielded(made, env, shield), env)
+
+
+def _shielded(policy: Policy, env: gym.Env[Any, Any], options: Mapping[str, Any]) -> Policy:
+    """Return ``policy`` behind the DOVS shield for ``env``, with the shield's ``options``."""
+    from planners.shield import DOVSShield
+
+    return DOVSShield.from_env(policy, env, **options)
 
 
 def _run_seed(seed: int) -> EpisodeRecord:
@@ -432,6 +456,7 @@ def evaluate(
     jobs: int = 1,
     env_kwargs: Mapping[str, Any] | None = None,
     policy_kwargs: Mapping[str, Any] | None = None,
+    shield: Mapping[str, Any] | None = None,
     progress: bool = False,
 ) -> Evaluation:
     """Return the evaluation of ``policy`` on episodes seeded ``seed``, ``seed + 1``, ..., ``seed + episodes - 1``.
@@ -447,13 +472,15 @@ def evaluate(
         env_kwargs: more arguments of the env (``obstacle_speed``, ``n_static``, ...), not ``scenario`` or
             ``n_obstacles``.
         policy_kwargs: the options of the policy's factory (`make_policy`); none for a policy object.
+        shield: run the policy behind the DOVS safety shield (`planners.shield.DOVSShield`) with these options
+            (``{}``: its defaults); None: no shield. The metrics then have ``shield_rate``.
         progress: show a progress bar.
     """
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     if not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    for name, given in (("env_kwargs", env_kwargs), ("policy_kwargs", policy_kwargs)):
+    for name, given in (("env_kwargs", env_kwargs), ("policy_kwargs", policy_kwargs), ("shield", shield)):
         if given is not None and not isinstance(given, Mapping):
             raise ValueError(f"{name} must be a mapping of argument names to values, got {type(given).__name__}")
     taken = sorted(set(env_kwargs or {}) & set(_ENV_ARGUMENTS))
@@ -469,10 +496,12 @@ def evaluate(
     # A scene file's count is its own (the largest of a suite's), not the families' default.
     n_moving = max((sum(not o.is_static for o in scene.obstacles) for scene in suite), default=0) if suite else None
     n_moving = unwrapped.config.n_moving if n_moving is None else n_moving  # type: ignore[attr-defined]
-    if isinstance(policy, str):
-        make_policy(policy, probe, **options)  # fails here on an unknown policy or option, before any worker starts
+    made = make_policy(policy, probe, **options) if isinstance(policy, str) else policy
+    # An unknown policy or option, or a bad shield option, fails here, before any worker starts.
+    settings = None if shield is None else _shielded(made, probe, shield).shield.settings()  # type: ignore[attr-defined]
+    shield_options = None if shield is None else dict(shield)
     seeds = list(range(seed, seed + episodes))
-    records = list(_progress(_records(policy, kwargs, options, seeds, jobs), episodes, progress))
+    records = list(_progress(_records(policy, kwargs, options, shield_options, seeds, jobs), episodes, progress))
     name = policy if isinstance(policy, str) else type(policy).__name__
     return Evaluation(
         name,
@@ -483,22 +512,28 @@ def evaluate(
         dict(env_kwargs or {}),
         options,
         records,
+        shield=settings,
         commit=source_commit(),
-        source=source_fingerprint(name),
+        source=source_fingerprint(name, shielded=shield is not None),
     )
 
 
 def _records(
-    policy: str | Policy, kwargs: dict[str, Any], options: dict[str, Any], seeds: list[int], jobs: int
+    policy: str | Policy,
+    kwargs: dict[str, Any],
+    options: dict[str, Any],
+    shield: dict[str, Any] | None,
+    seeds: list[int],
+    jobs: int,
 ) -> Iterator[EpisodeRecord]:
     """Yield the episodes' records in seed order."""
     if jobs == 1:
-        _start_worker(policy, kwargs, options)
+        _start_worker(policy, kwargs, options, shield)
         yield from map(_run_seed, seeds)
         return
     context = get_context("spawn")  # no fork of a parent that may hold torch's threads
     with ProcessPoolExecutor(
-        jobs, mp_context=context, initializer=_start_worker, initargs=(policy, kwargs, options)
+        jobs, mp_context=context, initializer=_start_worker, initargs=(policy, kwargs, options, shield)
     ) as pool:
         yield from pool.map(_run_seed, seeds, chunksize=max(1, len(seeds) // (8 * jobs)))
 

@@ -108,8 +108,8 @@ class DifferentialDriveRobot:
         half_base = 0.5 * self.wheel_base
         return v + w * half_base, v - w * half_base
 
-    def velocities(self, v_r: float, v_l: float) -> tuple[float, float]:
-        """Return the velocities (v [m/s], w [rad/s]) of the wheel speeds (v_r, v_l) [m/s]."""
+    def velocities(self, v_r: Speed, v_l: Speed) -> tuple[Speed, Speed]:
+        """Return the velocities (v [m/s], w [rad/s]) of the wheel speeds (v_r, v_l) [m/s], floats or numpy arrays."""
         return 0.5 * (v_r + v_l), (v_r - v_l) / self.wheel_base
 
     def outer_wheel_speed(self, v: Speed, w: Speed) -> Speed:

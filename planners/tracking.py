@@ -18,6 +18,7 @@ and the robot), which sets the margin the planner keeps to it (`planners.rollout
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -30,9 +31,12 @@ from dovs_gym.geometry import rotate, to_frame
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
 
-__all__ = ["Estimates", "ObstacleTracker", "ego_motion"]
+__all__ = ["Estimates", "LastPeriod", "ObstacleTracker", "ego_motion", "tracked"]
 
 FloatArray = NDArray[np.float64]
+
+LastPeriod = tuple[tuple[float, float], tuple[float, float]]
+"""The robot's velocity (v [m/s], w [rad/s]) at the last observation and the command it ran then, for `ego_motion`."""
 
 
 class Estimates(NamedTuple):
@@ -210,3 +214,24 @@ def ego_motion(
     theta = w * dt
     chord = dt if abs(theta) < 1e-9 else 2.0 * math.sin(0.5 * theta) / w
     return v * chord * math.cos(0.5 * theta), v * chord * math.sin(0.5 * theta), theta
+
+
+def tracked(
+    tracker: ObstacleTracker,
+    observation: Observation,
+    last: LastPeriod | None,
+    robot: DifferentialDriveRobot,
+) -> tuple[ObstacleTracker, Observation, Estimates]:
+    """Return the tracker updated with ``observation`` (a copy: ``tracker`` is not changed), the observation with
+    the estimated turn rates where it has no ``"obstacle_turn_rates"`` of its own, and the estimates.
+
+    ``last`` is the robot's velocity at the last observation and the command it ran (None: the episode's first
+    observation), from which the robot's own motion over the period is found (`ego_motion`).
+    """
+    tracker = copy.copy(tracker)  # `update` replaces the tracks, never mutates them
+    velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+    moved = ego_motion(robot, tracker.dt, *last, velocity) if last is not None else None
+    estimates = tracker.update(observation, moved)
+    if "obstacle_turn_rates" not in observation:
+        observation = {**observation, "obstacle_turn_rates": estimates.turn_rates.astype(np.float32)}
+    return tracker, observation, estimates

@@ -34,6 +34,8 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps between checkpoints")
     parser.add_argument("--vec-env", default="auto", choices=("auto", "subproc", "dummy"))
     parser.add_argument("--hyperparams", default=None, help="another hyperparameter file")
+    parser.add_argument("--shield", action="store_true", help="train behind the DOVS safety shield (ShieldWrapper)")
+    parser.add_argument("--shield-penalty", type=float, default=0.0, help="reward taken per shield intervention")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser.parse_args(argv)
 
@@ -45,6 +47,8 @@ def _interrupt(signum: int, frame: object) -> None:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and train."""
     args = parse(argv)
+    if args.shield_penalty and not args.shield:
+        raise SystemExit("python -m train: --shield-penalty is the shield's: give --shield too")
     from train.run import RunSettings, train
 
     words = sys.argv[1:] if argv is None else list(argv)
@@ -65,6 +69,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         checkpoint_every=args.checkpoint_every,
         vec_env=args.vec_env,
         hyperparams=Path(args.hyperparams) if args.hyperparams else None,
+        shield=args.shield,
+        shield_penalty=args.shield_penalty,
         progress=not args.no_progress,
         command=shlex.join(["python", "-m", "train", *words]),
     )

@@ -32,6 +32,8 @@ class HarnessEvalCallback(BaseCallback):
         episodes: episodes per evaluation [-].
         seed: the first episode's seed.
         csv_path: the file of the evaluations' rows.
+        shield: score the agent behind the DOVS shield with these options (None: none); the rows then have
+            ``shield_rate`` too.
     """
 
     def __init__(
@@ -42,6 +44,7 @@ class HarnessEvalCallback(BaseCallback):
         episodes: int,
         seed: int,
         csv_path: str | Path,
+        shield: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__()
         self.observation = observation
@@ -50,6 +53,8 @@ class HarnessEvalCallback(BaseCallback):
         self.episodes = episodes
         self.seed = seed
         self.csv_path = Path(csv_path)
+        self.shield = None if shield is None else dict(shield)
+        self.fields = EVALUATION_FIELDS + (() if shield is None else ("shield_rate",))
         self._next = 0
         self._last = -1
 
@@ -77,17 +82,18 @@ class HarnessEvalCallback(BaseCallback):
             episodes=self.episodes,
             seed=self.seed,
             env_kwargs=kwargs,
+            shield=self.shield,
         )
         metrics = result.metrics
-        for name in EVALUATION_FIELDS[1:]:
+        for name in self.fields[1:]:
             self.logger.record(f"eval/{name}", metrics[name])
         self.logger.dump(self.num_timesteps)
         new = not self.csv_path.exists()
         with open(self.csv_path, "a", newline="") as f:
             writer = csv.writer(f)
             if new:
-                writer.writerow(EVALUATION_FIELDS)
-            writer.writerow([self.num_timesteps, *(metrics[name] for name in EVALUATION_FIELDS[1:])])
+                writer.writerow(self.fields)
+            writer.writerow([self.num_timesteps, *(metrics[name] for name in self.fields[1:])])
         self._last = self.num_timesteps
         if self.verbose:
             print(f"eval at {self.num_timesteps}: {metrics['success_rate']:.0%} success")

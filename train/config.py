@@ -19,12 +19,15 @@ import numpy as np
 import yaml
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 __all__ = [
     "ALGOS",
     "HYPERPARAMS_DIR",
     "ZOO_KEYS",
+    "algorithm",
     "algorithm_kwargs",
     "companion",
     "load_hyperparams",
@@ -35,6 +38,43 @@ __all__ = [
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 """The algorithms ``python -m train --algo`` knows."""
+
+
+class _ExecutedActions(OffPolicyAlgorithm):
+    """Off-policy learning behind the shield: the replay buffer stores the action the env executed (the shield's,
+    ``info["shield"]["action"]`` of `planners.shield.ShieldWrapper`), not the one the policy sampled, as post-posed
+    shielding does; on the steps the shield let pass they are the same."""
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        executed = [info.get("shield", {}).get("action") for info in infos]
+        if all(action is not None for action in executed):
+            buffer_action = self.policy.scale_action(np.stack(executed))
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+
+class ShieldedSAC(_ExecutedActions, SAC):
+    """SAC whose replay buffer holds the shield's executed actions."""
+
+
+class ShieldedTD3(_ExecutedActions, TD3):
+    """TD3 whose replay buffer holds the shield's executed actions."""
+
+
+def algorithm(algo: str, shielded: bool = False) -> type[BaseAlgorithm]:
+    """Return the algorithm class of ``algo``; ``shielded``, the off-policy ones that store executed actions (PPO
+    learns from its own actions, the shield being part of the env it sees)."""
+    check_algo(algo)
+    storing_executed: dict[str, type[BaseAlgorithm]] = {"sac": ShieldedSAC, "td3": ShieldedTD3}
+    return storing_executed.get(algo, ALGOS[algo]) if shielded else ALGOS[algo]
+
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 

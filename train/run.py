@@ -7,10 +7,10 @@ A run's folder holds ``model.zip``, ``config.yml`` (everything that rebuilds the
 
 from __future__ import annotations
 
+import functools
 import re
 import shutil
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,7 +26,7 @@ from dovs_gym import ENV_ID
 from dovs_gym.scenarios import SCENARIOS
 from train.callbacks import HarnessEvalCallback
 from train.config import (
-    ALGOS,
+    algorithm,
     algorithm_kwargs,
     check_algo,
     companion,
@@ -56,7 +56,7 @@ EVAL_SEED = 1_000_000
 
 _VEC_ENVS = ("auto", "subproc", "dummy")
 _CHECKPOINT = re.compile(r"model_(\d+)_steps\.zip")
-_IDENTITY = ("algo", "env_kwargs", "observation", "normalize", "n_envs", "seed", "hyperparams")
+_IDENTITY = ("algo", "env_kwargs", "observation", "normalize", "n_envs", "seed", "hyperparams", "shield")
 
 
 @dataclass(frozen=True)
@@ -80,6 +80,9 @@ class RunSettings:
         checkpoint_every: env steps between checkpoints [-].
         vec_env: ``subproc``, ``dummy`` or ``auto`` (subprocesses for n_envs > 1).
         hyperparams: another hyperparameter file than ``train/hyperparams/ALGO.yml``.
+        shield: train behind the DOVS safety shield (`planners.shield.ShieldWrapper`, its default options); the
+            evaluations run the agent behind the same shield, and off-policy algorithms store the executed action.
+        shield_penalty: the reward taken at each intervention of the shield (the wrapper's ``penalty``).
         progress: show a progress bar.
         command: the command line, for config.yml.
     """
@@ -100,6 +103,8 @@ class RunSettings:
     checkpoint_every: int = 100_000
     vec_env: str = "auto"
     hyperparams: Path | None = None
+    shield: bool = False
+    shield_penalty: float = 0.0
     progress: bool = True
     command: str = field(default="")
 
@@ -137,6 +142,7 @@ def train(settings: RunSettings) -> Path:
     unwrapped: Any = probe.unwrapped
     env_kwargs["n_obstacles"] = unwrapped.config.n_moving
     observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"))
+    shield = _shield_config(settings, probe)
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else "subproc" if n_envs > 1 else "dummy"
     config: dict[str, Any] = {
@@ -145,6 +151,7 @@ def train(settings: RunSettings) -> Path:
         "env_kwargs": env_kwargs,
         "observation": {"type": observation.name, "params": observation.params()},
         "normalize": normalize,
+        "shield": shield,
         "n_envs": n_envs,
         "vec_env": vec_env,
         "seed": settings.seed,
@@ -162,7 +169,7 @@ def train(settings: RunSettings) -> Path:
 
     # One torch thread: the machines have 2 cores, which the env workers need more than the small MLP does.
     torch.set_num_threads(1)
-    venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env)
+    venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env, shield)
     try:
         model = _make_model(settings, section, config, venv, start, out)
         callbacks: list[BaseCallback] = []
@@ -178,6 +185,7 @@ def train(settings: RunSettings) -> Path:
                     settings.eval_episodes,
                     EVAL_SEED,
                     out / "evaluations.csv",
+                    shield=None if shield is None else shield["options"],
                 )
             )
         config.update(status="running", trained_timesteps=model.num_timesteps)
@@ -212,6 +220,20 @@ def train(settings: RunSettings) -> Path:
         title = f"{settings.algo} on {settings.obs} observations, {settings.scenario}-{env_kwargs['n_obstacles']}"
         plot_learning_curve(out / "evaluations.csv", out / "learning_curve.png", title)
     return out / "model.zip"
+
+
+def _shield_config(settings: RunSettings, env: gym.Env[Any, Any]) -> dict[str, Any] | None:
+    """Return the shield's part of the config (None without one): the wrapper's options, its penalty and the
+    settings they give on ``env``."""
+    if not settings.shield:
+        if settings.shield_penalty:
+            raise ValueError("shield_penalty is the shield's: set shield too")
+        return None
+    from planners.shield import ShieldWrapper
+
+    options: dict[str, Any] = {}
+    wrapper = ShieldWrapper(env, settings.shield_penalty, **options)  # a bad penalty fails here
+    return {"options": options, "penalty": wrapper.penalty, "settings": wrapper.shield.settings()}
 
 
 def _normalize_kwargs(flag: bool | None, value: Any) -> dict[str, Any] | bool:
@@ -271,19 +293,38 @@ def _make_env(**kwargs: Any) -> gym.Env[Any, Any]:
     return gym.make(ENV_ID, **kwargs)
 
 
-def make_venv(env_kwargs: dict[str, Any], observation: Any, n_envs: int, seed: int, kind: str) -> VecEnv:
-    """Return ``n_envs`` Monitor-wrapped envs seeded ``seed``, ``seed + 1``, ..., giving ``observation``.
+def _wrap(
+    env: gym.Env[Any, Any], observation: tuple[str, dict[str, Any]] | None, shield: dict[str, Any] | None
+) -> gym.Env[Any, Any]:
+    """Return the env behind the shield (config's ``shield``, None: none), then giving the learning observation
+    (``(name, params)``, None: the raw one): the shield reads the raw observation."""
+    if shield is not None:
+        from planners.shield import ShieldWrapper
+
+        env = ShieldWrapper(env, shield["penalty"], **shield["options"])
+    return env if observation is None else LearningObservation(env, *observation)
+
+
+def make_venv(
+    env_kwargs: dict[str, Any],
+    observation: Any,
+    n_envs: int,
+    seed: int,
+    kind: str,
+    shield: dict[str, Any] | None = None,
+) -> VecEnv:
+    """Return ``n_envs`` Monitor-wrapped envs seeded ``seed``, ``seed + 1``, ..., giving ``observation``, behind
+    the shield where ``shield`` (the config's) is given.
 
     ``kind`` is ``subproc`` (one process each) or ``dummy`` (stepped in turn in this process).
     """
-    wrapper: Callable[..., gym.Env[Any, Any]] | None = None if observation.name == "raw" else LearningObservation
+    learning = None if observation.name == "raw" else (observation.name, observation.params())
     return make_vec_env(
         _make_env,
         n_envs=n_envs,
         seed=seed,
         env_kwargs=env_kwargs,
-        wrapper_class=wrapper,
-        wrapper_kwargs={"name": observation.name, "params": observation.params()} if wrapper else None,
+        wrapper_class=functools.partial(_wrap, observation=learning, shield=shield),
         vec_env_cls=SubprocVecEnv if kind == "subproc" else DummyVecEnv,
     )
 
@@ -291,7 +332,7 @@ def make_venv(env_kwargs: dict[str, Any], observation: Any, n_envs: int, seed: i
 def _make_model(
     settings: RunSettings, section: dict[str, Any], config: dict[str, Any], venv: VecEnv, start: Path | None, out: Path
 ) -> BaseAlgorithm:
-    algo = ALGOS[settings.algo]
+    algo = algorithm(settings.algo, shielded=config["shield"] is not None)
     normalize = config["normalize"]
     if start is None:
         env: VecEnv = venv

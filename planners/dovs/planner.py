@@ -43,7 +43,7 @@ from planners.dovs.seed import Seed, generate_traj, reaches_goal
 from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, new_goal, upper_velocities
 from planners.dovs.trajectories import Stretch, StretchKind, Trajectory
 from planners.rollout import ObstacleSet, clearance_times, first_contact_time, prediction_spread, rollout_gaps
-from planners.tracking import ObstacleTracker, ego_motion
+from planners.tracking import LastPeriod, ObstacleTracker, tracked
 from planners.velocity_space import alpha_of_radius, arc_rollout
 
 __all__ = ["DOVSPlanner", "Plan"]
@@ -57,7 +57,6 @@ _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank o
 _PLAN_MISS = 0.1  # [m] the last plan, driven on from where the robot is, must still end this close to the goal
 _NEAR_BEST = 0.1  # [s] a clear kept plan this close to the least time to the goal is not weighed against new ones
 State = tuple[float, float, float, float, float]
-_LastPeriod = tuple[tuple[float, float], tuple[float, float]]  # the robot's velocity then, and the command it ran
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -179,7 +178,7 @@ class Memory:
     turn: int
     route: _Route
     tracker: ObstacleTracker
-    last: _LastPeriod | None = None
+    last: LastPeriod | None = None
 
 
 class DOVSPlanner(Planner):
@@ -299,14 +298,11 @@ class DOVSPlanner(Planner):
         """
         observation = checked(observation)
         memory = memory if memory is not None else self.new_memory()
-        route, tracker = copy.copy(memory.route), copy.copy(memory.tracker)  # both replace, never mutate, state
+        route, tracker = copy.copy(memory.route), memory.tracker  # the route replaces, never mutates, its state
         velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
         spread = None
         if self.track_obstacles:
-            moved = ego_motion(self.robot, self.dt, *memory.last, velocity) if memory.last is not None else None
-            estimates = tracker.update(observation, moved)
-            if "obstacle_turn_rates" not in observation:
-                observation = {**observation, "obstacle_turn_rates": estimates.turn_rates.astype(np.float32)}
+            tracker, observation, estimates = tracked(tracker, observation, memory.last, self.robot)
             spread = prediction_spread(estimates.velocity_errors, self.dt)
         if self.subgoals:
             observation = route.toward_subgoal(observation, self.dt)

@@ -1,0 +1,320 @@
+"""The DOVS safety shield: any policy's commands, kept out of the velocities that the DOVS calls colliding.
+
+Every decision, from the observation alone, the shield
+
+1. turns the wrapped policy's action into its command (v, w) and finds the velocity that the robot reaches in one
+   period tracking it (each wheel at its acceleration limit: `DifferentialDriveRobot.track`);
+2. asks the DOVS of the observation (`compute_dovs`, over the shield's horizon, each obstacle on the arc the DOVS
+   planner predicts: the observed turn rates, else the tracked ones) whether holding that velocity meets an
+   obstacle, static ones included;
+3. passes the action through, bit for bit, where it is free; otherwise replaces it by the free velocity of the
+   dynamic window nearest the command in the (v / v_max, w / w_max) plane, and where no velocity of the window is
+   free, by the one that meets an obstacle latest.
+
+This is action replacement, the kind of shield that Krasowski et al. (TMLR 2023) found to perform best. The dynamic
+window here is the differential drive's own: the velocities each wheel reaches within one period at its
+acceleration limit (a square of wheel speeds, a diamond inside the (v, w) box of `window_bounds`), so that every
+velocity the shield commands is the velocity the robot drives one period later, and the one it checked.
+
+`DOVSShield` wraps a policy (a planner, a trained agent: the stable-baselines3 ``predict`` signature) and
+`ShieldWrapper` an env (for training: the agent's actions are shielded inside the env, which reports
+``info["shield"]`` and, with a penalty, a ``shield`` reward part). Both hold a `Shield`, which does the work on one
+observation and action at a time, with its memory (the obstacle tracks) passed in and out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from dovs_gym.env import DEFAULT_DT, ROBOTS
+from dovs_gym.robot import DifferentialDriveRobot
+from planners.base import Observation, batch_size, check_number, checked
+from planners.dovs.model import DOVS, compute_dovs
+from planners.tracking import LastPeriod, ObstacleTracker, tracked
+
+__all__ = ["DOVSShield", "Intervention", "Shield", "ShieldMemory", "ShieldWrapper"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Intervention:
+    """What the shield did to one action.
+
+    Attributes:
+        intervened: whether it replaced the policy's action.
+        distance: how far it moved the command, in the (v / v_max, w / w_max) plane [-] (0 where it did not).
+        free: whether the velocity it lets the robot reach keeps clear over the horizon (False: none of the window
+            did, and it took the one that collides latest).
+        time_to_collision: when holding that velocity first meets an obstacle [s] (inf: not within the horizon).
+        command: the policy's command (v [m/s], w [rad/s]).
+        shielded: the command sent on (v [m/s], w [rad/s]).
+    """
+
+    intervened: bool
+    distance: float
+    free: bool
+    time_to_collision: float
+    command: tuple[float, float]
+    shielded: tuple[float, float]
+
+    def info(self) -> dict[str, Any]:
+        """Return the intervention as plain Python values, for ``info["shield"]``."""
+        return {
+            "intervened": self.intervened,
+            "distance": self.distance,
+            "free": self.free,
+            "time_to_collision": self.time_to_collision,
+            "command": self.command,
+            "shielded": self.shielded,
+        }
+
+
+@dataclass(frozen=True)
+class ShieldMemory:
+    """What the shield carries from one period to the next, for one env.
+
+    Attributes:
+        tracker: the obstacles' tracks (`planners.tracking.ObstacleTracker`).
+        last: the robot's velocity at the last observation and the command it ran, for the ego-motion; None at the
+            episode's start.
+    """
+
+    tracker: ObstacleTracker
+    last: LastPeriod | None = None
+
+
+class Shield:
+    """The DOVS shield's work on one observation and action (see the module's docstring).
+
+    Args:
+        robot: the robot's specification.
+        dt: the control period [s].
+        horizon: how long a velocity must keep clear, held, to be free [s]; None: the robot's stopping time from
+            full speed plus ``margin`` (2.83 s for the default robot, 1.0 s for CrowdNav's).
+        margin: what the default horizon adds to the stopping time [s].
+        wheel_steps: the window's grid points per wheel speed [-] (``wheel_steps ** 2`` candidates, fewer where
+            they leave the admissible set, and the current velocity).
+        track_obstacles: where the observation has no ``"obstacle_turn_rates"``, estimate them (the DOVS planner's
+            tracker) and predict each obstacle on its arc; else on its line.
+    """
+
+    def __init__(
+        self,
+        robot: DifferentialDriveRobot,
+        dt: float,
+        horizon: float | None = None,
+        margin: float = 0.5,
+        wheel_steps: int = 9,
+        track_obstacles: bool = True,
+    ) -> None:
+        self.robot = robot
+        self.dt = check_number("Shield", "dt", dt, minimum=0.0)
+        margin = check_number("Shield", "margin", margin, minimum=0.0, inclusive=True)
+        stopping = robot.v_max / robot.a_v
+        self.horizon = check_number("Shield", "horizon", stopping + margin if horizon is None else horizon, minimum=0.0)
+        if wheel_steps < 2:
+            raise ValueError(f"Shield wheel_steps must be >= 2, got {wheel_steps}")
+        self.wheel_steps = wheel_steps
+        self.track_obstacles = track_obstacles
+
+    def settings(self) -> dict[str, Any]:
+        """Return the shield's settings, for the records of an evaluation."""
+        return {
+            "kind": "dovs",
+            "horizon": self.horizon,
+            "wheel_steps": self.wheel_steps,
+            "track_obstacles": self.track_obstacles,
+        }
+
+    def new_memory(self) -> ShieldMemory:
+        """Return the memory of an episode's start."""
+        return ShieldMemory(ObstacleTracker(self.dt))
+
+    def filter(
+        self, observation: Observation, action: NDArray[Any], memory: ShieldMemory | None = None
+    ) -> tuple[NDArray[np.float32], Intervention, ShieldMemory]:
+        """Return the action to send for one observation and the policy's ``action``, what the shield did, and the
+        memory for the next period (``memory`` is not changed; None: an episode's start).
+
+        The action is returned unchanged (the same values, as float32) where the velocity it reaches is free.
+
+        Raises:
+            ValueError: a malformed observation or action, or one with a non-finite value (`checked`).
+        """
+        observation = checked(observation)
+        action = np.asarray(action, dtype=np.float32)
+        if action.shape != (2,) or not np.all(np.isfinite(action)):
+            raise ValueError(f"Shield: the action must be 2 finite numbers, got {action.tolist()}")
+        memory = memory if memory is not None else self.new_memory()
+        tracker = memory.tracker
+        if self.track_obstacles:
+            tracker, observation, _ = tracked(tracker, observation, memory.last, self.robot)
+        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        command = self.robot.action_to_command(action)
+        reached = self.robot.track(*velocity, *command, self.dt)[1]
+        dovs = compute_dovs(observation, self.robot, self.horizon)
+        time = float(dovs.time_to_collision(*reached))
+        if time > self.horizon:
+            intervention = Intervention(False, 0.0, True, math.inf, command, command)
+        else:
+            action, intervention = self._replacement(dovs, velocity, command)
+        executed = self.robot.action_to_command(action)
+        return action, intervention, ShieldMemory(tracker, (velocity, executed))
+
+    def _replacement(
+        self, dovs: DOVS, velocity: tuple[float, float], command: tuple[float, float]
+    ) -> tuple[NDArray[np.float32], Intervention]:
+        """Return the action of the window's free velocity nearest ``command`` (else of the one that collides
+        latest, nearest among those) and the intervention."""
+        actions, v, w = self._window(velocity)
+        time = np.asarray(dovs.time_to_collision(v, w), dtype=np.float64)
+        distance = np.hypot((v - command[0]) / self.robot.v_max, (w - command[1]) / self.robot.w_max)
+        free = time > self.horizon
+        # Free candidates first, then the latest collision, then the nearest.
+        best = int(np.lexsort((distance, -np.where(free, np.inf, time), ~free))[0])
+        shielded = (float(v[best]), float(w[best]))
+        intervention = Intervention(
+            True,
+            float(distance[best]),
+            bool(free[best]),
+            math.inf if free[best] else float(time[best]),
+            command,
+            shielded,
+        )
+        return actions[best], intervention
+
+    def _window(self, velocity: tuple[float, float]) -> tuple[NDArray[np.float32], FloatArray, FloatArray]:
+        """Return the window's candidate actions (float32) and the commands (v [m/s], w [rad/s]) they map to: each
+        wheel's speed within one period's acceleration of its current one, on a grid, in the admissible set, and
+        the current velocity (made admissible)."""
+        robot = self.robot
+        reach = robot.wheel_accel_max * self.dt
+        right, left = robot.wheel_speeds(*robot.admissible(*velocity))
+        steps = np.linspace(-reach, reach, self.wheel_steps)
+        v_r, v_l = np.meshgrid(right + steps, left + steps, indexing="ij")
+        v, w = robot.velocities(np.append(v_r.ravel(), right), np.append(v_l.ravel(), left))
+        inside = (v >= 0.0) & (robot.outer_wheel_speed(v, w) <= robot.wheel_speed_max * (1.0 + 1e-12))
+        actions = np.array([robot.command_to_action(a, b) for a, b in zip(v[inside], w[inside], strict=True)])
+        # The commands of the float32 actions themselves: what the env will be sent, exactly.
+        v_sent, w_sent = np.array([robot.action_to_command(action) for action in actions]).T
+        return actions, v_sent, w_sent
+
+
+class DOVSShield:
+    """A policy behind the DOVS shield: the wrapped policy's action where it is free, else the shield's.
+
+    It has the stable-baselines3 ``predict`` signature, single or batched, and passes the wrapped policy's
+    ``state`` through. Each env of a batch keeps its own memory (the obstacle tracks), by its index in the batch,
+    reset by ``episode_start``.
+
+    Args:
+        policy: anything with the stable-baselines3 ``predict`` signature on the env's raw observation.
+        robot: the robot's specification; None: the policy's own ``robot`` where it has one (a planner), else the
+            env's default robot.
+        dt: the control period [s]; None: the policy's own ``dt``, else the env's default.
+        **options: the `Shield`'s options (``horizon``, ``margin``, ``wheel_steps``, ``track_obstacles``).
+
+    Attributes:
+        interventions: the decisions whose action the shield replaced, since it was made.
+        decisions: the decisions it checked.
+        last_interventions: what it did at the last call, one per env.
+    """
+
+    def __init__(
+        self, policy: Any, robot: DifferentialDriveRobot | None = None, dt: float | None = None, **options: Any
+    ) -> None:
+        self.policy = policy
+        robot = robot if robot is not None else getattr(policy, "robot", None) or ROBOTS["dovs"]
+        dt = dt if dt is not None else getattr(policy, "dt", DEFAULT_DT)
+        self.shield = Shield(robot, dt, **options)
+        self.interventions = 0
+        self.decisions = 0
+        self.last_interventions: tuple[Intervention, ...] = ()
+        self._memories: dict[int, ShieldMemory] = {}
+
+    @classmethod
+    def from_env(cls, policy: Any, env: gym.Env[Any, Any], **options: Any) -> DOVSShield:
+        """Return the shield of ``policy`` for the robot and control period of ``env`` (any wrapper of it)."""
+        unwrapped: Any = env.unwrapped
+        return cls(policy, unwrapped.robot, unwrapped.dt, **options)
+
+    def reset(self) -> None:
+        """Forget every env's memory (a new episode); the counts stay."""
+        self._memories = {}
+
+    def predict(
+        self,
+        observation: Observation,
+        state: Any = None,
+        episode_start: NDArray[np.bool_] | None = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """Return the shielded action(s) for one or a batch of observations, and the wrapped policy's state."""
+        action, state = self.policy.predict(observation, state, episode_start, deterministic)
+        batch = batch_size(observation)
+        starts = np.zeros(batch or 1, dtype=bool)
+        if episode_start is not None:
+            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[: len(starts)]
+        singles = [observation] if batch is None else [{k: v[i] for k, v in observation.items()} for i in range(batch)]
+        actions = np.asarray(action, dtype=np.float32).reshape(len(singles), 2)
+        shielded, done = [], []
+        for i, single in enumerate(singles):
+            memory = None if starts[i] else self._memories.get(i)
+            out, intervention, self._memories[i] = self.shield.filter(single, actions[i], memory)
+            shielded.append(out)
+            done.append(intervention)
+        self.last_interventions = tuple(done)
+        self.decisions += len(done)
+        self.interventions += sum(i.intervened for i in done)
+        result = np.stack(shielded)
+        return (result if batch is not None else result[0]), state
+
+
+class ShieldWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
+    """An env whose actions pass the DOVS shield first: the shield inside the env, for training behind it.
+
+    Each ``step`` reports ``info["shield"]`` (`Intervention.info`: ``intervened``, ``distance``, ...) and, where
+    ``penalty`` is set, adds the reward part ``shield``, ``-penalty`` at every step whose action the shield
+    replaced, to the reward and to ``info["rewards"]``. The executed action is ``info["shield"]["action"]``:
+    off-policy learners store it, not their own (`train`). Wrap the env before any observation wrapper: the shield
+    reads the env's raw observation.
+
+    Args:
+        env: the dovs_gym env (or a wrapper of it that keeps its raw observation).
+        penalty: the reward taken at each intervention [-] (0: none, and no ``shield`` part).
+        **options: the `Shield`'s options.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], penalty: float = 0.0, **options: Any) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, penalty=penalty, **options)
+        gym.Wrapper.__init__(self, env)
+        unwrapped: Any = env.unwrapped
+        self.shield = Shield(unwrapped.robot, unwrapped.dt, **options)
+        self.penalty = check_number("ShieldWrapper", "penalty", penalty, minimum=0.0, inclusive=True)
+        self._observation: Observation | None = None
+        self._memory: ShieldMemory | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        observation, info = self.env.reset(seed=seed, options=options)
+        self._observation, self._memory = observation, None
+        return observation, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        if self._observation is None:
+            raise gym.error.ResetNeeded("ShieldWrapper: call reset before step")
+        shielded, intervention, self._memory = self.shield.filter(self._observation, action, self._memory)
+        observation, reward, terminated, truncated, info = self.env.step(shielded)
+        self._observation = observation
+        info = {**info, "shield": {**intervention.info(), "action": shielded}}
+        if self.penalty:
+            part = -self.penalty if intervention.intervened else 0.0
+            info["rewards"] = {**info.get("rewards", {}), "shield": part}
+            reward = float(reward) + part
+        return observation, float(reward), bool(terminated), bool(truncated), info
