@@ -4,9 +4,9 @@ Every decision, from the observation alone, the shield
 
 1. turns the wrapped policy's action into its command (v, w) and finds the velocity that the robot reaches in one
    period tracking it (each wheel at its acceleration limit: `DifferentialDriveRobot.track`);
-2. asks the DOVS of the observation (`compute_dovs`, over the shield's horizon, each obstacle on the arc the DOVS
-   planner predicts: the observed turn rates, else the tracked ones) whether holding that velocity meets an
-   obstacle, static ones included;
+2. asks the DOVS of the observation (its queries: `compute_collision_model`), over the shield's horizon, each
+   obstacle on the arc the DOVS planner predicts (the observed turn rates, else the tracked ones), whether holding
+   that velocity meets an obstacle, static ones included;
 3. passes the action through, bit for bit, where it is free; otherwise replaces it by the free velocity of the
    dynamic window nearest the command in the (v / v_max, w / w_max) plane, and where no velocity of the window is
    free, by the one that meets an obstacle latest.
@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from dovs_gym.env import DEFAULT_DT, ROBOTS
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, batch_size, check_number, checked
-from planners.dovs.model import DOVS, compute_dovs
+from planners.dovs.model import CollisionModel, compute_collision_model
 from planners.tracking import LastPeriod, ObstacleTracker, tracked
 
 __all__ = ["DOVSShield", "Intervention", "Shield", "ShieldMemory", "ShieldWrapper"]
@@ -159,22 +159,22 @@ class Shield:
         velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
         command = self.robot.action_to_command(action)
         reached = self.robot.track(*velocity, *command, self.dt)[1]
-        dovs = compute_dovs(observation, self.robot, self.horizon)
-        time = float(dovs.time_to_collision(*reached))
+        model = compute_collision_model(observation, self.robot, self.horizon)
+        time = float(model.time_to_collision(*reached))
         if time > self.horizon:
             intervention = Intervention(False, 0.0, True, math.inf, command, command)
         else:
-            action, intervention = self._replacement(dovs, velocity, command)
+            action, intervention = self._replacement(model, velocity, command)
         executed = self.robot.action_to_command(action)
         return action, intervention, ShieldMemory(tracker, (velocity, executed))
 
     def _replacement(
-        self, dovs: DOVS, velocity: tuple[float, float], command: tuple[float, float]
+        self, model: CollisionModel, velocity: tuple[float, float], command: tuple[float, float]
     ) -> tuple[NDArray[np.float32], Intervention]:
         """Return the action of the window's free velocity nearest ``command`` (else of the one that collides
         latest, nearest among those) and the intervention."""
         actions, v, w = self._window(velocity)
-        time = np.asarray(dovs.time_to_collision(v, w), dtype=np.float64)
+        time = np.asarray(model.time_to_collision(v, w), dtype=np.float64)
         distance = np.hypot((v - command[0]) / self.robot.v_max, (w - command[1]) / self.robot.w_max)
         free = time > self.horizon
         # Free candidates first, then the latest collision, then the nearest.
@@ -201,9 +201,9 @@ class Shield:
         v_r, v_l = np.meshgrid(right + steps, left + steps, indexing="ij")
         v, w = robot.velocities(np.append(v_r.ravel(), right), np.append(v_l.ravel(), left))
         inside = (v >= 0.0) & (robot.outer_wheel_speed(v, w) <= robot.wheel_speed_max * (1.0 + 1e-12))
-        actions = np.array([robot.command_to_action(a, b) for a, b in zip(v[inside], w[inside], strict=True)])
+        actions = robot.command_to_action(v[inside], w[inside])
         # The commands of the float32 actions themselves: what the env will be sent, exactly.
-        v_sent, w_sent = np.array([robot.action_to_command(action) for action in actions]).T
+        v_sent, w_sent = robot.actions_to_commands(actions)
         return actions, v_sent, w_sent
 
 

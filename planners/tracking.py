@@ -139,26 +139,30 @@ class ObstacleTracker:
                 track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
             self._observe(track)
             self._tracks.append(track)
-            error = math.sqrt(np.mean(np.square(track.errors))) if track.errors else 0.0
+            error = math.sqrt(sum(e * e for e in track.errors) / len(track.errors)) if track.errors else 0.0
             estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
             estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
         return estimates
 
     def _moved(self, ego_motion: tuple[float, float, float]) -> list[_Track]:
         """Return the tracks in this period's frame, each predicted one period on along its arc."""
+        if not self._tracks:
+            return []
         dx, dy, dtheta = ego_motion
-        moved = []
-        for track in self._tracks:
-            turn = track.turn_rate * self.dt
-            # The centre's displacement over the period: the chord of its arc (a line at zero turn rate).
-            chord = 1.0 if abs(turn) < 1e-9 else math.sin(0.5 * turn) / (0.5 * turn)
-            ahead = track.centre + chord * self.dt * rotate(track.velocity, 0.5 * turn)
-            centre = to_frame(ahead, (dx, dy), dtheta)
-            # The velocity turned on for a period: what the track expects now.
-            predicted = to_frame(rotate(track.velocity, turn), (0.0, 0.0), dtheta)
-            headings = [h - dtheta for h in track.headings]
-            moved.append(_Track(centre, predicted, headings, track.times, track.turn_rate, track.errors))
-        return moved
+        centres = np.array([track.centre for track in self._tracks])
+        velocities = np.array([track.velocity for track in self._tracks])
+        turn = np.array([track.turn_rate for track in self._tracks]) * self.dt
+        # Each centre's displacement over the period: the chord of its arc (a line at zero turn rate).
+        straight = np.abs(turn) < 1e-9
+        chord = np.where(straight, 1.0, np.sin(0.5 * turn) / np.where(straight, 1.0, 0.5 * turn))
+        ahead = centres + (chord * self.dt)[:, None] * rotate(velocities, 0.5 * turn)
+        centres = to_frame(ahead, (dx, dy), dtheta)
+        # The velocities turned on for a period: what the tracks expect now.
+        predicted = to_frame(rotate(velocities, turn), (0.0, 0.0), dtheta)
+        return [
+            _Track(centre, velocity, [h - dtheta for h in track.headings], track.times, track.turn_rate, track.errors)
+            for track, centre, velocity in zip(self._tracks, centres, predicted, strict=True)
+        ]
 
     def _pairs(self, tracks: list[_Track], centres: FloatArray) -> dict[int, int]:
         """Return the track paired with each obstacle (by index), least total distance within the gate."""

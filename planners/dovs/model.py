@@ -49,7 +49,7 @@ from planners.base import convex_polygons
 from planners.velocity_space import alpha_of_curvature, arc_points, curvature_of_alpha, ray_speed
 from planners.velocity_space import dynamic_window as shared_dynamic_window
 
-__all__ = ["DOVS", "compute_dovs"]
+__all__ = ["DOVS", "CollisionModel", "compute_collision_model", "compute_dovs"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -531,58 +531,21 @@ def _field(observation: Mapping[str, ArrayLike], name: str, ndim: int) -> FloatA
 
 
 @dataclass(frozen=True, eq=False)
-class DOVS:
-    """The Dynamic Object Velocity Space: the velocities (v, w) that, held, meet an obstacle within the horizon.
-
-    Built by `compute_dovs`. The rays (circles) sampled for plotting and for reading the model per path are
-    ``alpha``; on each, every obstacle forbids a union of intervals of speed ``[v1, v2]`` (its DOV, one entry per
-    interval in the arrays below, ordered by ray and then by time to collision: the paper's merge_obj).
-    The queries (`collides`, `time_to_collision`, `free`, `dynamic_window`, `grid`) are computed on the queried
-    velocity's own circle, not read off the sampled rays, and are vectorised over any shape of (v, w).
+class CollisionModel:
+    """Which held velocities (v, w) meet an obstacle within the horizon, and when: the DOVS's queries, each on the
+    queried velocity's own circle, vectorised over any shape of (v, w), without the DOVS's sampled rays (built by
+    `compute_collision_model`, or `compute_dovs` with them).
 
     Attributes:
         robot: the robot's specification.
         horizon: contacts later than this are not collisions [s].
         margin: the certified margin: no colliding velocity is called free, and one called colliding comes
             within ``2 * margin`` of an obstacle [m].
-        alpha: angle of each sampled ray in the (w, v) plane, ascending over [0, pi] [rad].
-        kappa: curvature w / v of each ray's circle, 0 on the rays v = 0 (`curvature_of_alpha`) [1/m].
-        R: radius of each ray's circle, v / w (inf on the straight line, 0 turning on the spot) [m].
-        v_adm: the largest admissible speed on each ray (the diamond's edge) [m/s].
-        ray: the ray of each DOV interval [-].
-        obstacle: the observation slot of the obstacle of each interval [-].
-        v1, v2: the interval's lower and upper speed [m/s]; ``v2`` is inf where every faster speed collides.
-            Each ray's circle is followed as far as ``v_adm`` takes the robot within the horizon, so the
-            intervals are exact up to ``v_adm``; above it they only hold what that stretch of circle forbids.
-        w1, w2: the matching angular velocities ``v / R`` [rad/s].
-        t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
-        t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
-        Pc1, Pc2: the points of the robot's circle where v1 and v2 are decided, (n, 2) [m].
-        ttc: the earliest time any admissible speed of the interval meets its obstacle [s].
-        obstacle_order: the observation slots of the obstacles that forbid any velocity, soonest first [-].
-        obstacle_ttc: the earliest time to collision of each of those [s].
     """
 
     robot: DifferentialDriveRobot
     horizon: float
     margin: float
-    alpha: FloatArray
-    kappa: FloatArray
-    R: FloatArray
-    v_adm: FloatArray
-    ray: IntArray
-    obstacle: IntArray
-    v1: FloatArray
-    v2: FloatArray
-    w1: FloatArray
-    w2: FloatArray
-    t1: FloatArray
-    t2: FloatArray
-    Pc1: FloatArray
-    Pc2: FloatArray
-    ttc: FloatArray
-    obstacle_order: IntArray
-    obstacle_ttc: FloatArray
     _obstacles: _Obstacles
 
     # --- queries ---------------------------------------------------------------------------------------------
@@ -665,6 +628,74 @@ class DOVS:
         vv, ww = np.meshgrid(v, w, indexing="ij")
         return v, w, np.asarray(self.collides(vv, ww), dtype=bool), np.asarray(self.admissible(vv, ww))
 
+    # --- the circle of each queried velocity -------------------------------------------------------------------
+
+    def _first_contact(self, v: FloatArray, w: FloatArray) -> FloatArray:
+        """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kappa = np.where(v > 0.0, w / v, 0.0)
+        paths = _Paths.sample(kappa, v * self.horizon, self.margin)
+        _, point, t_in, t_out = _occupancy(self._obstacles, paths, self.horizon, v)
+        query = paths.path[point // _BLOCK]
+        s, half_step = paths.s[point], paths.half_step[query]
+        lo, hi = _speed_bounds(s, half_step, t_in, t_out, self.horizon)
+        speed = v[query]
+        hit = np.flatnonzero((speed >= lo) & (speed <= hi))
+        query, speed = query[hit], speed[hit]
+        reach = np.divide(s[hit] - half_step[hit], speed, out=np.zeros_like(speed), where=speed > 0.0)
+        time = np.full(v.size, np.inf)
+        np.minimum.at(time, query, np.maximum(np.maximum(t_in[hit], reach), 0.0))
+        return time
+
+
+@dataclass(frozen=True, eq=False)
+class DOVS(CollisionModel):
+    """The Dynamic Object Velocity Space: the velocities (v, w) that, held, meet an obstacle within the horizon.
+
+    Built by `compute_dovs`. The rays (circles) sampled for plotting and for reading the model per path are
+    ``alpha``; on each, every obstacle forbids a union of intervals of speed ``[v1, v2]`` (its DOV, one entry per
+    interval in the arrays below, ordered by ray and then by time to collision: the paper's merge_obj).
+    The queries (`collides`, `time_to_collision`, `free`, `dynamic_window`, `grid`: the `CollisionModel`'s) are
+    computed on the queried velocity's own circle, not read off the sampled rays, and are vectorised over any shape
+    of (v, w).
+
+    Attributes:
+        alpha: angle of each sampled ray in the (w, v) plane, ascending over [0, pi] [rad].
+        kappa: curvature w / v of each ray's circle, 0 on the rays v = 0 (`curvature_of_alpha`) [1/m].
+        R: radius of each ray's circle, v / w (inf on the straight line, 0 turning on the spot) [m].
+        v_adm: the largest admissible speed on each ray (the diamond's edge) [m/s].
+        ray: the ray of each DOV interval [-].
+        obstacle: the observation slot of the obstacle of each interval [-].
+        v1, v2: the interval's lower and upper speed [m/s]; ``v2`` is inf where every faster speed collides.
+            Each ray's circle is followed as far as ``v_adm`` takes the robot within the horizon, so the
+            intervals are exact up to ``v_adm``; above it they only hold what that stretch of circle forbids.
+        w1, w2: the matching angular velocities ``v / R`` [rad/s].
+        t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
+        t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
+        Pc1, Pc2: the points of the robot's circle where v1 and v2 are decided, (n, 2) [m].
+        ttc: the earliest time any admissible speed of the interval meets its obstacle [s].
+        obstacle_order: the observation slots of the obstacles that forbid any velocity, soonest first [-].
+        obstacle_ttc: the earliest time to collision of each of those [s].
+    """
+
+    alpha: FloatArray
+    kappa: FloatArray
+    R: FloatArray
+    v_adm: FloatArray
+    ray: IntArray
+    obstacle: IntArray
+    v1: FloatArray
+    v2: FloatArray
+    w1: FloatArray
+    w2: FloatArray
+    t1: FloatArray
+    t2: FloatArray
+    Pc1: FloatArray
+    Pc2: FloatArray
+    ttc: FloatArray
+    obstacle_order: IntArray
+    obstacle_ttc: FloatArray
+
     def union(self) -> tuple[IntArray, FloatArray, FloatArray]:
         """Return the DOVS on the sampled rays: per ray, the merged forbidden speeds within [0, v_adm] [m/s].
 
@@ -685,25 +716,6 @@ class DOVS:
         first = np.flatnonzero(starts)
         last = np.append(first[1:], ray.size) - 1
         return ray[first], lo[first], hi_key[last] - stride * ray[first]
-
-    # --- the circle of each queried velocity -------------------------------------------------------------------
-
-    def _first_contact(self, v: FloatArray, w: FloatArray) -> FloatArray:
-        """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            kappa = np.where(v > 0.0, w / v, 0.0)
-        paths = _Paths.sample(kappa, v * self.horizon, self.margin)
-        _, point, t_in, t_out = _occupancy(self._obstacles, paths, self.horizon, v)
-        query = paths.path[point // _BLOCK]
-        s, half_step = paths.s[point], paths.half_step[query]
-        lo, hi = _speed_bounds(s, half_step, t_in, t_out, self.horizon)
-        speed = v[query]
-        hit = np.flatnonzero((speed >= lo) & (speed <= hi))
-        query, speed = query[hit], speed[hit]
-        reach = np.divide(s[hit] - half_step[hit], speed, out=np.zeros_like(speed), where=speed > 0.0)
-        time = np.full(v.size, np.inf)
-        np.minimum.at(time, query, np.maximum(np.maximum(t_in[hit], reach), 0.0))
-        return time
 
 
 def compute_dovs(
@@ -729,14 +741,10 @@ def compute_dovs(
         ValueError: on a malformed or non-finite observation, a negative or non-finite horizon, ``n_rays < 2`` or
             ``margin <= 0``.
     """
-    if not (isinstance(horizon, int | float) and math.isfinite(horizon) and horizon >= 0.0):
-        raise ValueError(f"compute_dovs: horizon must be a finite number >= 0 [s], got {horizon!r}")
-    if not (isinstance(margin, int | float) and math.isfinite(margin) and margin > 0.0):
-        raise ValueError(f"compute_dovs: margin must be a finite number > 0 [m], got {margin!r}")
     if n_rays < 2:
         raise ValueError(f"compute_dovs: n_rays must be >= 2, got {n_rays}")
-    obstacles = _obstacles(observation, robot.radius + margin)
-    horizon, margin = float(horizon), float(margin)
+    model = compute_collision_model(observation, robot, horizon, margin=margin)
+    obstacles, horizon, margin = model._obstacles, model.horizon, model.margin
     uniform, uniform_paths = _uniform_rays(n_rays, robot, horizon, margin)
     critical, reach = _critical_curvatures(obstacles)
     critical = alpha_of_curvature(critical)
@@ -754,7 +762,28 @@ def compute_dovs(
     kappa = curvature_of_alpha(alpha)
     with np.errstate(divide="ignore"):
         R = np.where(kappa != 0.0, 1.0 / kappa, np.where(v_adm > 0.0, np.inf, 0.0))
-    return DOVS(robot, horizon, margin, alpha, kappa, R, v_adm, _obstacles=obstacles, **dov)
+    return DOVS(robot, horizon, margin, obstacles, alpha, kappa, R, v_adm, **dov)
+
+
+def compute_collision_model(
+    observation: Mapping[str, ArrayLike],
+    robot: DifferentialDriveRobot,
+    horizon: float,
+    *,
+    margin: float = 0.015,
+) -> CollisionModel:
+    """Return the `CollisionModel` of one observation: the DOVS's queries without its rays, for checking a few
+    velocities (`compute_dovs`'s arguments, but for ``n_rays``).
+
+    Raises:
+        ValueError: on a malformed or non-finite observation, a negative or non-finite horizon, or
+            ``margin <= 0``.
+    """
+    if not (isinstance(horizon, int | float) and math.isfinite(horizon) and horizon >= 0.0):
+        raise ValueError(f"compute_dovs: horizon must be a finite number >= 0 [s], got {horizon!r}")
+    if not (isinstance(margin, int | float) and math.isfinite(margin) and margin > 0.0):
+        raise ValueError(f"compute_dovs: margin must be a finite number > 0 [m], got {margin!r}")
+    return CollisionModel(robot, float(horizon), float(margin), _obstacles(observation, robot.radius + margin))
 
 
 def _dov(
