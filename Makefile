@@ -3,12 +3,19 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+DEMO_STAMP := $(VENV)/.demo-stamp
 
 .PHONY: test demo lint install clean
 
+# The demo's install has no Ray and no test tools; the tests' has every extra.
+$(DEMO_STAMP): pyproject.toml constraints.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,render,plot,crowd]"
+	touch $(DEMO_STAMP)
+
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,render,plot,crowd,test]"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[rl,render,plot,crowd,ray,test]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -19,9 +26,9 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: lint
-	SDL_VIDEODRIVER=dummy MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 -q
+	SDL_VIDEODRIVER=dummy MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
-demo: $(STAMP)
+demo: $(DEMO_STAMP)
 	SDL_VIDEODRIVER=dummy $(BIN)/dovs-gym demo --out demo
 
 clean:

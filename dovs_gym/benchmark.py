@@ -146,12 +146,16 @@ def run_suite(
     suite: str = "standard",
     policy_kwargs: Mapping[str, Any] | None = None,
     shield: Mapping[str, Any] | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[tuple[str, str], dict[str, Any]]:
     """Run every policy on every entry of the suite (or only those named in ``entries``), or read the run back
     from ``out`` where the same run is there; return the documents by (policy label, entry name).
 
     With ``shield`` (the options of the DOVS shield, ``{}`` its defaults), every policy runs behind the shield,
-    labelled ``LABEL+shield``."""
+    labelled ``LABEL+shield``. The episodes run on ``backend`` (`dovs_gym.evaluation.evaluate`; ``jobs`` are the
+    local backend's processes), each cell's records written as they finish to ``LABEL__ENTRY.records.jsonl``, from
+    which an interrupted cell resumes."""
     cells = _suite(suite)
     names = [entry.name for entry in cells]
     unknown = sorted(set(entries or ()) - set(names))
@@ -184,19 +188,25 @@ def run_suite(
             if document is None or _key(document) != wanted:
                 if progress:
                     print(f"{label} on {entry.name}")
+                partial = path.with_suffix(".records.jsonl")
                 result = evaluate(
                     policy,
                     scenario=entry.scenario,
                     n_obstacles=entry.n_obstacles,
                     episodes=episodes,
                     seed=seed,
-                    jobs=jobs,
+                    jobs=jobs if backend == "local" else 1,
                     env_kwargs=entry.env_kwargs,
                     policy_kwargs=options,
                     shield=shield,
+                    backend=backend,
+                    address=address,
+                    records_file=partial,
+                    resume=True,
                     progress=progress,
                 )
                 result.write_json(path)
+                partial.unlink()
                 document = result.to_dict()
             documents[(label, entry.name)] = document
     return documents

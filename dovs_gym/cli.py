@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 from dovs_gym import ENV_ID
+from dovs_gym.evaluation import BACKENDS
 from dovs_gym.scenarios import SCENARIOS
 
 if TYPE_CHECKING:
@@ -88,6 +89,9 @@ def evaluate(args: argparse.Namespace) -> None:
         if "obstacle_speed" in env_kwargs:
             raise SystemExit("dovs-gym evaluate: give obstacle_speed once, by --obstacle-speed or in --env-kwargs")
         env_kwargs["obstacle_speed"] = tuple(args.obstacle_speed)
+    if args.resume and not args.json:
+        raise SystemExit("dovs-gym evaluate: --resume reads the records written beside --json FILE: give --json too")
+    records = None if args.json is None else Path(f"{args.json}.records.jsonl")
     try:
         result = run(
             args.policy,
@@ -99,6 +103,10 @@ def evaluate(args: argparse.Namespace) -> None:
             env_kwargs=env_kwargs,
             policy_kwargs=_json_object("evaluate", "--policy-kwargs", args.policy_kwargs),
             shield=_shield_options("evaluate", args),
+            backend=args.backend,
+            address=args.address,
+            records_file=records,
+            resume=args.resume,
             progress=not args.quiet,
         )
     except (ValueError, TypeError) as error:
@@ -106,6 +114,8 @@ def evaluate(args: argparse.Namespace) -> None:
     print(result.table())
     if args.json:
         result.write_json(args.json)
+        if records is not None:
+            records.unlink()  # the JSON holds them all now
         print(f"wrote {args.json}")
     if args.csv:
         result.write_csv(args.csv)
@@ -159,6 +169,8 @@ def benchmark(args: argparse.Namespace) -> None:
             suite=args.suite,
             policy_kwargs=options,
             shield=_shield_options("benchmark", args),
+            backend=args.backend,
+            address=args.address,
         )
     except (ValueError, TypeError) as error:
         raise SystemExit(f"dovs-gym benchmark: {error}") from error
@@ -302,6 +314,11 @@ def scene_check(args: argparse.Namespace) -> None:
     print(summary)
 
 
+def _backend_flags(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--backend", choices=BACKENDS, default="local", help="run the episodes here or on Ray")
+    command.add_argument("--address", help="the Ray cluster to join (default: RAY_ADDRESS, else a local instance)")
+
+
 def _shield_flags(command: argparse.ArgumentParser) -> None:
     command.add_argument("--shield", action="store_true", help="run the policy behind the DOVS safety shield")
     command.add_argument(
@@ -337,7 +354,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_evaluate.add_argument("--json", help="write the metrics and per-episode records here")
     run_evaluate.add_argument("--csv", help="write the per-episode records here")
     run_evaluate.add_argument("--quiet", action="store_true", help="no progress bar")
+    run_evaluate.add_argument(
+        "--resume", action="store_true", help="keep the records an interrupted run wrote beside --json, run the rest"
+    )
     _shield_flags(run_evaluate)
+    _backend_flags(run_evaluate)
     run_evaluate.set_defaults(run=evaluate)
     run_benchmark = commands.add_parser("benchmark", help="a suite (standard or ladder): every policy, tables, plots")
     run_benchmark.add_argument("--suite", choices=("standard", "ladder"), default="standard")
@@ -350,6 +371,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_benchmark.add_argument("--policy-kwargs", help="options of every policy's factory, a JSON object")
     run_benchmark.add_argument("--quiet", action="store_true", help="no progress bars")
     _shield_flags(run_benchmark)
+    _backend_flags(run_benchmark)
     run_benchmark.set_defaults(run=benchmark)
     run_render = commands.add_parser("render", help="write one episode of a policy as an animated GIF")
     run_render.add_argument("--policy", required=True, help=policy_help)

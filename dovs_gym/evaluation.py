@@ -40,16 +40,20 @@ import dovs_gym
 from dovs_gym import ENV_ID
 
 __all__ = [
+    "BACKENDS",
     "DISCOMFORT_DISTANCE",
     "POLICY_FILES_GROUP",
     "POLICY_GROUP",
     "EpisodeRecord",
     "Evaluation",
     "Policy",
+    "RecordLog",
+    "Work",
     "evaluate",
     "make_policy",
     "policy_names",
     "run_episode",
+    "run_seeds",
     "source_commit",
     "source_fingerprint",
     "summarize",
@@ -420,18 +424,34 @@ def source_commit() -> str | None:
 
 # --- running many episodes ----------------------------------------------------------------------------------------
 
-_worker: tuple[Policy, gym.Env[Any, Any]] | None = None
-
 _ENV_ARGUMENTS = ("scenario", "n_obstacles")  # evaluate's own arguments, not env_kwargs'
 
+BACKENDS = ("local", "ray")
+"""Where `evaluate` runs episodes: ``local`` (this process, or ``jobs`` processes of this machine) or ``ray``."""
 
-def _start_worker(
-    policy: str | Policy, env_kwargs: dict[str, Any], policy_kwargs: dict[str, Any], shield: dict[str, Any] | None
-) -> None:
+
+@dataclass(frozen=True)
+class Work:
+    """What a worker needs to run episodes: the policy (a name, a saved policy's path, or a policy object), the
+    env's arguments (``scenario`` and ``n_obstacles`` among them), the policy factory's options and the shield's
+    (None: no shield)."""
+
+    policy: str | Policy
+    env_kwargs: dict[str, Any]
+    policy_kwargs: dict[str, Any]
+    shield: dict[str, Any] | None
+
+
+_worker: tuple[Work, Policy, gym.Env[Any, Any]] | None = None
+
+
+def _start_worker(work: Work) -> None:
+    """Build the worker process's env and policy (kept for every later seed of the same work)."""
     global _worker
-    env = gym.make(ENV_ID, **env_kwargs)
-    made = make_policy(policy, env, **policy_kwargs) if isinstance(policy, str) else policy
-    _worker = (made if shield is None else _shielded(made, env, shield), env)
+    env = gym.make(ENV_ID, **work.env_kwargs)
+    policy = work.policy
+    made = make_policy(policy, env, **work.policy_kwargs) if isinstance(policy, str) else policy
+    _worker = (work, made if work.shield is None else _shielded(made, env, work.shield), env)
 
 
 def _shielded(policy: Policy, env: gym.Env[Any, Any], options: Mapping[str, Any]) -> Policy:
@@ -443,7 +463,62 @@ def _shielded(policy: Policy, env: gym.Env[Any, Any], options: Mapping[str, Any]
 
 def _run_seed(seed: int) -> EpisodeRecord:
     assert _worker is not None, "the worker was not started"
-    return run_episode(*_worker, seed)
+    return run_episode(*_worker[1:], seed)
+
+
+def run_seeds(work: Work, seeds: list[int]) -> list[EpisodeRecord]:
+    """Return the records of the episodes ``seeds`` of ``work``, in this process (its worker built once per work:
+    the unit of work that other backends send out)."""
+    if _worker is None or _worker[0] != work:
+        _start_worker(work)
+    return [_run_seed(seed) for seed in seeds]
+
+
+class RecordLog:
+    """The records of a run written one by one as they finish, so that an interrupted run resumes from them.
+
+    A JSON-lines file: its first line says what the run is (its policy, env, options, shield and code), each other
+    line is one episode's record, decision times included.
+
+    Args:
+        path: the file.
+        run: what the run is (JSON-able); records are read back only from a file of the same run.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], run: Mapping[str, Any]) -> None:
+        self.path = Path(path)
+        self.run = json.loads(json.dumps(dict(run)))
+
+    def read(self) -> dict[int, EpisodeRecord]:
+        """Return the records already in the file by seed ({} if there is none).
+
+        Raises:
+            ValueError: the file holds another run's records.
+        """
+        if not self.path.is_file():
+            return {}
+        with open(self.path) as f:
+            lines = [json.loads(line) for line in f if line.strip()]
+        if not lines or lines[0] != {"run": self.run}:
+            raise ValueError(f"{self.path} holds the records of another run: remove it, or run without resume")
+        records = {}
+        for line in lines[1:]:
+            record = EpisodeRecord(**{**line, "decision_ms": tuple(line["decision_ms"])})
+            records[record.seed] = record
+        return records
+
+    def start(self, records: Mapping[int, EpisodeRecord]) -> None:
+        """Write the file afresh with ``records`` (those a resumed run keeps)."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.path, "w") as f:
+            f.write(json.dumps({"run": self.run}) + "\n")
+            for record in records.values():
+                f.write(json.dumps(asdict(record)) + "\n")
+
+    def append(self, record: EpisodeRecord) -> None:
+        """Add one record to the file."""
+        with open(self.path, "a") as f:
+            f.write(json.dumps(asdict(record)) + "\n")
 
 
 def evaluate(
@@ -457,29 +532,46 @@ def evaluate(
     env_kwargs: Mapping[str, Any] | None = None,
     policy_kwargs: Mapping[str, Any] | None = None,
     shield: Mapping[str, Any] | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    records_file: str | os.PathLike[str] | None = None,
+    resume: bool = False,
     progress: bool = False,
 ) -> Evaluation:
     """Return the evaluation of ``policy`` on episodes seeded ``seed``, ``seed + 1``, ..., ``seed + episodes - 1``.
 
     Args:
         policy: a policy's name (`policy_names`), a saved policy's path (a trained agent's ``.zip``), or a policy
-            object (it must pickle for ``jobs > 1``).
+            object (it must pickle for ``jobs > 1`` or Ray).
         scenario: a scenario family's name, a scene file's path, or a scene mapping.
         n_obstacles: the moving obstacles (None: the scenario's default).
         episodes: how many episodes.
         seed: the first episode's seed.
-        jobs: worker processes (1 runs in this process).
+        jobs: worker processes of the local backend (1 runs in this process).
         env_kwargs: more arguments of the env (``obstacle_speed``, ``n_static``, ...), not ``scenario`` or
             ``n_obstacles``.
         policy_kwargs: the options of the policy's factory (`make_policy`); none for a policy object.
         shield: run the policy behind the DOVS safety shield (`planners.shield.DOVSShield`) with these options
             (``{}``: its defaults); None: no shield. The metrics then have ``shield_rate``.
+        backend: ``local`` or ``ray`` (`dovs_gym.ray_backend`: chunks of seeds as Ray tasks, on a local instance
+            or the cluster at ``address``). The records are the same either way, decision times aside.
+        address: the Ray cluster to join (None: ``RAY_ADDRESS``, else a local instance); ``ray`` only.
+        records_file: write each episode's record here as it finishes (`RecordLog`).
+        resume: keep the records already in ``records_file`` (of the same run) and run only the other seeds.
         progress: show a progress bar.
     """
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     if not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; the backends are {', '.join(BACKENDS)}")
+    if backend == "ray" and jobs != 1:
+        raise ValueError("jobs are the local backend's worker processes: Ray uses the cluster's CPUs")
+    if address is not None and backend != "ray":
+        raise ValueError("address is the Ray cluster's: give backend='ray' too")
+    if resume and records_file is None:
+        raise ValueError("resume reads the records of records_file: give it too")
     for name, given in (("env_kwargs", env_kwargs), ("policy_kwargs", policy_kwargs), ("shield", shield)):
         if given is not None and not isinstance(given, Mapping):
             raise ValueError(f"{name} must be a mapping of argument names to values, got {type(given).__name__}")
@@ -499,10 +591,24 @@ def evaluate(
     made = make_policy(policy, probe, **options) if isinstance(policy, str) else policy
     # An unknown policy or option, or a bad shield option, fails here, before any worker starts.
     settings = None if shield is None else _shielded(made, probe, shield).shield.settings()  # type: ignore[attr-defined]
-    shield_options = None if shield is None else dict(shield)
-    seeds = list(range(seed, seed + episodes))
-    records = list(_progress(_records(policy, kwargs, options, shield_options, seeds, jobs), episodes, progress))
     name = policy if isinstance(policy, str) else type(policy).__name__
+    source = source_fingerprint(name, shielded=shield is not None)
+    work = Work(policy, kwargs, options, None if shield is None else dict(shield))
+    seeds = list(range(seed, seed + episodes))
+    log = None
+    done: dict[int, EpisodeRecord] = {}
+    if records_file is not None:
+        what = {"policy": name, "env_kwargs": kwargs, "policy_kwargs": options, "shield": settings, "source": source}
+        log = RecordLog(records_file, what)
+        done = {s: r for s, r in log.read().items() if s in set(seeds)} if resume else {}
+        log.start(done)
+    todo = [s for s in seeds if s not in done]
+    records = dict(done)
+    for record in _progress(_records(work, todo, jobs, backend, address), episodes, progress, len(done)):
+        if record.seed not in records:  # a seed run twice (a retried task) counts once
+            records[record.seed] = record
+            if log is not None:
+                log.append(record)
     return Evaluation(
         name,
         scenario,
@@ -511,40 +617,37 @@ def evaluate(
         seed,
         dict(env_kwargs or {}),
         options,
-        records,
+        [records[s] for s in seeds],
         shield=settings,
         commit=source_commit(),
-        source=source_fingerprint(name, shielded=shield is not None),
+        source=source,
     )
 
 
-def _records(
-    policy: str | Policy,
-    kwargs: dict[str, Any],
-    options: dict[str, Any],
-    shield: dict[str, Any] | None,
-    seeds: list[int],
-    jobs: int,
-) -> Iterator[EpisodeRecord]:
-    """Yield the episodes' records in seed order."""
+def _records(work: Work, seeds: list[int], jobs: int, backend: str, address: str | None) -> Iterator[EpisodeRecord]:
+    """Yield the episodes' records as they finish (in seed order on the local backend)."""
+    if not seeds:
+        return
+    if backend == "ray":
+        from dovs_gym.ray_backend import ray_records
+
+        yield from ray_records(work, seeds, address)
+        return
     if jobs == 1:
-        _start_worker(policy, kwargs, options, shield)
-        yield from map(_run_seed, seeds)
+        yield from run_seeds(work, seeds)
         return
     context = get_context("spawn")  # no fork of a parent that may hold torch's threads
-    with ProcessPoolExecutor(
-        jobs, mp_context=context, initializer=_start_worker, initargs=(policy, kwargs, options, shield)
-    ) as pool:
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_start_worker, initargs=(work,)) as pool:
         yield from pool.map(_run_seed, seeds, chunksize=max(1, len(seeds) // (8 * jobs)))
 
 
-def _progress(records: Iterator[EpisodeRecord], total: int, show: bool) -> Iterator[EpisodeRecord]:
+def _progress(records: Iterator[EpisodeRecord], total: int, show: bool, done: int = 0) -> Iterator[EpisodeRecord]:
     if not show:
         yield from records
         return
     from tqdm import tqdm
 
-    with tqdm(total=total, unit="episode") as bar:
+    with tqdm(total=total, initial=done, unit="episode") as bar:
         for record in records:
             bar.update()
             bar.set_postfix_str(record.outcome)

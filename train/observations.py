@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.observation import GOAL_LIMIT
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.dovs.model import compute_dovs
+from planners.dovs.model import compute_collision_model
 
 __all__ = [
     "OBSERVATION_TYPES",
@@ -90,7 +90,7 @@ class DOVSGridObservation:
         horizon: contacts later than this do not count [s].
         n_v: cells along v over [0, v_max] [-].
         n_w: cells along w over [-w_max, w_max] [-].
-        margin: the DOVS model's certified margin [m] (`compute_dovs`); larger is faster and more conservative.
+        margin: the DOVS model's certified margin [m] (`planners.dovs.model.compute_dovs`); larger is faster and more conservative.
     """
 
     robot: DifferentialDriveRobot
@@ -134,8 +134,8 @@ class DOVSGridObservation:
 
     def observe(self, observation: Mapping[str, NDArray[np.float32]]) -> NDArray[np.float32]:
         """Return the flat vector of one raw observation."""
-        # The grid queries each cell's own circle; the model's sampled rays serve only plots, so build the fewest.
-        model = compute_dovs(observation, self.robot, self.horizon, n_rays=2, margin=self.margin)
+        # The grid queries each cell's own circle: the DOVS's sampled rays, which serve plots, are not built.
+        model = compute_collision_model(observation, self.robot, self.horizon, margin=self.margin)
         v, w = self.centres()
         vv, ww = np.meshgrid(v, w, indexing="ij")
         colliding = np.asarray(model.collides(vv, ww), dtype=np.float32)

@@ -1,0 +1,79 @@
+"""Episodes on Ray: chunks of seeds as Ray tasks, on a local instance or on a cluster (``pip install 'dovs-gym[ray]'``).
+
+Each task runs `dovs_gym.evaluation.run_seeds` on a chunk of seeds, in a Ray worker process that builds the env and
+the policy once and keeps them for the later chunks of the same work. Episodes are pure functions of their seeds,
+so the records are the ones ``--jobs`` gives, decision times aside. A task whose worker dies is run again by Ray
+(`MAX_RETRIES`); the records are keyed by seed, so a seed that finishes twice counts once.
+
+Where Ray runs: ``address`` (or the environment's ``RAY_ADDRESS``) joins that cluster; without either, a local
+instance starts with every core of this machine, no dashboard, a small object store (`OBJECT_STORE_BYTES`) and
+its session files, logs included, under `TEMP_DIR` (``TEMP_DIR/session_latest/logs``): a short path, since Ray's
+socket paths must stay under 107 bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator
+from typing import Any
+
+from dovs_gym.evaluation import EpisodeRecord, Work, run_seeds
+
+__all__ = ["CHUNKS_PER_CPU", "MAX_RETRIES", "OBJECT_STORE_BYTES", "TEMP_DIR", "init_ray", "ray_records"]
+
+TEMP_DIR = "/tmp/dovs_gym_ray"
+"""Where a local Ray instance keeps its session files and logs."""
+
+OBJECT_STORE_BYTES = 128 * 1024**2
+"""The object store of a local instance [bytes]: the tasks pass only seeds and records."""
+
+MAX_RETRIES = 3
+"""How often a task whose worker died is run again."""
+
+CHUNKS_PER_CPU = 4
+"""Chunks of seeds per CPU of the cluster: enough to balance the load, few enough to keep the overhead small."""
+
+
+def _ray() -> Any:
+    """Return the ray module, or exit with the one line that names the extra."""
+    try:
+        import ray
+    except ImportError as error:
+        raise SystemExit("dovs-gym: --backend ray needs Ray: pip install 'dovs-gym[ray]'") from error
+    return ray
+
+
+def init_ray(address: str | None = None) -> Any:
+    """Connect to Ray (once per process) and return the ray module: to ``address``, else to ``RAY_ADDRESS``, else
+    to a new local instance (see the module's docstring)."""
+    ray = _ray()
+    if ray.is_initialized():
+        return ray
+    address = address or os.environ.get("RAY_ADDRESS")
+    if address:
+        ray.init(address=address, logging_level="WARNING", log_to_driver=False)
+    else:
+        ray.init(
+            num_cpus=os.cpu_count(),
+            include_dashboard=False,
+            object_store_memory=OBJECT_STORE_BYTES,
+            _temp_dir=TEMP_DIR,
+            logging_level="WARNING",
+            log_to_driver=False,
+        )
+    return ray
+
+
+def ray_records(work: Work, seeds: list[int], address: str | None = None) -> Iterator[EpisodeRecord]:
+    """Yield the records of the episodes ``seeds`` of ``work`` as Ray's tasks finish them (in any order)."""
+    ray = init_ray(address)
+    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    size = max(1, math.ceil(len(seeds) / (CHUNKS_PER_CPU * cpus)))
+    task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(run_seeds)
+    shared = ray.put(work)
+    pending = [task.remote(shared, seeds[i : i + size]) for i in range(0, len(seeds), size)]
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        for records in ray.get(done):
+            yield from records
