@@ -40,18 +40,44 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def parse_sweep(argv: Sequence[str]) -> argparse.Namespace:
+    """Return the parsed command line of ``python -m train sweep``."""
+    parser = argparse.ArgumentParser(prog="python -m train sweep", description="a sweep of training runs")
+    parser.add_argument("--config", required=True, help="the sweep file (YAML: base, grid, validation)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local", help="trials here, or on Ray Tune")
+    parser.add_argument("--address", help="the Ray cluster to join (default: RAY_ADDRESS, else a local instance)")
+    return parser.parse_args(argv)
+
+
+def sweep(argv: Sequence[str]) -> None:
+    """Run the sweep of the command line and print its table."""
+    args = parse_sweep(argv)
+    from train.sweep import load_sweep, run_sweep
+
+    try:
+        spec = load_sweep(args.config)
+        run_sweep(spec, args.backend, args.address)
+    except (ValueError, TypeError, FileNotFoundError) as error:
+        raise SystemExit(f"python -m train sweep: {error}") from error
+    print((spec.out / "trials.md").read_text())
+    print(f"wrote {spec.out / 'trials.md'}")
+
+
 def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """Parse the command line and train."""
+    """Parse the command line and train (or, ``sweep ...``, run a sweep)."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    if words[:1] == ["sweep"]:
+        sweep(words[1:])
+        return
     args = parse(argv)
     if args.shield_penalty and not args.shield:
         raise SystemExit("python -m train: --shield-penalty is the shield's: give --shield too")
     from train.run import RunSettings, train
 
-    words = sys.argv[1:] if argv is None else list(argv)
     settings = RunSettings(
         algo=args.algo,
         out=Path(args.out),

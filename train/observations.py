@@ -90,7 +90,8 @@ class DOVSGridObservation:
         horizon: contacts later than this do not count [s].
         n_v: cells along v over [0, v_max] [-].
         n_w: cells along w over [-w_max, w_max] [-].
-        margin: the DOVS model's certified margin [m] (`planners.dovs.model.compute_dovs`); larger is faster and more conservative.
+        margin: the DOVS model's certified margin [m] (`planners.dovs.model.compute_dovs`); larger is faster and
+            more conservative.
     """
 
     robot: DifferentialDriveRobot

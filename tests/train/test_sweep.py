@@ -1,0 +1,86 @@
+"""Sweeps of training runs: the file, trials as normal runs, the table, resuming, and a real Ray Tune sweep."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from train.__main__ import main
+from train.sweep import load_sweep, run_sweep
+
+TINY = """
+crossing:
+  n_envs: 1
+  n_steps: 64
+  batch_size: 32
+  n_epochs: 1
+  policy_kwargs: {net_arch: [16]}
+"""
+
+
+def sweep_file(tmp_path: Path, timesteps: int, **grid: list[object]) -> Path:
+    hyperparams = tmp_path / "ppo.yml"
+    hyperparams.write_text(TINY)
+    spec = {
+        "name": "tiny",
+        "out": str(tmp_path / "sweep"),
+        "base": {"algo": "ppo", "n_obstacles": 3, "timesteps": timesteps, "hyperparams": str(hyperparams)}
+        | {"eval_every": 0, "checkpoint_every": 0, "vec_env": "dummy"},
+        "grid": grid,
+        "validation": {"episodes": 2, "seed": 2_000_000},
+    }
+    path = tmp_path / "tiny.yml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return path
+
+
+def test_a_local_sweep_runs_normal_trials_and_resumes(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, 128, seed=[0, 1], learning_rate=[0.001, 0.0003])
+    main(["sweep", "--config", str(path)])
+    sweep = load_sweep(path)
+    assert len(sweep.trials) == 4 and sweep.trials[1] == {**sweep.trials[0], "learning_rate": 0.0003}
+    for index in range(4):
+        folder = sweep.folder(index)
+        assert (folder / "model.zip").is_file() and (folder / "tb").is_dir()
+        config = yaml.safe_load((folder / "config.yml").read_text())
+        assert config["status"] == "done" and config["seed"] == sweep.trials[index]["seed"]
+        assert config["hyperparams"]["learning_rate"] == sweep.trials[index]["learning_rate"]
+        assert json.loads((folder / "validation.json").read_text())["validation"] == {"episodes": 2, "seed": 2_000_000}
+    table = (sweep.out / "trials.md").read_text()
+    assert table.count("\n| 00") == 4 and "Groups" in table
+    assert "| 0.001 | 2 |" in table and "| 0.0003 | 2 |" in table  # the groups pool the seeds
+    validated = [(sweep.folder(i) / "validation.json").stat().st_mtime_ns for i in range(4)]
+    run_sweep(sweep)  # read back: nothing trains or validates again
+    assert [(sweep.folder(i) / "validation.json").stat().st_mtime_ns for i in range(4)] == validated
+
+
+def test_a_bad_sweep_file_fails_before_any_trial(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match=r"grid\.seed must be a non-empty list"):
+        main(["sweep", "--config", str(sweep_file(tmp_path, 64, seed=3))])  # type: ignore[arg-type]
+    with pytest.raises(SystemExit, match="unknown hyperparameters"):
+        main(["sweep", "--config", str(sweep_file(tmp_path, 64, learning_rat=[0.1]))])
+    with pytest.raises(SystemExit, match="give --backend ray too"):
+        main(["sweep", "--config", str(sweep_file(tmp_path, 64, seed=[0])), "--address", "127.0.0.1:1"])
+
+
+@pytest.mark.xdist_group("ray")
+def test_a_sweep_runs_through_ray_tune(tmp_path: Path) -> None:
+    pytest.importorskip("ray.tune")
+    import ray
+
+    from dovs_gym.ray_backend import OBJECT_STORE_BYTES, TEMP_DIR
+
+    path = sweep_file(tmp_path, 2048, seed=[0, 1])
+    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES, _temp_dir=TEMP_DIR)
+    try:
+        results = run_sweep(load_sweep(path), backend="ray")
+    finally:
+        ray.shutdown()
+    sweep = load_sweep(path)
+    assert [r["trained_timesteps"] for r in results] == [2048.0, 2048.0]
+    assert all(0.0 <= r["success_rate"] <= 1.0 for r in results)
+    assert (sweep.out / "tune" / "tiny").is_dir()  # Tune's own record of the run, which a rerun restores
+    assert (sweep.out / "trials.md").read_text().count("\n| 00") == 2
