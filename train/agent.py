@@ -18,11 +18,12 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
 
 from train.config import ALGOS, companion, read_config
 from train.observations import make_observation
 
-__all__ = ["Agent", "load_agent"]
+__all__ = ["Agent", "load_agent", "stacked_space"]
 
 
 class Agent:
@@ -33,12 +34,21 @@ class Agent:
         observation: the observation type the model learnt from (`train.observations.make_observation`).
         normalizer: the VecNormalize whose observation statistics the model learnt with, or None. Only its
             statistics are read (it is never stepped), so a live one from training may be given.
+        frame_stack: the frames of the (flat) observation the model sees at once, as SB3's ``VecFrameStack``
+            stacks them in training: oldest first, zeros before an episode's first frame. Each env of a batch
+            keeps its own frames, by its index, restarted by ``episode_start``.
     """
 
-    def __init__(self, model: BaseAlgorithm, observation: Any, normalizer: VecNormalize | None = None) -> None:
+    def __init__(
+        self, model: BaseAlgorithm, observation: Any, normalizer: VecNormalize | None = None, frame_stack: int = 1
+    ) -> None:
+        if frame_stack < 1:
+            raise ValueError(f"frame_stack must be >= 1, got {frame_stack}")
         self.model = model
         self.observation = observation
         self.normalizer = normalizer
+        self.frame_stack = frame_stack
+        self._frames: NDArray[np.float32] | None = None
 
     def predict(
         self,
@@ -55,12 +65,27 @@ class Agent:
             else [observation]
         )
         features = _stack([self.observation.observe(single) for single in singles])
+        if self.frame_stack > 1:
+            features = self._stacked(features, episode_start)
         if self.normalizer is not None:
             features = self.normalizer.normalize_obs(features)
         with torch.no_grad():
             actions, state = self.model.predict(features, state, episode_start, deterministic)
         actions = np.asarray(actions, dtype=np.float32)
         return (actions if batch else actions[0]), state
+
+    def _stacked(self, features: NDArray[np.float32], episode_start: Any) -> NDArray[np.float32]:
+        """Return the batch's features (batch, n) with the earlier frames before them (batch, frame_stack * n)."""
+        if features.ndim != 2:
+            raise ValueError("frame_stack stacks flat observations (the DOVS grid), not the raw Dict")
+        batch, size = features.shape
+        if self._frames is None or self._frames.shape[0] != batch:
+            self._frames = np.zeros((batch, self.frame_stack * size), dtype=features.dtype)
+        if episode_start is not None:
+            self._frames[np.asarray(episode_start, dtype=bool).reshape(-1)[:batch]] = 0.0
+        self._frames = np.roll(self._frames, -size, axis=1)
+        self._frames[:, -size:] = features
+        return self._frames.copy()
 
 
 def _stack(items: list[Any]) -> Any:
@@ -86,7 +111,8 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
     kind = config["observation"]["type"]
     observation = make_observation(kind, env.unwrapped.robot, config["observation"].get("params"))  # type: ignore[attr-defined]
     model = ALGOS[algo].load(path, device="cpu")
-    expected = observation.space(env.observation_space)
+    frame_stack = int(config.get("hyperparams", {}).get("frame_stack", 1))
+    expected = stacked_space(observation.space(env.observation_space), frame_stack)
     if not _same_space(model.observation_space, expected):
         raise ValueError(
             f"{path}: the model's policy expects observations {model.observation_space}, but its config's "
@@ -101,7 +127,17 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
         with open(stats, "rb") as f:
             normalizer = pickle.load(f)
         normalizer.training = False
-    return Agent(model, observation, normalizer)
+    return Agent(model, observation, normalizer, frame_stack)
+
+
+def stacked_space(space: spaces.Space[Any], frame_stack: int) -> spaces.Space[Any]:
+    """Return the space of ``frame_stack`` frames of a flat Box ``space`` side by side, as VecFrameStack gives it (the
+    space itself for 1)."""
+    if frame_stack == 1:
+        return space
+    if not isinstance(space, spaces.Box) or len(space.shape) != 1:
+        raise ValueError(f"frame_stack stacks flat Box observations (the DOVS grid), got {space}")
+    return StackedObservations(1, frame_stack, space).stacked_observation_space
 
 
 def _same_space(a: spaces.Space[Any], b: spaces.Space[Any]) -> bool:

@@ -34,6 +34,7 @@ class HarnessEvalCallback(BaseCallback):
         csv_path: the file of the evaluations' rows.
         shield: score the agent behind the DOVS shield with these options (None: none); the rows then have
             ``shield_rate`` too.
+        frame_stack: the frames the model sees at once (`train.agent.Agent`).
     """
 
     def __init__(
@@ -45,6 +46,7 @@ class HarnessEvalCallback(BaseCallback):
         seed: int,
         csv_path: str | Path,
         shield: Mapping[str, Any] | None = None,
+        frame_stack: int = 1,
     ) -> None:
         super().__init__()
         self.observation = observation
@@ -54,6 +56,7 @@ class HarnessEvalCallback(BaseCallback):
         self.seed = seed
         self.csv_path = Path(csv_path)
         self.shield = None if shield is None else dict(shield)
+        self.frame_stack = frame_stack
         self.fields = EVALUATION_FIELDS + (() if shield is None else ("shield_rate",))
         self._next = 0
         self._last = -1
@@ -73,7 +76,7 @@ class HarnessEvalCallback(BaseCallback):
 
     def run(self) -> dict[str, float]:
         """Score the current policy now; return the metrics."""
-        agent = Agent(self.model, self.observation, self.model.get_vec_normalize_env())
+        agent = Agent(self.model, self.observation, self.model.get_vec_normalize_env(), self.frame_stack)
         kwargs = {key: value for key, value in self.env_kwargs.items() if key not in ("scenario", "n_obstacles")}
         result = evaluate(
             agent,

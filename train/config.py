@@ -89,6 +89,7 @@ ZOO_KEYS = frozenset(
         "observation_kwargs",  # parameters of the observation type (the DOVS grid's horizon, n_v, n_w, margin)
         "noise_type",  # off-policy exploration noise: normal or ornstein-uhlenbeck
         "noise_std",  # its standard deviation, in action units [-]
+        "frame_stack",  # frames of the (flat) observation stacked side by side, oldest first (VecFrameStack) [-]
     }
 )
 """The keys of a section besides the algorithm's own arguments."""

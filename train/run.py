@@ -20,10 +20,11 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecFrameStack, VecNormalize
 
 from dovs_gym import ENV_ID
 from dovs_gym.scenarios import SCENARIOS
+from train.agent import stacked_space
 from train.callbacks import HarnessEvalCallback
 from train.config import (
     algorithm,
@@ -170,6 +171,10 @@ def train(settings: RunSettings) -> Path:
     # One torch thread: the machines have 2 cores, which the env workers need more than the small MLP does.
     torch.set_num_threads(1)
     venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env, shield)
+    frame_stack = int(section.get("frame_stack", 1))
+    if frame_stack > 1:
+        stacked_space(venv.observation_space, frame_stack)  # only flat observations stack: a clear error if not
+        venv = VecFrameStack(venv, frame_stack)
     try:
         model = _make_model(settings, section, config, venv, start, out)
         callbacks: list[BaseCallback] = []
@@ -186,6 +191,7 @@ def train(settings: RunSettings) -> Path:
                     EVAL_SEED,
                     out / "evaluations.csv",
                     shield=None if shield is None else shield["options"],
+                    frame_stack=frame_stack,
                 )
             )
         config.update(status="running", trained_timesteps=model.num_timesteps)
