@@ -90,6 +90,7 @@ ZOO_KEYS = frozenset(
         "noise_type",  # off-policy exploration noise: normal or ornstein-uhlenbeck
         "noise_std",  # its standard deviation, in action units [-]
         "frame_stack",  # frames of the (flat) observation stacked side by side, oldest first (VecFrameStack) [-]
+        "pretrain",  # behaviour cloning of a planner before RL: {policy, episodes, epochs, seed, ...} (train.imitation)
     }
 )
 """The keys of a section besides the algorithm's own arguments."""

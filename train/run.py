@@ -37,6 +37,7 @@ from train.config import (
     write_config,
 )
 from train.curves import plot_learning_curve
+from train.imitation import demonstrate, pretrain, pretrain_settings
 from train.observations import OBSERVATION_TYPES, LearningObservation, make_observation
 
 __all__ = ["ARTIFACTS", "EVAL_SEED", "RunSettings", "make_venv", "train"]
@@ -144,6 +145,7 @@ def train(settings: RunSettings) -> Path:
     env_kwargs["n_obstacles"] = unwrapped.config.n_moving
     observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"))
     shield = _shield_config(settings, probe)
+    cloning = _pretrain_settings(section, normalize)
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else "subproc" if n_envs > 1 else "dummy"
     config: dict[str, Any] = {
@@ -177,6 +179,10 @@ def train(settings: RunSettings) -> Path:
         venv = VecFrameStack(venv, frame_stack)
     try:
         model = _make_model(settings, section, config, venv, start, out)
+        if cloning is not None and start is None:
+            wrap = None if shield is None else functools.partial(_wrap, observation=None, shield=shield)
+            demonstrations = demonstrate(env_kwargs, observation, cloning, float(model.gamma), wrap)  # type: ignore[attr-defined]
+            config["pretrained"] = pretrain(model, demonstrations, cloning)
         callbacks: list[BaseCallback] = []
         if settings.checkpoint_every:
             save_freq = max(settings.checkpoint_every // n_envs, 1)
@@ -240,6 +246,17 @@ def _shield_config(settings: RunSettings, env: gym.Env[Any, Any]) -> dict[str, A
     options: dict[str, Any] = {}
     wrapper = ShieldWrapper(env, settings.shield_penalty, **options)  # a bad penalty fails here
     return {"options": options, "penalty": wrapper.penalty, "settings": wrapper.shield.settings()}
+
+
+def _pretrain_settings(section: dict[str, Any], normalize: dict[str, Any] | bool) -> dict[str, Any] | None:
+    """Return the behaviour cloning's settings (`train.imitation`), None without the ``pretrain`` key."""
+    if section.get("pretrain") is None:
+        return None
+    if normalize:
+        raise ValueError("pretrain clones the teacher on the policy's own inputs: it needs normalize: false")
+    if int(section.get("frame_stack", 1)) > 1:
+        raise ValueError("pretrain clones single frames: it does not combine with frame_stack")
+    return pretrain_settings(section["pretrain"])
 
 
 def _normalize_kwargs(flag: bool | None, value: Any) -> dict[str, Any] | bool:

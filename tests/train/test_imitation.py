@@ -1,0 +1,65 @@
+"""Behaviour cloning before RL (the ``pretrain`` hyperparameter): the policy learns the teacher's actions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import dovs_gym
+from train.agent import load_agent
+from train.imitation import demonstrate, pretrain_settings
+from train.observations import make_observation
+from train.run import RunSettings, train
+
+GRID = {"horizon": 2.0, "n_v": 4, "n_w": 6}
+ENV = {"scenario": "crossing", "n_obstacles": 3, "goal_distance": 3.0}
+
+
+def run(tmp_path: Path, algo: str, section: dict[str, object], **kwargs: object) -> Path:
+    hyperparams = tmp_path / f"{algo}.yml"
+    hyperparams.write_text(yaml.safe_dump({"crossing-dovs": {"policy": "MlpPolicy", **section}}))
+    settings = RunSettings(
+        algo=algo,
+        out=tmp_path / algo,
+        n_obstacles=3,
+        timesteps=kwargs.pop("timesteps", 32),  # type: ignore[arg-type]
+        n_envs=1,
+        obs="dovs",
+        vec_env="dummy",
+        hyperparams=hyperparams,
+        eval_every=0,
+        checkpoint_every=0,
+        progress=False,
+        **kwargs,  # type: ignore[arg-type]
+    )
+    return train(settings)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_the_cloned_policy_drives_as_the_teacher(tmp_path: Path, algo: str) -> None:
+    cloning = {"policy": "dovs", "episodes": 3, "epochs": 200, "seed": 7, "batch_size": 64}
+    section = {"policy_kwargs": {"net_arch": [32]}, "observation_kwargs": GRID, "env_kwargs": {"goal_distance": 3.0}}
+    section |= {"n_steps": 32, "batch_size": 32, "n_epochs": 1} if algo == "ppo" else {"learning_starts": 1000}
+    path = run(tmp_path, algo, {**section, "pretrain": cloning}, timesteps=32 if algo == "ppo" else 1)
+    config = yaml.safe_load(path.with_name("config.yml").read_text())
+    assert config["pretrained"]["teacher_success_rate"] == 1.0  # the DOVS planner among 3 obstacles, 3 m away
+    env = gym.make(dovs_gym.ENV_ID, **ENV)
+    observation = make_observation("dovs", env.unwrapped.robot, GRID)
+    shown = demonstrate(ENV, observation, pretrain_settings(cloning), 0.99)
+    agent = load_agent(path, env)
+    actions, _ = agent.model.predict(shown.observations, deterministic=True)
+    # The cloned agent does what the teacher did (the RL steps after it moved it a little at most).
+    assert np.mean(np.abs(actions - shown.actions)) < 0.15
+    if algo == "ppo":
+        assert config["pretrained"]["value_loss"] < np.var(shown.returns)
+
+
+def test_pretrain_is_checked(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="unknown keys"):
+        pretrain_settings({"teacher": "dovs"})
+    with pytest.raises(ValueError, match="normalize: false"):
+        run(tmp_path, "ppo", {"normalize": True, "pretrain": {}})

@@ -1,0 +1,173 @@
+"""Behaviour cloning of a planner before reinforcement learning, as CrowdNav pretrains its agents on ORCA's motion.
+
+The hyperparameter key ``pretrain`` (a mapping) asks for it::
+
+    pretrain: {policy: dovs, episodes: 100, epochs: 20, seed: 3000000}
+
+The teacher (any policy of the harness, `dovs_gym.evaluation.make_policy`: ``dovs`` by default) drives
+``episodes`` episodes of the run's env, seeded ``seed, seed + 1, ...`` (far from the seeds of the evaluations and of
+the tables), behind the run's shield if it has one; each period's learning observation, the teacher's own action
+and the discounted return from there on are kept (`demonstrate`). Then `pretrain` fits, for ``epochs`` passes
+over them, the policy's mean action to the teacher's (PPO: the Gaussian's mean, its spread left as it is, so that
+exploration starts where it would have; SAC and TD3: the actor's deterministic action) and, for PPO, its value to
+the returns, so that the first updates do not undo the cloning with a critic that knows nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+from dovs_gym import ENV_ID
+from dovs_gym.evaluation import make_policy
+
+__all__ = ["PRETRAIN_DEFAULTS", "Demonstrations", "demonstrate", "pretrain", "pretrain_settings"]
+
+PRETRAIN_DEFAULTS: dict[str, Any] = {
+    "policy": "dovs",
+    "episodes": 100,
+    "epochs": 20,
+    "seed": 3_000_000,
+    "batch_size": 256,
+    "learning_rate": 1e-3,
+}
+"""The ``pretrain`` mapping's keys and defaults."""
+
+
+def pretrain_settings(value: Any) -> dict[str, Any]:
+    """Return the ``pretrain`` hyperparameter with its defaults filled in.
+
+    Raises:
+        ValueError: not a mapping, or an unknown key, or a count that is not a positive integer.
+    """
+    if not isinstance(value, Mapping):
+        raise ValueError(f"pretrain must be a mapping of {sorted(PRETRAIN_DEFAULTS)}, got {value!r}")
+    unknown = sorted(set(value) - set(PRETRAIN_DEFAULTS))
+    if unknown:
+        raise ValueError(f"pretrain: unknown keys {unknown}; known: {sorted(PRETRAIN_DEFAULTS)}")
+    settings = {**PRETRAIN_DEFAULTS, **dict(value)}
+    for key in ("episodes", "epochs", "batch_size"):
+        if not isinstance(settings[key], int) or settings[key] < 1:
+            raise ValueError(f"pretrain.{key} must be an integer >= 1, got {settings[key]!r}")
+    return settings
+
+
+@dataclass(frozen=True)
+class Demonstrations:
+    """What the teacher did: per period, the learner's observation, the teacher's action and the return.
+
+    Attributes:
+        observations: the learning observations, stacked (a flat array, or a dict of arrays for the raw Dict).
+        actions: (n, 2) the teacher's actions in [-1, 1] [-].
+        returns: (n,) the discounted sum of the rewards from each period on [-].
+        successes: the episodes the teacher finished at the goal.
+    """
+
+    observations: Any
+    actions: NDArray[np.float32]
+    returns: NDArray[np.float32]
+    successes: int
+
+
+def demonstrate(
+    env_kwargs: Mapping[str, Any],
+    observation: Any,
+    settings: Mapping[str, Any],
+    gamma: float,
+    wrap: Any = None,
+) -> Demonstrations:
+    """Return the demonstrations of ``settings["policy"]`` on the env of ``env_kwargs``, seen through the learning
+    ``observation`` type, returns discounted by ``gamma``; ``wrap`` (env -> env) puts the env behind the run's
+    shield."""
+    env: gym.Env[Any, Any] = gym.make(ENV_ID, **env_kwargs)
+    env = wrap(env) if wrap is not None else env
+    teacher = make_policy(settings["policy"], env)
+    seen, actions, returns, successes = [], [], [], 0
+    for seed in range(settings["seed"], settings["seed"] + settings["episodes"]):
+        raw, _ = env.reset(seed=seed)
+        rewards, start = [], True
+        while True:
+            action, _ = teacher.predict(raw, episode_start=np.array([start]), deterministic=True)
+            seen.append(observation.observe(raw))
+            actions.append(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
+            raw, reward, terminated, truncated, info = env.step(action)
+            rewards.append(float(reward))
+            start = False
+            if terminated or truncated:
+                break
+        successes += bool(info["is_success"])
+        total, episode = 0.0, []
+        for reward in reversed(rewards):
+            total = reward + gamma * total
+            episode.append(total)
+        returns += episode[::-1]
+    env.close()
+    stacked = (
+        {key: np.stack([s[key] for s in seen]) for key in seen[0]} if isinstance(seen[0], Mapping) else np.stack(seen)
+    )
+    return Demonstrations(stacked, np.stack(actions), np.asarray(returns, dtype=np.float32), successes)
+
+
+def pretrain(model: BaseAlgorithm, demonstrations: Demonstrations, settings: Mapping[str, Any]) -> dict[str, float]:
+    """Fit the model's policy to the demonstrations (see the module's docstring); return the last epoch's mean
+    losses (``action``, and ``value`` for PPO) and the teacher's success rate."""
+    policy: Any = model.policy
+    ppo = isinstance(policy, ActorCriticPolicy)
+    actor: Any = policy if ppo else model.actor  # type: ignore[attr-defined]
+    parameters = [p for name, p in actor.named_parameters() if name != "log_std"]
+    optimiser = torch.optim.Adam(parameters, lr=float(settings["learning_rate"]))
+    n = len(demonstrations.actions)
+    generator = np.random.default_rng(int(settings["seed"]))
+    if ppo:  # the value starts at the mean return, and learns the rest
+        with torch.no_grad():
+            policy.value_net.bias.fill_(float(np.mean(demonstrations.returns)))
+    policy.set_training_mode(True)
+    losses: dict[str, float] = {}
+    for _ in range(int(settings["epochs"])):
+        totals = {"action": 0.0, "value": 0.0}
+        for batch in np.array_split(generator.permutation(n), max(1, n // int(settings["batch_size"]))):
+            observations, _ = policy.obs_to_tensor(_take(demonstrations.observations, batch))
+            target = torch.as_tensor(demonstrations.actions[batch], device=policy.device)
+            if ppo:
+                mean = policy.get_distribution(observations).distribution.mean
+                value = policy.predict_values(observations).flatten()
+                returns = torch.as_tensor(demonstrations.returns[batch], device=policy.device)
+                action_loss = torch.nn.functional.mse_loss(mean, target)
+                value_loss = torch.nn.functional.mse_loss(value, returns)
+                loss = action_loss + value_loss
+                totals["value"] += float(value_loss.detach()) * len(batch)
+            else:
+                action_loss = torch.nn.functional.mse_loss(_deterministic(model, observations), target)
+                loss = action_loss
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            totals["action"] += float(action_loss.detach()) * len(batch)
+        losses = {key: value / n for key, value in totals.items() if ppo or key == "action"}
+    policy.set_training_mode(False)
+    if not ppo and hasattr(model, "actor_target"):  # TD3's target actor starts from the cloned one
+        model.actor_target.load_state_dict(model.actor.state_dict())  # type: ignore[attr-defined]
+    teacher = demonstrations.successes / int(settings["episodes"])
+    return {**{f"{key}_loss": value for key, value in losses.items()}, "teacher_success_rate": teacher}
+
+
+def _deterministic(model: BaseAlgorithm, observations: Any) -> torch.Tensor:
+    """Return the off-policy actor's deterministic actions (SAC: the squashed mean; TD3: its action)."""
+    actor: Any = model.actor  # type: ignore[attr-defined]
+    return actor(observations, deterministic=True) if isinstance(model, SAC) else actor(observations)
+
+
+def _take(observations: Any, index: NDArray[np.intp]) -> Any:
+    """Return the rows ``index`` of stacked observations (an array, or a dict of arrays)."""
+    if isinstance(observations, Mapping):
+        return {key: value[index] for key, value in observations.items()}
+    return observations[index]
