@@ -203,6 +203,7 @@ def run_suite(
                     address=address,
                     records_file=partial,
                     resume=True,
+                    other_run="ignore",  # another run's records (other code): the cell starts afresh
                     progress=progress,
                 )
                 result.write_json(path)

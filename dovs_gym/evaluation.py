@@ -25,8 +25,9 @@ import os
 import subprocess
 import tempfile
 import time
+import uuid
 from collections.abc import Callable, Iterator, Mapping
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from importlib.metadata import EntryPoint, entry_points
 from multiprocessing import get_context
@@ -434,24 +435,31 @@ BACKENDS = ("local", "ray")
 class Work:
     """What a worker needs to run episodes: the policy (a name, a saved policy's path, or a policy object), the
     env's arguments (``scenario`` and ``n_obstacles`` among them), the policy factory's options and the shield's
-    (None: no shield)."""
+    (None: no shield), and the evaluation it belongs to (``call``: a worker's env and policy serve the chunks of
+    one evaluation, never a later one, whose saved policy may have changed on disk)."""
 
     policy: str | Policy
     env_kwargs: dict[str, Any]
     policy_kwargs: dict[str, Any]
     shield: dict[str, Any] | None
+    call: str = field(default_factory=lambda: uuid.uuid4().hex)
 
 
 _worker: tuple[Work, Policy, gym.Env[Any, Any]] | None = None
 
 
-def _start_worker(work: Work) -> None:
-    """Build the worker process's env and policy (kept for every later seed of the same work)."""
+def run_seeds(work: Work, seeds: list[int]) -> list[EpisodeRecord]:
+    """Return the records of the episodes ``seeds`` of ``work``, run in this process: the unit of work that the
+    backends send out. The process builds the env and the policy at its first chunk of a work and keeps them for
+    the work's later chunks."""
     global _worker
-    env = gym.make(ENV_ID, **work.env_kwargs)
-    policy = work.policy
-    made = make_policy(policy, env, **work.policy_kwargs) if isinstance(policy, str) else policy
-    _worker = (work, made if work.shield is None else _shielded(made, env, work.shield), env)
+    if _worker is None or _worker[0] != work:
+        env = gym.make(ENV_ID, **work.env_kwargs)
+        policy = work.policy
+        made = make_policy(policy, env, **work.policy_kwargs) if isinstance(policy, str) else policy
+        _worker = (work, made if work.shield is None else _shielded(made, env, work.shield), env)
+    _, policy, env = _worker
+    return [run_episode(policy, env, seed) for seed in seeds]
 
 
 def _shielded(policy: Policy, env: gym.Env[Any, Any], options: Mapping[str, Any]) -> Policy:
@@ -459,19 +467,6 @@ def _shielded(policy: Policy, env: gym.Env[Any, Any], options: Mapping[str, Any]
     from planners.shield import DOVSShield
 
     return DOVSShield.from_env(policy, env, **options)
-
-
-def _run_seed(seed: int) -> EpisodeRecord:
-    assert _worker is not None, "the worker was not started"
-    return run_episode(*_worker[1:], seed)
-
-
-def run_seeds(work: Work, seeds: list[int]) -> list[EpisodeRecord]:
-    """Return the records of the episodes ``seeds`` of ``work``, in this process (its worker built once per work:
-    the unit of work that other backends send out)."""
-    if _worker is None or _worker[0] != work:
-        _start_worker(work)
-    return [_run_seed(seed) for seed in seeds]
 
 
 class RecordLog:
@@ -489,17 +484,28 @@ class RecordLog:
         self.path = Path(path)
         self.run = json.loads(json.dumps(dict(run)))
 
-    def read(self) -> dict[int, EpisodeRecord]:
-        """Return the records already in the file by seed ({} if there is none).
+    def read(self, other_run: str = "error") -> dict[int, EpisodeRecord]:
+        """Return the records already in the file by seed ({} if there is none). A last line cut short (the run was
+        killed while writing it) is left out.
+
+        Args:
+            other_run: what to do with a file of another run's records: ``"error"``, or ``"ignore"`` them.
 
         Raises:
-            ValueError: the file holds another run's records.
+            ValueError: the file holds another run's records (with ``"error"``).
         """
         if not self.path.is_file():
             return {}
+        lines = []
         with open(self.path) as f:
-            lines = [json.loads(line) for line in f if line.strip()]
+            for text in f:
+                try:
+                    lines.append(json.loads(text))
+                except json.JSONDecodeError:
+                    break  # the line an interruption cut short, the last
         if not lines or lines[0] != {"run": self.run}:
+            if other_run == "ignore":
+                return {}
             raise ValueError(f"{self.path} holds the records of another run: remove it, or run without resume")
         records = {}
         for line in lines[1:]:
@@ -508,12 +514,14 @@ class RecordLog:
         return records
 
     def start(self, records: Mapping[int, EpisodeRecord]) -> None:
-        """Write the file afresh with ``records`` (those a resumed run keeps)."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with open(self.path, "w") as f:
+        """Write the file afresh with ``records`` (those a resumed run keeps), atomically."""
+
+        def write(f: Any) -> None:
             f.write(json.dumps({"run": self.run}) + "\n")
             for record in records.values():
                 f.write(json.dumps(asdict(record)) + "\n")
+
+        _write_atomically(self.path, write)
 
     def append(self, record: EpisodeRecord) -> None:
         """Add one record to the file."""
@@ -536,6 +544,7 @@ def evaluate(
     address: str | None = None,
     records_file: str | os.PathLike[str] | None = None,
     resume: bool = False,
+    other_run: str = "error",
     progress: bool = False,
 ) -> Evaluation:
     """Return the evaluation of ``policy`` on episodes seeded ``seed``, ``seed + 1``, ..., ``seed + episodes - 1``.
@@ -558,6 +567,8 @@ def evaluate(
         address: the Ray cluster to join (None: ``RAY_ADDRESS``, else a local instance); ``ray`` only.
         records_file: write each episode's record here as it finishes (`RecordLog`).
         resume: keep the records already in ``records_file`` (of the same run) and run only the other seeds.
+        other_run: what resuming does with a ``records_file`` of another run (other options, other code):
+            ``"error"`` (a ValueError), or ``"ignore"`` it and start afresh.
         progress: show a progress bar.
     """
     if not isinstance(episodes, int) or episodes < 1:
@@ -596,15 +607,16 @@ def evaluate(
     work = Work(policy, kwargs, options, None if shield is None else dict(shield))
     seeds = list(range(seed, seed + episodes))
     log = None
-    done: dict[int, EpisodeRecord] = {}
+    kept: dict[int, EpisodeRecord] = {}
     if records_file is not None:
         what = {"policy": name, "env_kwargs": kwargs, "policy_kwargs": options, "shield": settings, "source": source}
         log = RecordLog(records_file, what)
-        done = {s: r for s, r in log.read().items() if s in set(seeds)} if resume else {}
-        log.start(done)
-    todo = [s for s in seeds if s not in done]
-    records = dict(done)
-    for record in _progress(_records(work, todo, jobs, backend, address), episodes, progress, len(done)):
+        kept = log.read(other_run) if resume else {}
+        log.start(kept)  # every record of the same run stays, these seeds' or not
+    records = {s: kept[s] for s in seeds if s in kept}
+    done = len(records)
+    todo = [s for s in seeds if s not in records]
+    for record in _progress(_records(work, todo, jobs, backend, address), episodes, progress, done):
         if record.seed not in records:  # a seed run twice (a retried task) counts once
             records[record.seed] = record
             if log is not None:
@@ -625,7 +637,7 @@ def evaluate(
 
 
 def _records(work: Work, seeds: list[int], jobs: int, backend: str, address: str | None) -> Iterator[EpisodeRecord]:
-    """Yield the episodes' records as they finish (in seed order on the local backend)."""
+    """Yield the episodes' records as they finish (chunks of seeds in any order, but for one process)."""
     if not seeds:
         return
     if backend == "ray":
@@ -634,11 +646,19 @@ def _records(work: Work, seeds: list[int], jobs: int, backend: str, address: str
         yield from ray_records(work, seeds, address)
         return
     if jobs == 1:
-        yield from run_seeds(work, seeds)
+        for seed in seeds:
+            yield from run_seeds(work, [seed])
         return
+    size = max(1, len(seeds) // (8 * jobs))
     context = get_context("spawn")  # no fork of a parent that may hold torch's threads
-    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_start_worker, initargs=(work,)) as pool:
-        yield from pool.map(_run_seed, seeds, chunksize=max(1, len(seeds) // (8 * jobs)))
+    with ProcessPoolExecutor(jobs, mp_context=context) as pool:
+        chunks = [pool.submit(run_seeds, work, seeds[i : i + size]) for i in range(0, len(seeds), size)]
+        try:
+            for chunk in as_completed(chunks):
+                yield from chunk.result()
+        finally:
+            for chunk in chunks:
+                chunk.cancel()
 
 
 def _progress(records: Iterator[EpisodeRecord], total: int, show: bool, done: int = 0) -> Iterator[EpisodeRecord]:

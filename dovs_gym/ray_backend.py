@@ -45,8 +45,8 @@ def _ray() -> Any:
 
 
 def init_ray(address: str | None = None) -> Any:
-    """Connect to Ray (once per process) and return the ray module: to ``address``, else to ``RAY_ADDRESS``, else
-    to a new local instance (see the module's docstring)."""
+    """Connect to Ray (once per process: a process already connected stays with its cluster) and return the ray
+    module: to ``address``, else to ``RAY_ADDRESS``, else to a new local instance (see the module's docstring)."""
     ray = _ray()
     if ray.is_initialized():
         return ray
@@ -73,7 +73,11 @@ def ray_records(work: Work, seeds: list[int], address: str | None = None) -> Ite
     task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(run_seeds)
     shared = ray.put(work)
     pending = [task.remote(shared, seeds[i : i + size]) for i in range(0, len(seeds), size)]
-    while pending:
-        done, pending = ray.wait(pending, num_returns=1)
-        for records in ray.get(done):
-            yield from records
+    try:
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for records in ray.get(done):
+                yield from records
+    finally:  # a failure, or an interruption here: the tasks left stop on the cluster too
+        for task_ref in pending:
+            ray.cancel(task_ref)

@@ -25,6 +25,7 @@ observation and action at a time, with its memory (the obstacle tracks) passed i
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -149,7 +150,7 @@ class Shield:
             ValueError: a malformed observation or action, or one with a non-finite value (`checked`).
         """
         observation = checked(observation)
-        action = np.asarray(action, dtype=np.float32)
+        action = np.array(action, dtype=np.float32)  # a copy: the caller's array is not the one returned
         if action.shape != (2,) or not np.all(np.isfinite(action)):
             raise ValueError(f"Shield: the action must be 2 finite numbers, got {action.tolist()}")
         memory = memory if memory is not None else self.new_memory()
@@ -216,8 +217,8 @@ class DOVSShield:
 
     Args:
         policy: anything with the stable-baselines3 ``predict`` signature on the env's raw observation.
-        robot: the robot's specification; None: the policy's own ``robot`` where it has one (a planner), else the
-            env's default robot.
+        robot: the robot's specification; None: the policy's own ``robot`` where it has one (a planner, a loaded
+            agent), else the env's default robot, with a warning (`from_env` takes the env's).
         dt: the control period [s]; None: the policy's own ``dt``, else the env's default.
         **options: the `Shield`'s options (``horizon``, ``margin``, ``wheel_steps``, ``track_obstacles``).
 
@@ -231,7 +232,14 @@ class DOVSShield:
         self, policy: Any, robot: DifferentialDriveRobot | None = None, dt: float | None = None, **options: Any
     ) -> None:
         self.policy = policy
-        robot = robot if robot is not None else getattr(policy, "robot", None) or ROBOTS["dovs"]
+        robot = robot if robot is not None else getattr(policy, "robot", None)
+        if robot is None:
+            warnings.warn(
+                "DOVSShield: the policy names no robot; shielding for the default one (DOVSShield.from_env takes "
+                "the env's)",
+                stacklevel=2,
+            )
+            robot = ROBOTS["dovs"]
         dt = dt if dt is not None else getattr(policy, "dt", DEFAULT_DT)
         self.shield = Shield(robot, dt, **options)
         self.interventions = 0

@@ -57,8 +57,10 @@ def sweep(argv: Sequence[str]) -> None:
     try:
         spec = load_sweep(args.config)
         run_sweep(spec, args.backend, args.address)
-    except (ValueError, TypeError, FileNotFoundError) as error:
+    except (ValueError, TypeError, FileNotFoundError, RuntimeError) as error:
         raise SystemExit(f"python -m train sweep: {error}") from error
+    except KeyboardInterrupt as interruption:
+        raise SystemExit(f"python -m train sweep: interrupted ({interruption}); run it again to resume") from None
     print((spec.out / "trials.md").read_text())
     print(f"wrote {spec.out / 'trials.md'}")
 
@@ -70,12 +72,14 @@ def _interrupt(signum: int, frame: object) -> None:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and train (or, ``sweep ...``, run a sweep)."""
     words = sys.argv[1:] if argv is None else list(argv)
+    # Ctrl-C or a plain kill stops a run early and saves it as it stands (status: interrupted). SIGINT is set
+    # again because a shell starts background jobs (nohup ... &) with it ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     if words[:1] == ["sweep"]:
         sweep(words[1:])
         return
     args = parse(argv)
-    if args.shield_penalty and not args.shield:
-        raise SystemExit("python -m train: --shield-penalty is the shield's: give --shield too")
     from train.run import RunSettings, train
 
     settings = RunSettings(
@@ -100,10 +104,6 @@ def main(argv: Sequence[str] | None = None) -> None:
         progress=not args.no_progress,
         command=shlex.join(["python", "-m", "train", *words]),
     )
-    # Ctrl-C or a plain kill stops the run early and saves it as it stands (status: interrupted). SIGINT is set
-    # again because a shell starts background jobs (nohup ... &) with it ignored.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _interrupt)
     try:
         path = train(settings)
     except (ValueError, TypeError, FileNotFoundError) as error:

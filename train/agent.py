@@ -37,17 +37,27 @@ class Agent:
         frame_stack: the frames of the (flat) observation the model sees at once, as SB3's ``VecFrameStack``
             stacks them in training: oldest first, zeros before an episode's first frame. Each env of a batch
             keeps its own frames, by its index, restarted by ``episode_start``.
+        robot, dt: the robot and control period of the env it drives (None where unknown), for those who wrap
+            it, such as the DOVS shield.
     """
 
     def __init__(
-        self, model: BaseAlgorithm, observation: Any, normalizer: VecNormalize | None = None, frame_stack: int = 1
+        self,
+        model: BaseAlgorithm,
+        observation: Any,
+        normalizer: VecNormalize | None = None,
+        frame_stack: int = 1,
+        robot: Any = None,
+        dt: float | None = None,
     ) -> None:
-        if frame_stack < 1:
-            raise ValueError(f"frame_stack must be >= 1, got {frame_stack}")
+        if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
+            raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
         self.model = model
         self.observation = observation
         self.normalizer = normalizer
         self.frame_stack = frame_stack
+        self.robot = robot
+        self.dt = dt
         self._frames: NDArray[np.float32] | None = None
 
     def predict(
@@ -111,7 +121,7 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
     kind = config["observation"]["type"]
     observation = make_observation(kind, env.unwrapped.robot, config["observation"].get("params"))  # type: ignore[attr-defined]
     model = ALGOS[algo].load(path, device="cpu")
-    frame_stack = int(config.get("hyperparams", {}).get("frame_stack", 1))
+    frame_stack = config.get("hyperparams", {}).get("frame_stack", 1)
     expected = stacked_space(observation.space(env.observation_space), frame_stack)
     if not _same_space(model.observation_space, expected):
         raise ValueError(
@@ -127,7 +137,8 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
         with open(stats, "rb") as f:
             normalizer = pickle.load(f)
         normalizer.training = False
-    return Agent(model, observation, normalizer, frame_stack)
+    unwrapped: Any = env.unwrapped
+    return Agent(model, observation, normalizer, frame_stack, unwrapped.robot, unwrapped.dt)
 
 
 def stacked_space(space: spaces.Space[Any], frame_stack: int) -> spaces.Space[Any]:

@@ -135,6 +135,9 @@ def train(settings: RunSettings) -> Path:
     if n_envs < 1 or timesteps < 1:
         raise ValueError(f"n_envs and timesteps must be >= 1, got {n_envs} and {timesteps}")
     normalize = _normalize_kwargs(settings.normalize, section.get("normalize", False))
+    frame_stack = section.get("frame_stack", 1)
+    if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
+        raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
     env_kwargs: dict[str, Any] = {
         **dict(section.get("env_kwargs") or {}),
         "scenario": settings.scenario,
@@ -145,6 +148,7 @@ def train(settings: RunSettings) -> Path:
     env_kwargs["n_obstacles"] = unwrapped.config.n_moving
     observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"))
     shield = _shield_config(settings, probe)
+    stacked_space(observation.space(probe.observation_space), frame_stack)  # only flat observations stack
     cloning = _pretrain_settings(section, normalize)
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else "subproc" if n_envs > 1 else "dummy"
@@ -173,9 +177,7 @@ def train(settings: RunSettings) -> Path:
     # One torch thread: the machines have 2 cores, which the env workers need more than the small MLP does.
     torch.set_num_threads(1)
     venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env, shield)
-    frame_stack = int(section.get("frame_stack", 1))
     if frame_stack > 1:
-        stacked_space(venv.observation_space, frame_stack)  # only flat observations stack: a clear error if not
         venv = VecFrameStack(venv, frame_stack)
     try:
         model = _make_model(settings, section, config, venv, start, out)
@@ -239,7 +241,7 @@ def _shield_config(settings: RunSettings, env: gym.Env[Any, Any]) -> dict[str, A
     settings they give on ``env``."""
     if not settings.shield:
         if settings.shield_penalty:
-            raise ValueError("shield_penalty is the shield's: set shield too")
+            raise ValueError("--shield-penalty is the shield's: give --shield too")
         return None
     from planners.shield import ShieldWrapper
 

@@ -32,6 +32,7 @@ continued from its last checkpoint.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
@@ -43,7 +44,7 @@ from typing import Any
 import yaml
 
 from dovs_gym.evaluation import evaluate
-from train.config import load_hyperparams, read_config
+from train.config import algorithm_kwargs_allowed, load_hyperparams, read_config
 from train.run import RunSettings, train
 
 __all__ = ["RUN_KEYS", "Sweep", "load_sweep", "run_sweep", "run_trial", "trials_table"]
@@ -100,6 +101,12 @@ def load_sweep(path: str | Path) -> Sweep:
     validation = {**_VALIDATION, **dict(spec.get("validation") or {})}
     if set(validation) != set(_VALIDATION):
         raise ValueError(f"{path}: validation has episodes and seed, got {sorted(validation)}")
+    if not all(isinstance(v, int) and v >= 0 for v in validation.values()) or validation["episodes"] < 1:
+        raise ValueError(f"{path}: validation needs episodes >= 1 and a seed >= 0 (integers), got {validation}")
+    resources = dict(spec.get("resources") or {})
+    cpus = resources.pop("cpu", 1)
+    if resources or not (isinstance(cpus, int | float) and cpus > 0):
+        raise ValueError(f"{path}: resources has only cpu, a number > 0, got {spec.get('resources')}")
     trials = tuple({**base, **dict(zip(grid, values, strict=True))} for values in itertools.product(*grid.values()))
     for trial in trials:
         if trial.get("hyperparams") is not None:  # a trial on Ray runs in its own working directory
@@ -107,8 +114,7 @@ def load_sweep(path: str | Path) -> Sweep:
         _section(trial)  # a bad hyperparameter fails here, before any trial runs
     name = str(spec.get("name") or path.stem)
     out = Path(spec.get("out") or Path("runs") / "sweeps" / name).resolve()
-    cpus = float(dict(spec.get("resources") or {}).get("cpu", 1))
-    return Sweep(name, out, trials, tuple(grid), {k: int(v) for k, v in validation.items()}, cpus)
+    return Sweep(name, out, trials, tuple(grid), validation, float(cpus))
 
 
 def _section(trial: Mapping[str, Any]) -> dict[str, Any]:
@@ -118,6 +124,9 @@ def _section(trial: Mapping[str, Any]) -> dict[str, Any]:
         raise ValueError(f"a trial needs an algo (in base or grid): {dict(trial)}")
     algo, scenario, obs = trial["algo"], trial.get("scenario", "crossing"), trial.get("obs", "raw")
     _, section = load_hyperparams(algo, scenario, obs, trial.get("hyperparams"))
+    unknown = sorted(set(trial) - RUN_KEYS - {"env_kwargs"} - algorithm_kwargs_allowed(algo))
+    if unknown:
+        raise ValueError(f"unknown keys {unknown}: neither settings of a run ({sorted(RUN_KEYS)}) nor {algo}'s")
     for key, value in trial.items():
         if key == "env_kwargs":
             section["env_kwargs"] = {**dict(section.get("env_kwargs") or {}), **dict(value)}
@@ -127,31 +136,43 @@ def _section(trial: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
-    """Train trial ``index`` (or continue or read it back) and return its validation metrics."""
-    trial, folder = sweep.trials[index], sweep.folder(index)
+    """Train trial ``index`` and return its validation metrics: read back where it was validated, validated where
+    it finished training, continued where it was interrupted, and trained afresh where its folder holds another
+    trial (the sweep file changed) or nothing to continue from.
+
+    Raises:
+        KeyboardInterrupt: the training was interrupted (the run is saved as it stands, and not validated).
+    """
+    trial, folder = _jsonable(sweep.trials[index]), sweep.folder(index)
     validation_file = folder / "validation.json"
     if validation_file.is_file():
         document = json.loads(validation_file.read_text())
-        if document.get("trial") == _jsonable(trial) and document.get("validation") == sweep.validation:
+        if document.get("trial") == trial and document.get("validation") == sweep.validation:
             return dict(document["metrics"])
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "trial.yml").write_text(yaml.safe_dump(_jsonable(trial), sort_keys=False))
+    recorded = folder / "trial.yml"
+    same = recorded.is_file() and yaml.safe_load(recorded.read_text()) == trial
+    status = read_config(folder / "model.zip").get("status") if (folder / "config.yml").is_file() else None
+    recorded.write_text(yaml.safe_dump(trial, sort_keys=False))
     hyperparams = folder / "hyperparams.yml"
     key = f"{trial.get('scenario', 'crossing')}-{trial.get('obs', 'raw')}"
     hyperparams.write_text(yaml.safe_dump({key: _section(trial)}, sort_keys=False))
     settings = {k: v for k, v in trial.items() if k in RUN_KEYS and k != "hyperparams"}
-    status = read_config(folder / "model.zip").get("status") if (folder / "config.yml").is_file() else None
-    if status != "done":
+    if not (same and status == "done"):
+        resume = same and (status == "interrupted" or any((folder / "checkpoints").glob("model_*_steps.zip")))
         run = RunSettings(
             out=folder,
             hyperparams=hyperparams,
-            resume=status is not None,
+            resume=resume,
+            force=not resume,
             progress=False,
             command=f"python -m train sweep (trial {index} of {sweep.name})",
             **settings,
         )
         train(run)
     config = read_config(folder / "model.zip")
+    if config.get("status") != "done":
+        raise KeyboardInterrupt(f"trial {index} of {sweep.name} was interrupted: run the sweep again to continue it")
     env_kwargs = dict(config["env_kwargs"])
     result = evaluate(
         str(folder / "model.zip"),
@@ -167,7 +188,7 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
         "trained_timesteps": float(config["trained_timesteps"]),
         "wall_time_s": float(config.get("wall_time_s", 0.0)),
     }
-    document = {"trial": _jsonable(trial), "validation": sweep.validation, "metrics": metrics}
+    document = {"trial": trial, "validation": sweep.validation, "metrics": metrics}
     validation_file.write_text(json.dumps(document, indent=2))
     return metrics
 
@@ -202,25 +223,30 @@ def _tune(sweep: Sweep, address: str | None) -> list[dict[str, float]]:
     init_ray(address)
 
     def trainable(config: dict[str, Any]) -> None:
-        tune.report(run_trial(sweep, int(config["trial"])))
+        metrics = run_trial(sweep, int(config["trial"]))
+        tune.report({"success_rate": metrics["success_rate"], "validation": metrics})
 
     resourced = tune.with_resources(trainable, {"cpu": sweep.cpus})
-    storage = sweep.out / "tune"
-    if tune.Tuner.can_restore(storage / sweep.name):
-        tuner = tune.Tuner.restore(str(storage / sweep.name), resourced, resume_errored=True)
+    # The Tune run of these very trials (a changed sweep file is another run: Tune keeps a run's trials as they were).
+    digest = hashlib.sha256(json.dumps([sweep.trials, sweep.validation], sort_keys=True).encode()).hexdigest()[:8]
+    name, storage = f"{sweep.name}-{digest}", sweep.out / "tune"
+    if tune.Tuner.can_restore(storage / name):
+        tuner = tune.Tuner.restore(str(storage / name), resourced, resume_errored=True)
     else:
         tuner = tune.Tuner(
             resourced,
             param_space={"trial": tune.grid_search(list(range(len(sweep.trials))))},
             tune_config=tune.TuneConfig(metric="success_rate", mode="max"),
-            run_config=tune.RunConfig(name=sweep.name, storage_path=str(storage), verbose=0),
+            run_config=tune.RunConfig(name=name, storage_path=str(storage), verbose=0),
         )
     grid = tuner.fit()
-    errors = [grid[i].error for i in range(len(grid)) if grid[i].error is not None]
+    results = [grid[i] for i in range(len(grid))]
+    errors = [result.error for result in results if result.error is not None]
     if errors:
         raise RuntimeError(f"{len(errors)} trials of {sweep.name} failed; the first: {errors[0]}")
-    # Each trial's metrics as it wrote them (Tune's results add its own bookkeeping).
-    return [json.loads((sweep.folder(i) / "validation.json").read_text())["metrics"] for i in range(len(sweep.trials))]
+    # Each trial's metrics as it reported them (through Ray: a trial's files may be on another node).
+    by_trial = {int((result.config or {})["trial"]): dict((result.metrics or {})["validation"]) for result in results}
+    return [by_trial[i] for i in range(len(sweep.trials))]
 
 
 _COLUMNS = ("success_rate", "collision_rate", "timeout_rate", "time_to_goal", "shield_rate")

@@ -780,9 +780,9 @@ def compute_collision_model(
             ``margin <= 0``.
     """
     if not (isinstance(horizon, int | float) and math.isfinite(horizon) and horizon >= 0.0):
-        raise ValueError(f"compute_dovs: horizon must be a finite number >= 0 [s], got {horizon!r}")
+        raise ValueError(f"the DOVS: horizon must be a finite number >= 0 [s], got {horizon!r}")
     if not (isinstance(margin, int | float) and math.isfinite(margin) and margin > 0.0):
-        raise ValueError(f"compute_dovs: margin must be a finite number > 0 [m], got {margin!r}")
+        raise ValueError(f"the DOVS: margin must be a finite number > 0 [m], got {margin!r}")
     return CollisionModel(robot, float(horizon), float(margin), _obstacles(observation, robot.radius + margin))
 
 

@@ -1,16 +1,10 @@
-"""Where episodes run: records written as they finish and resumed from, and Ray (a local instance, and a real head
-node joined by address) giving the records of ``--jobs``."""
+"""Where episodes run: records written as they finish and resumed from, and what a missing Ray says (Ray itself:
+test_ray_backend.py)."""
 
 from __future__ import annotations
 
 import json
-import os
-import signal
-import socket
-import subprocess
 import sys
-import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +36,18 @@ def test_a_resumed_run_keeps_the_records_written_and_runs_the_rest(tmp_path: Pat
     assert len(log.read_text().splitlines()) == 1 + 6
     with pytest.raises(ValueError, match="another run"):
         evaluate("goal", n_obstacles=3, episodes=6, seed=10, records_file=log, resume=True)
+    other = evaluate("goal", n_obstacles=3, episodes=2, seed=10, records_file=log, resume=True, other_run="ignore")
+    assert other.episodes == 2 and len(log.read_text().splitlines()) == 1 + 2  # afresh
+
+
+def test_resuming_keeps_every_record_of_the_run_and_skips_a_line_cut_short(tmp_path: Path) -> None:
+    log = tmp_path / "run.records.jsonl"
+    evaluate("goal", n_obstacles=6, episodes=4, seed=0, records_file=log)
+    with open(log, "a") as f:
+        f.write('{"seed": 4, "outcome": "succ')  # killed while writing
+    evaluate("goal", n_obstacles=6, episodes=2, seed=0, records_file=log, resume=True)
+    seeds = [json.loads(line).get("seed") for line in log.read_text().splitlines()[1:]]
+    assert seeds == [0, 1, 2, 3]  # the run's other seeds stay for a later, longer resume
 
 
 def test_the_cli_resumes_beside_its_json(tmp_path: Path) -> None:
@@ -64,69 +70,3 @@ def test_a_missing_ray_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now fails as it does where Ray is not installed
     with pytest.raises(SystemExit, match=r"pip install 'dovs-gym\[ray\]'"):
         ray_backend.init_ray()
-
-
-ray = pytest.importorskip("ray")
-
-
-@pytest.fixture(scope="module")
-def local_ray() -> Iterator[None]:
-    from dovs_gym.ray_backend import OBJECT_STORE_BYTES, TEMP_DIR
-
-    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES, _temp_dir=TEMP_DIR)
-    yield
-    ray.shutdown()
-
-
-@pytest.mark.xdist_group("ray")
-def test_ray_gives_the_records_of_jobs(local_ray: None) -> None:
-    on_ray = evaluate("dwa", n_obstacles=6, episodes=12, seed=3, backend="ray")
-    on_jobs = evaluate("dwa", n_obstacles=6, episodes=12, seed=3, jobs=2)
-    assert outcomes(on_ray) == outcomes(on_jobs)
-    assert on_ray.metrics["success_rate"] == on_jobs.metrics["success_rate"]
-    assert on_ray.metrics["time_to_goal"] == on_jobs.metrics["time_to_goal"]
-    with pytest.raises(ValueError, match="cluster's CPUs"):
-        evaluate("dwa", episodes=1, backend="ray", jobs=2)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.mark.xdist_group("ray")
-def test_evaluate_joins_a_real_head_node_by_address(tmp_path: Path) -> None:
-    port = free_port()
-    ray_cli = Path(sys.executable).with_name("ray")
-    temp = f"/tmp/dgr{port}"  # short: Ray's socket paths must stay under 107 bytes
-    start = [str(ray_cli), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}", "--num-cpus=2"]
-    head = subprocess.Popen(
-        [*start, "--include-dashboard=false", f"--temp-dir={temp}", "--block"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,  # its own process group: this test stops its head node, and only it
-    )
-    try:
-        out = tmp_path / "dwa.json"
-        address = f"127.0.0.1:{port}"
-        argv = [sys.executable, "-m", "dovs_gym.cli", "evaluate", "--policy", "dwa", "--n-obstacles", "6"]
-        argv += ["--episodes", "6", "--seed", "3", "--quiet", "--json", str(out), "--backend", "ray"]
-        env = {key: value for key, value in os.environ.items() if key != "RAY_ADDRESS"}
-        deadline = time.monotonic() + 120
-        while True:  # the head node takes a few seconds to come up
-            done = subprocess.run([*argv, "--address", address], env=env, capture_output=True, text=True)
-            if done.returncode == 0 or time.monotonic() > deadline:
-                break
-            time.sleep(2)
-        assert done.returncode == 0, done.stderr[-2000:]
-        on_head = json.loads(out.read_text())
-        local = evaluate("dwa", n_obstacles=6, episodes=6, seed=3).to_dict()
-        assert untimed(on_head["records"]) == untimed(local["records"])
-    finally:
-        os.killpg(head.pid, signal.SIGTERM)
-        try:
-            head.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(head.pid, signal.SIGKILL)
-        subprocess.run(["pkill", "-KILL", "-f", temp], check=False)  # any of its processes left behind

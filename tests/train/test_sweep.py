@@ -57,13 +57,35 @@ def test_a_local_sweep_runs_normal_trials_and_resumes(tmp_path: Path) -> None:
     assert [(sweep.folder(i) / "validation.json").stat().st_mtime_ns for i in range(4)] == validated
 
 
+def test_a_sweep_continues_interrupted_trials_and_retrains_changed_ones(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, 128, seed=[0, 1])
+    sweep = load_sweep(path)
+    run_sweep(sweep)
+    # Trial 0 as an interruption leaves it: saved as it stood, not validated.
+    config_file = sweep.folder(0) / "config.yml"
+    config = yaml.safe_load(config_file.read_text())
+    config_file.write_text(yaml.safe_dump({**config, "status": "interrupted"}))
+    (sweep.folder(0) / "validation.json").unlink()
+    trained = (sweep.folder(0) / "model.zip").stat().st_mtime_ns
+    run_sweep(sweep)
+    assert yaml.safe_load(config_file.read_text())["status"] == "done"
+    assert (sweep.folder(0) / "validation.json").is_file()
+    assert (sweep.folder(0) / "model.zip").stat().st_mtime_ns != trained  # continued: saved again
+    # The file changes trial 1's seed: its folder holds another trial, which trains afresh.
+    changed = load_sweep(sweep_file(tmp_path, 128, seed=[0, 5]))
+    run_sweep(changed)
+    assert yaml.safe_load((changed.folder(1) / "config.yml").read_text())["seed"] == 5
+    assert json.loads((changed.folder(1) / "validation.json").read_text())["trial"]["seed"] == 5
+
+
 def test_a_bad_sweep_file_fails_before_any_trial(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match=r"grid\.seed must be a non-empty list"):
         main(["sweep", "--config", str(sweep_file(tmp_path, 64, seed=3))])  # type: ignore[arg-type]
-    with pytest.raises(SystemExit, match="unknown hyperparameters"):
+    with pytest.raises(SystemExit, match=r"unknown keys \['learning_rat'\]"):
         main(["sweep", "--config", str(sweep_file(tmp_path, 64, learning_rat=[0.1]))])
     with pytest.raises(SystemExit, match="give --backend ray too"):
         main(["sweep", "--config", str(sweep_file(tmp_path, 64, seed=[0])), "--address", "127.0.0.1:1"])
+    assert not (tmp_path / "sweep").exists()  # no trial ran
 
 
 @pytest.mark.xdist_group("ray")
@@ -82,5 +104,5 @@ def test_a_sweep_runs_through_ray_tune(tmp_path: Path) -> None:
     sweep = load_sweep(path)
     assert [r["trained_timesteps"] for r in results] == [2048.0, 2048.0]
     assert all(0.0 <= r["success_rate"] <= 1.0 for r in results)
-    assert (sweep.out / "tune" / "tiny").is_dir()  # Tune's own record of the run, which a rerun restores
+    assert [p.name.startswith("tiny-") for p in (sweep.out / "tune").iterdir()] == [True]  # Tune's, for a rerun
     assert (sweep.out / "trials.md").read_text().count("\n| 00") == 2
