@@ -285,6 +285,9 @@ def _write_atomically(path: str | os.PathLike[str], write: Callable[[Any], None]
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile("w", dir=target.parent, suffix=".tmp", delete=False, newline="") as f:
         write(f)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(f.name, 0o666 & ~umask)  # a temporary file is private; the file it becomes is not
     os.replace(f.name, target)
 
 
