@@ -23,14 +23,16 @@ def test_the_project_ships_a_raw_and_a_dovs_agent() -> None:
 @pytest.mark.parametrize("path", AGENTS, ids=[path.stem for path in AGENTS])
 def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
     config = read_config(path)
-    assert config["env_kwargs"]["scenario"] == "crossing" and config["env_kwargs"]["n_obstacles"] == 6
+    scenario, n_obstacles = config["env_kwargs"]["scenario"], config["env_kwargs"]["n_obstacles"]
     assert config["status"] in ("done", "interrupted", "checkpoint") and config["trained_timesteps"] > 0
-    assert path.with_suffix(".png").is_file()
+    assert path.with_suffix(".png").is_file() and path.with_suffix(".eval.json").is_file()
     assert companion(path, "vecnormalize.pkl").is_file() == bool(config["normalize"])
-    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    env = gym.make(dovs_gym.ENV_ID, scenario=scenario, n_obstacles=n_obstacles)
     agent = load_agent(path, env)
     assert agent.model.num_timesteps == config["trained_timesteps"]
-    result = evaluate(str(path), scenario="crossing", n_obstacles=6, episodes=2, seed=0)
+    # An agent trained behind the shield plays behind it.
+    shield = {} if config.get("shield") else None
+    result = evaluate(str(path), scenario=scenario, n_obstacles=n_obstacles, episodes=2, seed=0, shield=shield)
     assert result.metrics["success_rate"] + result.metrics["collision_rate"] + result.metrics["timeout_rate"] == 1.0
 
 
