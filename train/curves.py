@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-__all__ = ["plot_learning_curve", "read_evaluations"]
+__all__ = ["plot_learning_curve", "plot_learning_curves", "read_evaluations"]
 
 
 def read_evaluations(csv_path: str | Path) -> dict[str, list[float]]:
@@ -36,6 +36,31 @@ def plot_learning_curve(csv_path: str | Path, png_path: str | Path, title: str =
     ax.grid(alpha=0.3)
     ax.legend(loc="center right")
     ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png_path)
+    plt.close(fig)
+
+
+def plot_learning_curves(runs: dict[str, str | Path], png_path: str | Path, title: str = "") -> None:
+    """Draw several runs' success and collision rates against env steps side by side, one colour per run (the
+    label of each, its ``evaluations.csv``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (success, collision) = plt.subplots(1, 2, figsize=(9.0, 3.4), dpi=100, sharex=True)
+    for label, csv_path in runs.items():
+        columns = read_evaluations(csv_path)
+        success.plot(columns["timesteps"], columns["success_rate"], marker=".", label=label)
+        collision.plot(columns["timesteps"], columns["collision_rate"], marker=".", label=label)
+    for ax, name in ((success, "success"), (collision, "collision")):
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(f"{name} rate (harness episodes)")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    success.legend(loc="lower right", fontsize=8)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(png_path)
     plt.close(fig)
