@@ -81,3 +81,13 @@ def test_evaluate_joins_a_real_head_node_by_address(tmp_path: Path) -> None:
         except subprocess.TimeoutExpired:
             os.killpg(head.pid, signal.SIGKILL)
         subprocess.run(["pkill", "-KILL", "-f", temp], check=False)  # any of its processes left behind
+
+
+@pytest.mark.xdist_group("ray")
+def test_the_benchmark_runs_its_cells_on_ray(local_ray: None, tmp_path: Path) -> None:
+    from dovs_gym.benchmark import run_suite
+
+    on_ray = run_suite(["goal"], tmp_path / "ray", 4, 0, 2, progress=False, entries=["crossing-6"], backend="ray")
+    local = run_suite(["goal"], tmp_path / "local", 4, 0, 2, progress=False, entries=["crossing-6"])
+    assert untimed(on_ray[("goal", "crossing-6")]["records"]) == untimed(local[("goal", "crossing-6")]["records"])
+    assert not list((tmp_path / "ray").glob("*.records.jsonl"))  # the cell's JSON holds its records now
