@@ -94,17 +94,23 @@ class DifferentialDriveRobot:
         ``action[0]`` maps linearly onto v in [0, v_max], ``action[1]`` onto w in [-w_max, w_max]; values outside
         [-1, 1] are clipped. The command may lie outside the wheel-speed diamond: `admissible` projects it.
         """
-        v, w = self.actions_to_commands(np.asarray(action, dtype=np.float64).reshape(2))
-        return float(v), float(w)
+        a0, a1 = (min(max(float(a), -1.0), 1.0) for a in np.asarray(action, dtype=np.float64).reshape(2))
+        return 0.5 * (a0 + 1.0) * self.v_max, a1 * self.w_max
 
     def actions_to_commands(self, actions: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Return the commands (v [m/s], w [rad/s]) of actions (..., 2), as `action_to_command` maps each."""
+        """Return the commands (v [m/s], w [rad/s]) of actions (..., 2): `action_to_command` for arrays (the
+        scalar one stays in Python floats, since the env calls it every step)."""
         clipped = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
         return 0.5 * (clipped[..., 0] + 1.0) * self.v_max, clipped[..., 1] * self.w_max
 
-    def command_to_action(self, v: ArrayLike, w: ArrayLike) -> NDArray[np.float32]:
-        """Return the float32 action in [-1, 1]^2 whose command is (v [m/s], w [rad/s]), clipped to the limits; for
-        arrays of v and w, the actions (..., 2)."""
+    def command_to_action(self, v: float, w: float) -> NDArray[np.float32]:
+        """Return the float32 action in [-1, 1]^2 whose command is (v [m/s], w [rad/s]), clipped to the limits."""
+        a0 = 2.0 * v / self.v_max - 1.0
+        a1 = w / self.w_max
+        return np.clip(np.array([a0, a1], dtype=np.float32), -1.0, 1.0)
+
+    def commands_to_actions(self, v: ArrayLike, w: ArrayLike) -> NDArray[np.float32]:
+        """Return the float32 actions (..., 2) of commands: `command_to_action` for arrays of v and w."""
         a0 = 2.0 * np.asarray(v, dtype=np.float64) / self.v_max - 1.0
         a1 = np.asarray(w, dtype=np.float64) / self.w_max
         return np.clip(np.stack([a0, a1], axis=-1).astype(np.float32), -1.0, 1.0)

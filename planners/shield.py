@@ -202,7 +202,7 @@ class Shield:
         v_r, v_l = np.meshgrid(right + steps, left + steps, indexing="ij")
         v, w = robot.velocities(np.append(v_r.ravel(), right), np.append(v_l.ravel(), left))
         inside = (v >= 0.0) & (robot.outer_wheel_speed(v, w) <= robot.wheel_speed_max * (1.0 + 1e-12))
-        actions = robot.command_to_action(v[inside], w[inside])
+        actions = robot.commands_to_actions(v[inside], w[inside])
         # The commands of the float32 actions themselves: what the env will be sent, exactly.
         v_sent, w_sent = robot.actions_to_commands(actions)
         return actions, v_sent, w_sent
