@@ -23,7 +23,15 @@ from numpy.typing import NDArray
 
 from dovs_gym.motion import CrowdMotion, MotionDriver
 
-__all__ = ["CrowdDriver", "OrcaSettings", "add_agent", "add_polygons", "new_simulator", "require_pyrvo"]
+__all__ = [
+    "CrowdDriver",
+    "OrcaSettings",
+    "add_agent",
+    "add_polygons",
+    "distinct_vertices",
+    "new_simulator",
+    "require_pyrvo",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -96,6 +104,15 @@ def add_polygons(sim: Any, polygons: Sequence[FloatArray]) -> None:
         sim.add_obstacle([(float(x), float(y)) for x, y in polygon])
     if len(polygons):
         sim.process_obstacles()
+
+
+def distinct_vertices(polygon: FloatArray) -> FloatArray:
+    """Return a padded polygon's vertices without the repeats of its last one (RVO2 wants each vertex once)."""
+    keep = np.ones(len(polygon), dtype=bool)
+    keep[1:] = np.any(np.diff(polygon, axis=0) != 0.0, axis=1)
+    if len(polygon) > 1 and np.all(polygon[-1] == polygon[0]):
+        keep[-1] = False
+    return polygon[keep]
 
 
 class CrowdDriver(MotionDriver):

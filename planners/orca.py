@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from dovs_gym.crowd import OrcaSettings, add_agent, add_polygons, new_simulator, require_pyrvo
+from dovs_gym.crowd import OrcaSettings, add_agent, add_polygons, distinct_vertices, new_simulator, require_pyrvo
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, Planner, check_number
 from planners.rollout import ObstacleSet
@@ -98,16 +98,7 @@ class ORCAPlanner(Planner):
         for centre, radius, own in zip(moving.centres, moving.radii, moving.velocities, strict=True):
             agent = add_agent(sim, self.settings, centre, radius, float(np.hypot(*own)), own)
             sim.set_agent_pref_velocity(agent, (float(own[0]), float(own[1])))
-        add_polygons(sim, [_distinct(polygon) for polygon in static.polygons])
+        add_polygons(sim, [distinct_vertices(polygon) for polygon in static.polygons])
         sim.do_step()
         new = sim.get_agent_velocity(me)
         return np.array([new.x, new.y])
-
-
-def _distinct(polygon: FloatArray) -> FloatArray:
-    """Return a padded polygon's vertices without the repeats of its last one (RVO2 wants each vertex once)."""
-    keep = np.ones(len(polygon), dtype=bool)
-    keep[1:] = np.any(np.diff(polygon, axis=0) != 0.0, axis=1)
-    if len(polygon) > 1 and np.all(polygon[-1] == polygon[0]):
-        keep[-1] = False
-    return polygon[keep]

@@ -10,8 +10,9 @@ themselves and the dynamic window they start from are in `planners.velocity_spac
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -23,6 +24,7 @@ from planners.base import Observation
 __all__ = [
     "MAX_MARGIN",
     "ObstacleSet",
+    "PredictedPaths",
     "clearance_times",
     "first_contact_time",
     "prediction_spread",
@@ -50,6 +52,12 @@ class ObstacleSet:
         spread: ``(N,)`` how fast each one's predicted place grows uncertain [m / s^1.5]: the gaps to it at time t
             are taken ``spread t^1.5`` smaller (at most `MAX_MARGIN`), the error of a velocity that changes by a
             random walk (`prediction_spread`); 0 for a prediction held exact.
+        paths: ``(N, S, 2)`` where ``on_path``, the predicted displacement [m] of each one's centre at the times
+            ``k path_step`` (k = 0 .. S - 1; row 0 is zero): it moves rigidly along it, linearly between the
+            samples and on at its last segment's velocity after them (`PredictedPaths`), instead of along its line
+            or arc.
+        path_step: the paths' sample spacing [s].
+        on_path: ``(N,)`` which obstacles follow their path.
     """
 
     polygons: FloatArray
@@ -60,6 +68,9 @@ class ObstacleSet:
     turn_rates: FloatArray
     pivots: FloatArray
     spread: FloatArray
+    paths: FloatArray
+    path_step: float
+    on_path: NDArray[np.bool_]
 
     @classmethod
     def from_observation(cls, observation: Observation, spread: FloatArray | None = None) -> ObstacleSet:
@@ -78,7 +89,25 @@ class ObstacleSet:
         radii = np.linalg.norm(polygons - centres[:, None, :], axis=-1).max(axis=1, initial=0.0)
         pivots = turning_pivots(centres, velocities, turn_rates)
         spread = np.zeros(len(polygons)) if spread is None else np.asarray(spread, dtype=np.float64)[real]
-        return cls(polygons, velocities, PolygonEdges.of(polygons), centres, radii, turn_rates, pivots, spread)
+        paths = PredictedPaths.none(len(polygons))
+        return cls(
+            polygons,
+            velocities,
+            PolygonEdges.of(polygons),
+            centres,
+            radii,
+            turn_rates,
+            pivots,
+            spread,
+            paths.displacements,
+            paths.step,
+            paths.on_path,
+        )
+
+    def along(self, paths: PredictedPaths) -> ObstacleSet:
+        """Return these obstacles, those that ``paths`` holds for (its rows one per obstacle) moving along their
+        paths."""
+        return replace(self, paths=paths.displacements, path_step=paths.step, on_path=paths.on_path)
 
     def __len__(self) -> int:
         return len(self.polygons)
@@ -95,21 +124,30 @@ class ObstacleSet:
             self.turn_rates[keep],
             self.pivots[keep],
             self.spread[keep],
+            self.paths[keep],
+            self.path_step,
+            self.on_path[keep],
         )
 
     @cached_property
     def moving_and_static(self) -> tuple[ObstacleSet, ObstacleSet]:
         """The moving obstacles and the static ones (zero velocity), split once for every query that treats them
         apart."""
-        static = ~np.any(self.velocities, axis=-1)
+        static = ~np.any(self.velocities, axis=-1) & ~(self.on_path & np.any(self.paths, axis=(1, 2)))
         return self.subset(~static), self.subset(static)
 
     def reachable(self, radius: float, speed: float, horizon: float) -> ObstacleSet:
         """Return the obstacles that a disc of ``radius`` [m], starting at the origin and moving no faster than
         ``speed`` [m/s], could touch within ``horizon`` [s]: those whose gap now is at most
-        ``radius + (speed + |u_n|) horizon``. The others cannot matter to any rollout of that length."""
+        ``radius + (speed + |u_n|) horizon`` (for one on a path, its farthest displacement within the horizon for
+        ``|u_n| horizon``). The others cannot matter to any rollout of that length."""
         gaps = point_polygon_distance(np.zeros(2), self.polygons, self.edges)
         reach = radius + (speed + np.linalg.norm(self.velocities, axis=-1)) * horizon
+        if self.on_path.any():
+            travel = np.linalg.norm(self.paths, axis=-1).max(axis=1, initial=0.0)
+            beyond = max(horizon - self.path_step * (self.paths.shape[1] - 1), 0.0)
+            last = np.linalg.norm(self.paths[:, -1] - self.paths[:, -2], axis=-1) / self.path_step
+            reach = np.where(self.on_path, radius + speed * horizon + travel + last * beyond, reach)
         reach += np.minimum(self.spread * horizon**1.5, MAX_MARGIN)
         return self.subset(gaps <= reach)
 
@@ -121,6 +159,26 @@ def turning_pivots(centres: FloatArray, velocities: FloatArray, turn_rates: Floa
     with np.errstate(divide="ignore", invalid="ignore"):
         left = np.stack([-velocities[:, 1], velocities[:, 0]], axis=1) / turn_rates[:, None]
     return np.where((turn_rates != 0.0)[:, None], centres + left, 0.0)
+
+
+class PredictedPaths(NamedTuple):
+    """Where a motion model (a crowd simulation, say) predicts obstacles go, for `ObstacleSet.from_observation`.
+
+    Attributes:
+        displacements: ``(N, S, 2)`` each obstacle's centre's displacement [m] from now at the times ``k step``
+            (k = 0 .. S - 1, S >= 2; sample 0 is zero), in the robot frame.
+        step: the samples' spacing [s].
+        on_path: ``(N,)`` the obstacles the paths hold for (the others move along their lines or arcs).
+    """
+
+    displacements: FloatArray
+    step: float
+    on_path: NDArray[np.bool_]
+
+    @classmethod
+    def none(cls, n: int) -> PredictedPaths:
+        """Return paths that hold for none of ``n`` obstacles."""
+        return cls(np.zeros((n, 2, 2)), 1.0, np.zeros(n, dtype=bool))
 
 
 MAX_MARGIN = 0.5
@@ -195,6 +253,9 @@ def _gaps(
         obstacles.turn_rates,
         obstacles.pivots,
         obstacles.spread,
+        obstacles.paths,
+        obstacles.path_step,
+        obstacles.on_path,
         obstacles.centres,
         obstacles.radii + radius + cap,
         obstacles.polygons,
@@ -217,6 +278,9 @@ def _gap_kernel(
     turn_rates: FloatArray,
     pivots: FloatArray,
     spread: FloatArray,
+    paths: FloatArray,
+    path_step: float,
+    on_path: NDArray[np.bool_],
     centres: FloatArray,
     reach: FloatArray,
     polygons: FloatArray,
@@ -232,7 +296,8 @@ def _gap_kernel(
     ``times`` (T,).
 
     Each position is compared with every obstacle's polygon as it is now, at the position less the obstacle's
-    motion ``u_n t`` (or turned back about its pivot by ``w_n t``), its gap less the obstacle's margin
+    motion ``u_n t`` (or turned back about its pivot by ``w_n t``, or less its displacement along its path,
+    interpolated), its gap less the obstacle's margin
     ``min(spread_n t^1.5, MAX_MARGIN)``; only the obstacles whose bounding circle (``centres``, grown to ``reach``
     [m] and the margin) holds it are measured exactly (`point_polygon_distance`'s arithmetic, edge
     by edge). The gradient is the unit vector from the nearest obstacle's nearest point (turned with it), zero where
@@ -243,7 +308,13 @@ def _gap_kernel(
             best, unit_x, unit_y = cap, 0.0, 0.0
             for n in range(polygons.shape[0]):
                 cos_turn, sin_turn = 1.0, 0.0
-                if turn_rates[n] == 0.0:
+                if on_path[n]:
+                    # Linear between the samples, on along the last segment after them.
+                    j = min(int(times[k] / path_step), paths.shape[1] - 2)
+                    f = times[k] / path_step - j
+                    moved_x = points[m, k, 0] - (paths[n, j, 0] + f * (paths[n, j + 1, 0] - paths[n, j, 0]))
+                    moved_y = points[m, k, 1] - (paths[n, j, 1] + f * (paths[n, j + 1, 1] - paths[n, j, 1]))
+                elif turn_rates[n] == 0.0:
                     moved_x = points[m, k, 0] - times[k] * velocities[n, 0]
                     moved_y = points[m, k, 1] - times[k] * velocities[n, 1]
                 else:
@@ -273,7 +344,7 @@ def _gap_kernel(
                     best = gap
                     if with_gradient:
                         unit_x, unit_y = (near_x / distance, near_y / distance) if distance > 0.0 else (0.0, 0.0)
-                        if turn_rates[n] != 0.0:  # from the obstacle's frame now to its place at t
+                        if turn_rates[n] != 0.0 and not on_path[n]:  # from the obstacle's frame now to its place at t
                             unit_x, unit_y = (
                                 cos_turn * unit_x - sin_turn * unit_y,
                                 sin_turn * unit_x + cos_turn * unit_y,

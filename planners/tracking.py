@@ -14,6 +14,15 @@ estimates only what the observation lacks: the turn rates, and how far each obst
 prediction, its velocity error (the root mean square, over the last few periods, of the change of its velocity in a
 period that the turn does not explain: zero for lines and steady arcs, large for crowd agents that avoid each other
 and the robot), which sets the margin the planner keeps to it (`planners.rollout.prediction_spread`).
+
+For a crowd simulation of the obstacles that react (`planners.crowd_prediction`), the tracker also marks as
+reactive each obstacle whose velocity error has passed the steady error within the last few periods, and, with
+``preferences``, estimates each reactive one's preferred velocity: the velocity that, put into ORCA with where the
+obstacles are and how they moved last period, gives the velocity observed (`crowd_prediction.preferred_velocities`),
+at its top speed or at a walking pace. It then stays reactive for as long as that crowd model predicts its velocity
+(from last period's estimate) about as well as its arc does, or better: a crowd agent does, a disc that only turns back
+at a wall does not. An obstacle that does not react is taken to prefer its velocity, and one that stands (at its
+goal, say) to stay.
 """
 
 from __future__ import annotations
@@ -30,6 +39,7 @@ from scipy.optimize import linear_sum_assignment
 from dovs_gym.geometry import rotate, to_frame
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
+from planners.crowd_prediction import preferred_velocities
 
 __all__ = ["Estimates", "LastPeriod", "ObstacleTracker", "ego_motion", "tracked"]
 
@@ -45,10 +55,19 @@ class Estimates(NamedTuple):
     Attributes:
         turn_rates: (N,) [rad/s], positive to the left.
         velocity_errors: (N,) the root mean square of the velocity's unexplained change in a period [m/s].
+        preferred_velocities: (N, 2) the velocity each one is estimated to prefer [m/s], in the robot frame (its
+            velocity where it is not reactive or preferences are not estimated).
+        reactive: (N,) whether it is taken to react to others: its velocity error has passed the steady error
+            within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive), and,
+            with ``preferences``, the crowd model predicts its velocity about as well as its arc does or better (the
+            root mean squares of their velocity errors over the last ``history`` periods, within the steady
+            error).
     """
 
     turn_rates: FloatArray
     velocity_errors: FloatArray
+    preferred_velocities: FloatArray
+    reactive: NDArray[np.bool_]
 
 
 @dataclass
@@ -61,6 +80,13 @@ class _Track:
             their times [s] (the current period's time 0, the earlier ones negative).
         turn_rate: the estimate [rad/s].
         errors: the unexplained velocity changes of its last periods [m/s], oldest first.
+        last_velocity: the velocity it had at the last observation, in the current frame [m/s] (None: a new track).
+        top_speed: the highest speed its track has seen [m/s] (0 once it stands).
+        preferred: its estimated preferred velocity [m/s] (`Estimates.preferred_velocities`).
+        unsteady: the periods since its velocity error last passed the steady error (None: never).
+        model_errors: the crowd model's velocity errors of its last periods [m/s], oldest first
+            (`crowd_prediction.Preferences.expected`).
+        reactive: whether it is taken to react to others (`Estimates.reactive`).
     """
 
     centre: FloatArray
@@ -69,6 +95,12 @@ class _Track:
     times: list[float] = field(default_factory=list)
     turn_rate: float = 0.0
     errors: list[float] = field(default_factory=list)
+    last_velocity: FloatArray | None = None
+    top_speed: float = 0.0
+    preferred: FloatArray = field(default_factory=lambda: np.zeros(2))
+    unsteady: int | None = None
+    model_errors: list[float] = field(default_factory=list)
+    reactive: bool = False
 
 
 class ObstacleTracker:
@@ -86,6 +118,9 @@ class ObstacleTracker:
         steady_error: an obstacle whose velocity error is larger than this [m/s] does not move as its arc
             predicts (a crowd agent swerving, say): its turn rate is reported as 0, a line, and its velocity error
             sets its margin.
+        reactive_memory: an obstacle stays reactive this many periods after its velocity error last passed the
+            steady error.
+        preferences: estimate the reactive obstacles' preferred velocities (needs the ``crowd`` extra).
     """
 
     def __init__(
@@ -97,6 +132,8 @@ class ObstacleTracker:
         min_turn_rate: float = 0.01,
         min_velocity_error: float = 1e-3,
         steady_error: float = 0.02,
+        reactive_memory: int = 10,
+        preferences: bool = False,
     ) -> None:
         self.dt = check_number("ObstacleTracker", "dt", dt, minimum=0.0)
         if history < 2:
@@ -111,6 +148,10 @@ class ObstacleTracker:
             "ObstacleTracker", "min_velocity_error", min_velocity_error, minimum=0.0, inclusive=True
         )
         self.steady_error = check_number("ObstacleTracker", "steady_error", steady_error, minimum=0.0, inclusive=True)
+        if reactive_memory < 1:
+            raise ValueError(f"ObstacleTracker reactive_memory must be >= 1 period, got {reactive_memory}")
+        self.reactive_memory = reactive_memory
+        self.preferences = preferences
         self._tracks: list[_Track] = []
 
     def reset(self) -> None:
@@ -129,20 +170,65 @@ class ObstacleTracker:
         pairs = self._pairs(previous, centres)
         self._tracks = []
         slots = len(np.asarray(observation["obstacle_mask"]))
-        estimates = Estimates(np.zeros(slots), np.zeros(slots))
+        estimates = Estimates(np.zeros(slots), np.zeros(slots), np.zeros((slots, 2)), np.zeros(slots, dtype=bool))
         for j, (centre, velocity) in enumerate(zip(centres, velocities, strict=True)):
             track = _Track(centre, velocity)
-            if j in pairs:
-                old = previous[pairs[j]]
+            old = previous[pairs[j]] if j in pairs else None
+            if old is not None:
                 track.headings, track.times = old.headings, [t - self.dt for t in old.times]
                 # The change of velocity the old estimate did not foresee (``old.velocity`` is its prediction).
                 track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
+                track.last_velocity, track.preferred = old.last_velocity, old.preferred
             self._observe(track)
-            self._tracks.append(track)
-            error = math.sqrt(sum(e * e for e in track.errors) / len(track.errors)) if track.errors else 0.0
+            error = _rms(track.errors)
+            speed = float(np.hypot(*velocity))
+            track.top_speed = 0.0 if speed < self.min_speed else max(speed, old.top_speed if old else 0.0)
+            track.unsteady = 0 if error > self.steady_error else (None if old is None else _later(old.unsteady))
             estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
             estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
+            track.model_errors = old.model_errors if old is not None else []
+            # Unexplained by its arc of late, or last period explained by the crowd model as well.
+            track.reactive = (track.unsteady is not None and track.unsteady < self.reactive_memory) or (
+                self.preferences and old is not None and old.reactive
+            )
+            self._tracks.append(track)
+        if self.preferences:
+            self._prefer(polygons)
+        for k, track in zip(real.tolist(), self._tracks, strict=True):
+            estimates.preferred_velocities[k] = track.preferred
+            estimates.reactive[k] = track.reactive
         return estimates
+
+    def _prefer(self, polygons: FloatArray) -> None:
+        """Estimate the preferred velocities of the reactive tracks that move and were seen last period, from their
+        last estimates, and keep reactive those that the crowd model explains about as well as their arcs or better
+        (their velocity errors, within the steady error); set the others' to their velocities (zero for those that
+        stand)."""
+        tracks = self._tracks
+        estimated = np.array([t.reactive and t.last_velocity is not None and t.top_speed > 0.0 for t in tracks])
+        for track, estimate in zip(tracks, estimated, strict=True):
+            if not estimate:
+                track.preferred = track.velocity if track.top_speed > 0.0 else np.zeros(2)
+                track.reactive, track.model_errors = False, []
+        if not estimated.any():
+            return
+        centres = np.array([t.centre for t in tracks])
+        preferences = preferred_velocities(
+            centres,
+            np.linalg.norm(polygons - centres[:, None, :], axis=-1).max(axis=1),
+            np.array([t.velocity if t.last_velocity is None else t.last_velocity for t in tracks]),
+            np.array([t.velocity for t in tracks]),
+            np.array([t.top_speed for t in tracks]),
+            np.array([t.preferred for t in tracks]),
+            estimated,
+            self.dt,
+        )
+        for k in np.flatnonzero(estimated).tolist():
+            track = tracks[k]
+            miss = float(np.hypot(*(track.velocity - preferences.expected[k])))
+            track.model_errors = [*track.model_errors, miss][-self.history :]
+            track.preferred = preferences.velocities[k]
+            track.reactive = _rms(track.model_errors) <= _rms(track.errors) + self.steady_error
 
     def _moved(self, ego_motion: tuple[float, float, float]) -> list[_Track]:
         """Return the tracks in this period's frame, each predicted one period on along its arc."""
@@ -157,11 +243,28 @@ class ObstacleTracker:
         chord = np.where(straight, 1.0, np.sin(0.5 * turn) / np.where(straight, 1.0, 0.5 * turn))
         ahead = centres + (chord * self.dt)[:, None] * rotate(velocities, 0.5 * turn)
         centres = to_frame(ahead, (dx, dy), dtheta)
-        # The velocities turned on for a period: what the tracks expect now.
+        # The velocities turned on for a period: what the tracks expect now; and as they were, in this frame.
         predicted = to_frame(rotate(velocities, turn), (0.0, 0.0), dtheta)
+        observed = to_frame(velocities, (0.0, 0.0), dtheta)
+        preferred = to_frame(np.array([track.preferred for track in self._tracks]), (0.0, 0.0), dtheta)
         return [
-            _Track(centre, velocity, [h - dtheta for h in track.headings], track.times, track.turn_rate, track.errors)
-            for track, centre, velocity in zip(self._tracks, centres, predicted, strict=True)
+            _Track(
+                centre,
+                velocity,
+                [h - dtheta for h in track.headings],
+                track.times,
+                track.turn_rate,
+                track.errors,
+                last,
+                track.top_speed,
+                prefer,
+                track.unsteady,
+                track.model_errors,
+                track.reactive,
+            )
+            for track, centre, velocity, last, prefer in zip(
+                self._tracks, centres, predicted, observed, preferred, strict=True
+            )
         ]
 
     def _pairs(self, tracks: list[_Track], centres: FloatArray) -> dict[int, int]:
@@ -189,6 +292,16 @@ class ObstacleTracker:
             return
         rate = _slope(track.times, track.headings)
         track.turn_rate = rate if abs(rate) >= self.min_turn_rate else 0.0
+
+
+def _rms(values: list[float]) -> float:
+    """Return the root mean square of the values (0 for none)."""
+    return math.sqrt(sum(v * v for v in values) / len(values)) if values else 0.0
+
+
+def _later(periods: int | None) -> int | None:
+    """Return a count of periods one period on (None stays None)."""
+    return None if periods is None else periods + 1
 
 
 def _slope(x: list[float], y: list[float]) -> float:

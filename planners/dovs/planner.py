@@ -37,13 +37,14 @@ from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, Planner, batch_size, check_number, checked
+from planners.crowd_prediction import crowd_paths
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
 from planners.dovs.seed import Seed, generate_traj, reaches_goal
 from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, new_goal, upper_velocities
 from planners.dovs.trajectories import Stretch, StretchKind, Trajectory
 from planners.rollout import ObstacleSet, clearance_times, first_contact_time, prediction_spread, rollout_gaps
-from planners.tracking import LastPeriod, ObstacleTracker, tracked
+from planners.tracking import Estimates, LastPeriod, ObstacleTracker, tracked
 from planners.velocity_space import alpha_of_radius, arc_rollout
 
 __all__ = ["DOVSPlanner", "Plan"]
@@ -202,6 +203,8 @@ class DOVSPlanner(Planner):
         subgoal_tolerance: a subgoal counts as passed this close [m].
         track_obstacles: where the observation has no ``obstacle_turn_rates``, estimate them
             (`planners.tracking.ObstacleTracker`) and predict each obstacle along its arc; else along its line.
+        predict_crowds: with ``track_obstacles``, predict the obstacles that the tracker finds reactive by an ORCA
+            simulation of the obstacles in view (`planners.crowd_prediction`; needs the ``crowd`` extra).
     """
 
     def __init__(
@@ -219,6 +222,7 @@ class DOVSPlanner(Planner):
         subgoals: Sequence[tuple[float, float]] = (),
         subgoal_tolerance: float = 0.5,
         track_obstacles: bool = True,
+        predict_crowds: bool = True,
     ) -> None:
         super().__init__(robot, dt)
         check_number("DOVSPlanner", "horizon", horizon, minimum=0.0)
@@ -235,6 +239,7 @@ class DOVSPlanner(Planner):
         self.subgoals = tuple((float(x), float(y)) for x, y in subgoals)
         self.subgoal_tolerance = subgoal_tolerance
         self.track_obstacles = track_obstacles
+        self.predict_crowds = predict_crowds
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._memory = self.new_memory()
@@ -242,7 +247,8 @@ class DOVSPlanner(Planner):
 
     def new_memory(self) -> Memory:
         """Return the memory of an episode's start."""
-        return Memory(_WarmStart(), 0, _Route(self.subgoals, self.subgoal_tolerance), ObstacleTracker(self.dt))
+        tracker = ObstacleTracker(self.dt, preferences=self.predict_crowds)
+        return Memory(_WarmStart(), 0, _Route(self.subgoals, self.subgoal_tolerance), tracker)
 
     def reset(self) -> None:
         """Forget every env's memory (a new episode)."""
@@ -300,24 +306,30 @@ class DOVSPlanner(Planner):
         memory = memory if memory is not None else self.new_memory()
         route, tracker = copy.copy(memory.route), memory.tracker  # the route replaces, never mutates, its state
         velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
-        spread = None
+        spread, estimates = None, None
         if self.track_obstacles:
             tracker, observation, estimates = tracked(tracker, observation, memory.last, self.robot)
             spread = prediction_spread(estimates.velocity_errors, self.dt)
         if self.subgoals:
             observation = route.toward_subgoal(observation, self.dt)
-        plan, warm, turn = self._table_one(observation, spread, memory.warm, memory.turn)
+        plan, warm, turn = self._table_one(observation, spread, estimates, memory.warm, memory.turn)
         executed = self.robot.action_to_command(self.robot.command_to_action(*plan.command))
         return plan, Memory(warm, turn, route, tracker, (velocity, executed))
 
     # --- Table I ----------------------------------------------------------------------------------------------
 
     def _table_one(
-        self, observation: Observation, spread: NDArray[np.float64] | None, warm: _WarmStart, turn: int
+        self,
+        observation: Observation,
+        spread: NDArray[np.float64] | None,
+        estimates: Estimates | None,
+        warm: _WarmStart,
+        turn: int,
     ) -> tuple[Plan, _WarmStart, int]:
         """Return the plan of one period (Table I), the warm start and the turning side it leaves, from the last
         period's (``warm``, ``turn``), the gaps kept to each obstacle slot narrowed as its prediction spreads
-        (``spread``; None: predictions held exact)."""
+        (``spread``; None: predictions held exact), the reactive ones among the tracker's ``estimates`` predicted
+        as a crowd (`planners.crowd_prediction`)."""
         v0, w0 = (float(c) for c in observation["velocity"])
         goal = (float(observation["goal"][0]), float(observation["goal"][1]))
         r_goal = goal_map(goal)
@@ -325,9 +337,15 @@ class DOVSPlanner(Planner):
             return Plan(dovs=None, R_goal=r_goal, situation=None, command=(0.0, 0.0)), warm, turn
         dovs = compute_dovs(observation, self.robot, self.horizon)
         turn_rates = observation.get("obstacle_turn_rates")
-        obstacles = ObstacleSet.from_observation(observation, spread).reachable(
-            self.robot.radius + self.safety, self.robot.v_max, self.horizon
-        )
+        obstacles = ObstacleSet.from_observation(observation, spread)
+        if self.predict_crowds and estimates is not None and estimates.reactive.any():
+            real = np.asarray(observation["obstacle_mask"]) > 0.5
+            obstacles = obstacles.along(
+                crowd_paths(
+                    obstacles, estimates.preferred_velocities[real], estimates.reactive[real], self.dt, self.horizon
+                )
+            )
+        obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
         static = frozenset(

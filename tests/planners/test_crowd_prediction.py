@@ -1,0 +1,190 @@
+"""Predicted paths in the clearance checks, and the crowd simulation that predicts them, against the env's crowd."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import dovs_gym
+from dovs_gym.geometry import PolygonEdges, point_polygon_distance
+from planners.crowd_prediction import crowd_paths, held_paths
+from planners.rollout import ObstacleSet, PredictedPaths, rollout_gaps
+from planners.tracking import ObstacleTracker, ego_motion
+
+pytest.importorskip("pyrvo")
+
+
+def crossing_obstacles(**kwargs: object) -> ObstacleSet:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=8, observe_turn_rates=True, **kwargs)
+    observation, _ = env.reset(seed=3)
+    return ObstacleSet.from_observation(observation)
+
+
+@pytest.mark.parametrize("motion", ["linear", "unicycle"])
+def test_paths_along_lines_and_arcs_give_their_gaps(motion: str) -> None:
+    turning = {"obstacle_motion": "unicycle", "turn_rate": (0.2, 0.5)} if motion == "unicycle" else {}
+    obstacles = crossing_obstacles(**turning)
+    assert motion == "linear" or np.all(obstacles.turn_rates != 0.0)
+    times = 0.2 * np.arange(1, 26)
+    held, _ = held_paths(obstacles, np.concatenate([[0.0], times]))
+    paths = PredictedPaths(held - obstacles.centres[:, None, :], 0.2, np.ones(len(obstacles), dtype=bool))
+    points = np.random.default_rng(0).uniform(-4.0, 4.0, (50, len(times), 2))
+    expected = rollout_gaps(points, times, obstacles, 0.3, cap=10.0)
+    # A path moves its polygon without turning it: a vertex strays at most its radius times the turn from where
+    # the turning polygon has it.
+    strays = obstacles.radii.max() * np.abs(obstacles.turn_rates).max() * times
+    assert np.all(
+        np.abs(rollout_gaps(points, times, obstacles.along(paths), 0.3, cap=10.0) - expected) <= strays + 1e-9
+    )
+
+
+def test_gaps_along_a_path_between_its_samples_and_after_it() -> None:
+    obstacles = crossing_obstacles()
+    rng = np.random.default_rng(1)
+    steps = rng.normal(0.0, 0.2, (len(obstacles), 6, 2))
+    steps[:, 0] = 0.0
+    paths = PredictedPaths(np.cumsum(steps, axis=1), 0.5, np.ones(len(obstacles), dtype=bool))
+    times = np.array([0.0, 0.1, 0.7, 1.25, 2.5, 3.3, 4.0])  # between samples, on them, and past the last (2.5 s)
+    points = rng.uniform(-4.0, 4.0, (20, len(times), 2))
+    gaps = rollout_gaps(points, times, obstacles.along(paths), 0.3, cap=10.0)
+    for k, t in enumerate(times):
+        j = min(int(t / 0.5), 4)
+        displacement = paths.displacements[:, j] + (t / 0.5 - j) * (
+            paths.displacements[:, j + 1] - paths.displacements[:, j]
+        )
+        moved = obstacles.polygons + displacement[:, None, :]
+        edges = PolygonEdges.of(moved)
+        brute = [point_polygon_distance(p, moved, edges).min() - 0.3 for p in points[:, k]]
+        assert gaps[:, k] == pytest.approx(brute, abs=1e-9)
+
+
+def test_a_standing_obstacle_on_a_path_moves_and_reaches_along_it() -> None:
+    obstacles = crossing_obstacles(n_static=2)
+    standing = np.flatnonzero(~np.any(obstacles.velocities, axis=1))
+    assert len(standing) == 2
+    k = int(standing[0])
+    gap = float(point_polygon_distance(np.zeros(2), obstacles.polygons[k : k + 1])[0])
+    assert gap > 0.5
+    # Predicted to walk straight at the robot, covering its gap in the 2 s horizon.
+    displacements = np.zeros((len(obstacles), 3, 2))
+    toward = -obstacles.centres[k] / np.hypot(*obstacles.centres[k])
+    displacements[k] = toward * gap * np.arange(3)[:, None] / 2.0
+    on_path = np.zeros(len(obstacles), dtype=bool)
+    on_path[k] = True
+    walking = obstacles.along(PredictedPaths(displacements, 1.0, on_path))
+    assert len(walking.moving_and_static[1]) == 1 and len(obstacles.moving_and_static[1]) == 2
+
+    def reaches(o: ObstacleSet) -> bool:
+        kept = o.reachable(0.3, 0.0, 2.0)
+        return any(np.array_equal(p, obstacles.polygons[k]) for p in kept.polygons)
+
+    assert reaches(walking) and not reaches(obstacles)
+
+
+def crowd_env(seed: int, periods: int, **kwargs: object) -> gym.Env:  # type: ignore[type-arg]
+    """Return an env reset with ``seed`` after the robot has driven ``periods`` periods ahead."""
+    env = gym.make(dovs_gym.ENV_ID, **kwargs)
+    env.reset(seed=seed)
+    action = env.unwrapped.robot.command_to_action(0.5, 0.1)  # type: ignore[attr-defined]
+    for _ in range(periods):
+        env.step(action)
+    return env
+
+
+def world_in_robot_frame(env: gym.Env) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # type: ignore[type-arg]
+    """Return the crowd's positions, goals (world order) and the matrix that turns world vectors into the robot's
+    frame (row vectors times it)."""
+    world = env.unwrapped.world  # type: ignore[attr-defined]
+    x, y, theta, *_ = world.state
+    to_robot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+    return (world.obstacle_positions() - (x, y)) @ to_robot, (world.obstacle_goals() - (x, y)) @ to_robot, to_robot
+
+
+def agent(position: tuple[float, float], goal: tuple[float, float], speed: float) -> dict[str, object]:
+    motion = {"type": "crowd", "goal": list(goal), "preferred_speed": speed}
+    return {"shape": {"circle": 0.3}, "position": list(position), "motion": motion}
+
+
+# Two pairs of discs that meet head on, each heading for a goal so far off that its preferred velocity holds.
+HEAD_ON = {
+    "goal": [8.0, 0.0],
+    "obstacles": [
+        agent((3.0, -2.5), (3.1, 100.0), 1.0),
+        agent((3.1, 2.5), (3.0, -100.0), 0.8),
+        agent((-1.0, 1.5), (100.0, 1.4), 1.0),
+        agent((6.0, 1.4), (-100.0, 1.5), 0.9),
+    ],
+}
+
+
+def test_the_crowd_simulation_with_the_true_preferences_is_the_envs_crowd() -> None:
+    env = crowd_env(seed=0, periods=3, scenario=HEAD_ON)
+    world = env.unwrapped.world  # type: ignore[attr-defined]
+    observation = env.unwrapped.observer.observe(world)[0]  # type: ignore[attr-defined]
+    obstacles = ObstacleSet.from_observation(observation)
+    positions, goals, to_robot = world_in_robot_frame(env)
+    # The world's agents in the observation's order (nearest first).
+    order = [int(np.argmin(np.hypot(*(positions - c).T))) for c in obstacles.centres]
+    offsets = goals[order] - positions[order]
+    speeds = world.drivers[0].preferred_speeds
+    preferred = offsets / np.hypot(*offsets.T)[:, None] * speeds[order, None]
+    paths = crowd_paths(obstacles, preferred, np.ones(len(obstacles), dtype=bool), 0.2, 2.0)
+    future = copy.deepcopy(world)
+    truth = [world.obstacle_positions()[order]]
+    for _ in range(10):
+        future.step(0.0, 0.0)  # the robot is invisible to the crowd: its motion changes nothing
+        truth.append(future.obstacle_positions()[order])
+    moved = (np.array(truth) - truth[0]) @ to_robot
+    error = np.hypot(*(paths.displacements - moved.transpose(1, 0, 2)).T)
+    assert error.max() < 1e-3, error.max()
+    # The line prediction is off by then: they have swerved.
+    lines = obstacles.velocities[:, None, :] * paths.step * np.arange(11)[None, :, None]
+    assert np.hypot(*(lines - moved.transpose(1, 0, 2)).T).max() > 0.05
+
+
+def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
+    """The tracker's preferred velocities (ORCA's step run backwards) point to the humans' goals, where their
+    velocities, turned aside for each other, do not."""
+    errors, baseline = [], []
+    for seed in range(3):
+        env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
+        robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+        action = robot.command_to_action(0.3, 0.0)
+        executed = robot.action_to_command(action)
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt, preferences=True), None
+        for _ in range(30):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
+            positions, goals, _ = world_in_robot_frame(env)
+            real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
+            polygons = observation["obstacles"][real]
+            centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+            for slot, centre in zip(real, centres, strict=True):
+                agent = int(np.argmin(np.hypot(*(positions - centre).T)))
+                to_goal = goals[agent] - positions[agent]
+                if not estimates.reactive[slot] or np.hypot(*to_goal) < 1.5:
+                    continue
+                for found, into in (
+                    (estimates.preferred_velocities[slot], errors),
+                    (observation["obstacle_velocities"][slot], baseline),
+                ):
+                    into.append(
+                        abs(
+                            math.remainder(
+                                math.atan2(found[1], found[0]) - math.atan2(to_goal[1], to_goal[0]), 2 * math.pi
+                            )
+                        )
+                    )
+            last = velocity
+            observation, *_ = env.step(action)
+    assert len(errors) > 100
+    assert np.degrees(np.median(errors)) < 3.0 and np.degrees(np.median(baseline)) > 3.0, (
+        np.degrees(np.median(errors)),
+        np.degrees(np.median(baseline)),
+    )
+    assert np.percentile(errors, 90) < 0.5 * np.percentile(baseline, 90)
