@@ -10,11 +10,11 @@ they avoid nobody); the static ones are RVO2 obstacles. The robot is not in the 
 it (CrowdNav's test) are the ones that can hit it, and a prediction that has them give way to it would be
 optimistic where they do not.
 
-The preferred velocity is what the observation lacks. ORCA makes an agent's new velocity from where the agents
-are, how they moved over the last period and its own preferred velocity, so the preferred velocity is estimated
-by running ORCA's step backwards (`preferred_velocities`): of the velocities within 90 degrees of the agent's
-heading, at its top speed or at a walking speed, the one whose ORCA step gives the velocity observed. Where an
-agent's constraints leave several that do (any preferred velocity beyond the constraint it moves along gives the
+The preferred velocity is what the observation lacks. ORCA makes an agent's new velocity from where the agents are,
+how they moved over the last period and its own preferred velocity, so the preferred velocity is estimated by
+running ORCA's step backwards (`preferred_velocities`): of the velocities within 90 degrees of the agent's heading,
+at its top speed, at a walking speed or at its speed now, the one whose ORCA step gives the velocity observed. Where
+an agent's constraints leave several that do (any preferred velocity beyond the constraint it moves along gives the
 same step), the one nearest the last estimate and the walking speed is taken: an agent heads for a goal, its
 preference turns slowly, and an agent seen only while slowed has not shown how fast it would go.
 
@@ -37,14 +37,14 @@ __all__ = ["Preferences", "crowd_paths", "held_paths", "preferred_velocities"]
 
 FloatArray = NDArray[np.float64]
 
-CANDIDATE_TURNS = np.radians(np.arange(-90.0, 90.1, 5.0))
+CANDIDATE_TURNS = np.radians(np.arange(-90.0, 90.1, 7.5))
 """The preferred velocities tried for an agent: its heading turned by these [rad]."""
 
 WALKING_SPEED = 1.0
 """The speed [m/s] an agent is taken to prefer at least while it is slowed (CrowdNav's humans': a brisk walk): an
 agent that has only been seen slowed has not shown its preferred speed."""
 
-PRIOR_WEIGHT = 0.01
+PRIOR_WEIGHT = 0.1
 """What turning a preferred velocity from its last estimate costs beside the step's velocity error [(m/s)^2 / rad^2]."""
 
 SLOW_WEIGHT = 0.5
@@ -79,10 +79,11 @@ def preferred_velocities(
     """Return the preferred velocities [m/s] of the agents where ``estimate`` (their ``velocities`` elsewhere), by
     ORCA's step run backwards, and what the ``priors`` [m/s] (the last estimates) predicted.
 
-    For each, the candidates are its heading turned by `CANDIDATE_TURNS`, at its top speed ``speeds`` [m/s] and at
-    `WALKING_SPEED` (where that is faster); the one chosen is the one whose ORCA step from ``centres`` [m] and
-    ``last_velocities`` [m/s] (every agent's, ``radii`` [m] its radius) comes nearest to its velocity now, where
-    turning from its prior costs `PRIOR_WEIGHT` and falling short of the walking speed `SLOW_WEIGHT`.
+    For each, the candidates are its heading turned by `CANDIDATE_TURNS`, at its top speed ``speeds`` [m/s], at
+    `WALKING_SPEED` (where that is faster) and at its speed now (it slows for a goal, say); the one chosen is the
+    one whose ORCA step from ``centres`` [m] and ``last_velocities`` [m/s] (every agent's, ``radii`` [m] its radius)
+    comes nearest to its velocity now, where turning from its prior costs `PRIOR_WEIGHT` and falling short of the
+    walking speed `SLOW_WEIGHT`.
 
     The ORCA step of one agent does not depend on the others' preferred velocities, so one simulation per
     candidate serves every agent. Agents that stand (zero last velocity and velocity) are in it like the others.
@@ -96,14 +97,14 @@ def preferred_velocities(
     expected[rows] = step(priors[rows])
     headings = np.arctan2(velocities[rows, 1], velocities[rows, 0])
     turns = headings[None, :] + CANDIDATE_TURNS[:, None]  # (J, R)
-    levels = np.stack([speeds[rows], walking[rows]])  # (2, R)
+    levels = np.stack([speeds[rows], walking[rows], np.hypot(*velocities[rows].T)])  # (L, R)
     directions = np.stack([np.cos(turns), np.sin(turns)], axis=-1)  # (J, R, 2)
     steps = np.array([[step(level[:, None] * direction) for level in levels] for direction in directions])
-    miss = np.sum((steps - velocities[rows]) ** 2, axis=-1)  # (J, 2, R)
+    miss = np.sum((steps - velocities[rows]) ** 2, axis=-1)  # (J, L, R)
     prior = np.arctan2(priors[rows, 1], priors[rows, 0])
     turn_from_prior = np.remainder(turns - prior + math.pi, 2.0 * math.pi) - math.pi  # (J, R)
     cost = miss + PRIOR_WEIGHT * turn_from_prior[:, None, :] ** 2 + SLOW_WEIGHT * (walking[rows] - levels[None]) ** 2
-    j, level = np.divmod(np.argmin(cost.reshape(-1, len(rows)), axis=0), 2)
+    j, level = np.divmod(np.argmin(cost.reshape(-1, len(rows)), axis=0), len(levels))
     columns = np.arange(len(rows))
     chosen = turns[j, columns] + _vertex_offset(cost[:, level, columns], j) * (CANDIDATE_TURNS[1] - CANDIDATE_TURNS[0])
     preferred[rows] = levels[level, columns, None] * np.stack([np.cos(chosen), np.sin(chosen)], axis=1)
