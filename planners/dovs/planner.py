@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -35,6 +36,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from dovs_gym.crowd import require_pyrvo
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, Planner, batch_size, check_number, checked
 from planners.crowd_prediction import crowd_paths
@@ -204,7 +206,9 @@ class DOVSPlanner(Planner):
         track_obstacles: where the observation has no ``obstacle_turn_rates``, estimate them
             (`planners.tracking.ObstacleTracker`) and predict each obstacle along its arc; else along its line.
         predict_crowds: with ``track_obstacles``, predict the obstacles that the tracker finds reactive by an ORCA
-            simulation of the obstacles in view (`planners.crowd_prediction`; needs the ``crowd`` extra).
+            simulation of the obstacles in view (`planners.crowd_prediction`), which needs the ``crowd`` extra
+            (RVO2's ``pyrvo``): True requires it, None (the default) uses it where it is installed (else, with a
+            warning, predicts them on lines), False never.
     """
 
     def __init__(
@@ -222,7 +226,7 @@ class DOVSPlanner(Planner):
         subgoals: Sequence[tuple[float, float]] = (),
         subgoal_tolerance: float = 0.5,
         track_obstacles: bool = True,
-        predict_crowds: bool = True,
+        predict_crowds: bool | None = None,
     ) -> None:
         super().__init__(robot, dt)
         check_number("DOVSPlanner", "horizon", horizon, minimum=0.0)
@@ -239,7 +243,7 @@ class DOVSPlanner(Planner):
         self.subgoals = tuple((float(x), float(y)) for x, y in subgoals)
         self.subgoal_tolerance = subgoal_tolerance
         self.track_obstacles = track_obstacles
-        self.predict_crowds = predict_crowds
+        self.predict_crowds = _crowd_model(predict_crowds)
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._memory = self.new_memory()
@@ -613,6 +617,24 @@ class DOVSPlanner(Planner):
         left = np.hypot(goal[0] - points[:, -1, 0], goal[1] - points[:, -1, 1])
         best = int(np.lexsort((left, -gaps.min(axis=1), touching, -contact))[0])
         return commands[best]
+
+
+def _crowd_model(predict_crowds: bool | None) -> bool:
+    """Return whether the planner predicts crowds: ``predict_crowds``, None meaning where RVO2 is installed."""
+    if predict_crowds is False:
+        return False
+    try:
+        require_pyrvo()
+    except ImportError:
+        if predict_crowds:
+            raise
+        warnings.warn(
+            "DOVSPlanner: pyrvo is not installed, so obstacles that react are predicted on lines; "
+            "pip install 'dovs-gym[crowd]' to predict them as a crowd",
+            stacklevel=3,
+        )
+        return False
+    return True
 
 
 def _durations(trajectory: Trajectory) -> FloatArray:

@@ -188,3 +188,34 @@ def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
         np.degrees(np.median(baseline)),
     )
     assert np.percentile(errors, 90) < 0.5 * np.percentile(baseline, 90)
+
+
+def reactive_share(seeds: range, **kwargs: object) -> float:
+    """Return the share of real obstacle slots over the episodes' periods that the tracker, estimating
+    preferences, takes as reactive (the robot driving slowly ahead)."""
+    env = gym.make(dovs_gym.ENV_ID, **kwargs)
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.3, 0.1)
+    executed = robot.action_to_command(action)
+    reactive, slots = 0, 0
+    for seed in seeds:
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt, preferences=True), None
+        for _ in range(60):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
+            real = observation["obstacle_mask"] > 0.5
+            reactive, slots = reactive + int(estimates.reactive[real].sum()), slots + int(real.sum())
+            last = velocity
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    return reactive / slots
+
+
+def test_crowd_agents_are_reactive_and_turning_discs_and_lines_are_not() -> None:
+    """The crowd model is kept for the obstacles it explains better than their arcs: ORCA's humans, not the discs
+    that turn and bounce off the walls of `arcs`, nor straight crossers."""
+    assert reactive_share(range(3), scenario="circle_crossing", robot="crowdnav") > 0.5
+    assert reactive_share(range(3), scenario="arcs", n_obstacles=6) < 0.1
+    assert reactive_share(range(3), scenario="crossing", n_obstacles=12) == 0.0

@@ -390,3 +390,21 @@ def test_plan_is_pure_and_batched_predict_is_one_planner_per_env() -> None:
         for i in (0, 2) if starts[1] else range(3):
             observations[i], *_ = envs[i].step(actions[i])
     assert memory is not None and memory.last is not None
+
+
+def test_the_crowd_model_is_used_where_rvo2_is_installed(monkeypatch: pytest.MonkeyPatch) -> None:
+    import planners.dovs.planner as planner_module
+
+    robot = DifferentialDriveRobot()
+
+    def missing() -> None:
+        raise ImportError("no pyrvo")
+
+    monkeypatch.setattr(planner_module, "require_pyrvo", missing)
+    with pytest.warns(UserWarning, match="pyrvo is not installed"):
+        assert not DOVSPlanner(robot, 0.2).predict_crowds
+    assert not DOVSPlanner(robot, 0.2, predict_crowds=False).predict_crowds
+    with pytest.raises(ImportError):
+        DOVSPlanner(robot, 0.2, predict_crowds=True)
+    monkeypatch.setattr(planner_module, "require_pyrvo", lambda: None)
+    assert DOVSPlanner(robot, 0.2).predict_crowds
