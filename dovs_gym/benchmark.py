@@ -272,16 +272,18 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple[fl
 # --- tables -------------------------------------------------------------------------------------------------
 
 
-def leaderboard(documents: dict[tuple[str, str], dict[str, Any]], episodes: int, seed: int) -> str:
-    """Return the markdown leaderboard: per suite entry, each policy's success, collisions, timeouts, time to
-    goal, clearance and decision time, best success first."""
+def leaderboard(
+    documents: dict[tuple[str, str], dict[str, Any]], episodes: int, seed: int, suite: str = "standard"
+) -> str:
+    """Return the markdown leaderboard: per entry of the suite, each policy's success, collisions, timeouts, time
+    to goal, clearance and decision time, best success first."""
     lines = [
         f"Each row: {episodes} episodes, seeds {seed}..{seed + episodes - 1}. Time to goal and path length are "
         "means over successes; clearance is the mean of each episode's smallest gap; decision times are the "
         "policy's own, per step.",
         "",
     ]
-    for entry in SUITE:
+    for entry in _suite(suite):
         rows = [(policy, doc["metrics"]) for (policy, name), doc in documents.items() if name == entry.name]
         if not rows:
             continue

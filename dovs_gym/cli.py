@@ -178,8 +178,9 @@ def benchmark(args: argparse.Namespace) -> None:
     if args.suite == "ladder":
         table, written = ladder_table(documents, args.episodes, args.seed), ["ladder.md", "ladder_success.png"]
         (out / "ladder.md").write_text(table + "\n")
+        (out / "leaderboard.md").write_text(leaderboard(documents, args.episodes, args.seed, "ladder") + "\n")
         plot_ladder(documents, out)
-        written.append("ladder_time.png")
+        written += ["ladder_time.png", "leaderboard.md"]
         if any(name == "circle_crossing" for _, name in documents):
             (out / "crowdnav.md").write_text(crowdnav_table(documents))
             written.append("crowdnav.md")

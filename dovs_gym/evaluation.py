@@ -606,7 +606,8 @@ def evaluate(
     # An unknown policy or option, or a bad shield option, fails here, before any worker starts.
     settings = None if shield is None else _shielded(made, probe, shield).shield.settings()  # type: ignore[attr-defined]
     name = policy if isinstance(policy, str) else type(policy).__name__
-    source = source_fingerprint(name, shielded=shield is not None)
+    # Both read as the run starts, before the checkout can change under a long run.
+    source, commit = source_fingerprint(name, shielded=shield is not None), source_commit()
     work = Work(policy, kwargs, options, None if shield is None else dict(shield))
     seeds = list(range(seed, seed + episodes))
     log = None
@@ -634,7 +635,7 @@ def evaluate(
         options,
         [records[s] for s in seeds],
         shield=settings,
-        commit=source_commit(),
+        commit=commit,
         source=source,
     )
 

@@ -271,6 +271,8 @@ def test_the_ladder_runs_resumes_and_reruns_what_changed(tmp_path: Path) -> None
     table = (out / "ladder.md").read_text()
     assert "crossing-3-fast-unicycle" in table and "[" in table
     assert (out / "ladder_success.png").is_file() and (out / "ladder_time.png").is_file()
+    board = (out / "leaderboard.md").read_text()  # the leaderboard's rows for every cell run
+    assert all(f"### {cell}" in board for cell in cells) and "| goal |" in board
     crowdnav = (out / "crowdnav.md").read_text()  # CrowdNav's protocol beside its paper's figures
     assert "| goal |" in crowdnav and "SARL (CrowdNav's paper)" in crowdnav and "%" in crowdnav.split("| goal |")[1]
     document = json.loads((out / "goal__crowd-3.json").read_text())
