@@ -180,6 +180,15 @@ class PredictedPaths(NamedTuple):
         """Return paths that hold for none of ``n`` obstacles."""
         return cls(np.zeros((n, 2, 2)), 1.0, np.zeros(n, dtype=bool))
 
+    def overridden(self, other: PredictedPaths) -> PredictedPaths:
+        """Return these paths with ``other``'s where it holds (both sampled alike where both hold somewhere)."""
+        if not other.on_path.any():
+            return self
+        if not self.on_path.any():
+            return other
+        displacements = np.where(other.on_path[:, None, None], other.displacements, self.displacements)
+        return PredictedPaths(displacements, self.step, self.on_path | other.on_path)
+
 
 MAX_MARGIN = 0.5
 """The largest margin [m] an obstacle's uncertain prediction adds to the gaps kept to it (`ObstacleSet.spread`)."""

@@ -40,8 +40,9 @@ from dovs_gym.geometry import rotate, to_frame
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
 from planners.crowd_prediction import preferred_velocities
+from planners.rollout import PredictedPaths
 
-__all__ = ["Estimates", "LastPeriod", "ObstacleTracker", "ego_motion", "tracked"]
+__all__ = ["Estimates", "LastPeriod", "ObstacleTracker", "departure_paths", "ego_motion", "tracked"]
 
 FloatArray = NDArray[np.float64]
 
@@ -57,6 +58,9 @@ class Estimates(NamedTuple):
         velocity_errors: (N,) the root mean square of the velocity's unexplained change in a period [m/s].
         preferred_velocities: (N, 2) the velocity each one is estimated to prefer [m/s], in the robot frame (its
             velocity where it is not reactive or preferences are not estimated).
+        departures: (N, 4) for one that stopped and turns back on the spot (a disc at a wall), when it will drive
+            off and how: (time [s], heading [rad], speed [m/s], turn rate [rad/s]), on the arc it came on turned
+            back; NaN for the others.
         reactive: (N,) whether it is taken to react to others: its velocity error has passed the steady error
             within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive), and,
             with ``preferences``, the crowd model predicts its velocity about as well as its arc does or better (the
@@ -68,6 +72,7 @@ class Estimates(NamedTuple):
     velocity_errors: FloatArray
     preferred_velocities: FloatArray
     reactive: NDArray[np.bool_]
+    departures: FloatArray
 
 
 @dataclass
@@ -82,6 +87,9 @@ class _Track:
         errors: the unexplained velocity changes of its last periods [m/s], oldest first.
         last_velocity: the velocity it had at the last observation, in the current frame [m/s] (None: a new track).
         top_speed: the highest speed its track has seen [m/s] (0 once it stands).
+        orientation: the direction of its polygon's first vertex from its centre [rad].
+        u_turn: for one that stopped and turns on the spot, ``(heading, speed, turn_rate, turned)``: the heading it
+            came on [rad], its speed [m/s] and turn rate [rad/s] then, and how far it has turned since [rad].
         preferred: its estimated preferred velocity [m/s] (`Estimates.preferred_velocities`).
         unsteady: the periods since its velocity error last passed the steady error (None: never).
         model_errors: the crowd model's velocity errors of its last periods [m/s], oldest first
@@ -97,6 +105,8 @@ class _Track:
     errors: list[float] = field(default_factory=list)
     last_velocity: FloatArray | None = None
     top_speed: float = 0.0
+    orientation: float = 0.0
+    u_turn: tuple[float, float, float, float] | None = None
     preferred: FloatArray = field(default_factory=lambda: np.zeros(2))
     unsteady: int | None = None
     model_errors: list[float] = field(default_factory=list)
@@ -170,7 +180,13 @@ class ObstacleTracker:
         pairs = self._pairs(previous, centres)
         self._tracks = []
         slots = len(np.asarray(observation["obstacle_mask"]))
-        estimates = Estimates(np.zeros(slots), np.zeros(slots), np.zeros((slots, 2)), np.zeros(slots, dtype=bool))
+        estimates = Estimates(
+            np.zeros(slots),
+            np.zeros(slots),
+            np.zeros((slots, 2)),
+            np.zeros(slots, dtype=bool),
+            np.full((slots, 4), np.nan),
+        )
         for j, (centre, velocity) in enumerate(zip(centres, velocities, strict=True)):
             track = _Track(centre, velocity)
             old = previous[pairs[j]] if j in pairs else None
@@ -183,6 +199,10 @@ class ObstacleTracker:
             error = _rms(track.errors)
             speed = float(np.hypot(*velocity))
             track.top_speed = 0.0 if speed < self.min_speed else max(speed, old.top_speed if old else 0.0)
+            track.orientation = math.atan2(polygons[j, 0, 1] - centre[1], polygons[j, 0, 0] - centre[0])
+            track.u_turn = self._u_turn(track, speed, old)
+            if track.u_turn is not None:
+                estimates.departures[real[j]] = self._departure(track.u_turn, track, old)
             track.unsteady = 0 if error > self.steady_error else (None if old is None else _later(old.unsteady))
             estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
             estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
@@ -198,6 +218,28 @@ class ObstacleTracker:
             estimates.preferred_velocities[k] = track.preferred
             estimates.reactive[k] = track.reactive
         return estimates
+
+    def _u_turn(self, track: _Track, speed: float, old: _Track | None) -> tuple[float, float, float, float] | None:
+        """Return the track's U-turn (`_Track.u_turn`), from its speed now and its old track (in this frame)."""
+        if old is None or speed >= self.min_speed:
+            return None
+        turn = abs(math.remainder(track.orientation - old.orientation, 2.0 * math.pi))
+        if old.u_turn is not None:
+            heading, was, rate, turned = old.u_turn
+            return heading, was, rate, turned + turn
+        old_speed = float(np.hypot(*old.velocity))
+        if turn <= _SPIN or old_speed < self.min_speed:
+            return None
+        return math.atan2(old.velocity[1], old.velocity[0]), old_speed, old.turn_rate, turn
+
+    def _departure(self, u_turn: tuple[float, float, float, float], track: _Track, old: _Track | None) -> FloatArray:
+        """Return when and how a turning-back obstacle drives off: (time [s], heading [rad], speed [m/s], turn rate
+        [rad/s]), once it has turned back by pi at the rate it turns now."""
+        heading, speed, rate, turned = u_turn
+        assert old is not None
+        spin = abs(math.remainder(track.orientation - old.orientation, 2.0 * math.pi)) / self.dt
+        left = max(math.pi - turned, 0.0)
+        return np.array([left / spin if spin > 0.0 else math.inf, heading + math.pi, speed, rate])
 
     def _prefer(self, polygons: FloatArray) -> None:
         """Estimate the preferred velocities of the reactive tracks that move and were seen last period, from their
@@ -257,6 +299,8 @@ class ObstacleTracker:
                 track.errors,
                 last,
                 track.top_speed,
+                track.orientation - dtheta,
+                None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
                 prefer,
                 track.unsteady,
                 track.model_errors,
@@ -292,6 +336,28 @@ class ObstacleTracker:
             return
         rate = _slope(track.times, track.headings)
         track.turn_rate = rate if abs(rate) >= self.min_turn_rate else 0.0
+
+
+_SPIN = 1e-3
+"""[rad] a standing polygon that turns more than this in a period turns on the spot."""
+
+
+def departure_paths(centres: FloatArray, departures: FloatArray, dt: float, horizon: float) -> PredictedPaths:
+    """Return the paths of obstacles that turn back on the spot (`Estimates.departures`, one row per obstacle of
+    ``centres`` (N, 2) [m], NaN for the others), sampled every ``dt`` [s] over ``horizon`` [s]: each stands until its
+    time comes, then drives off on its arc, at its heading, speed and turn rate."""
+    on_path = np.isfinite(departures[:, 0])
+    if not on_path.any():
+        return PredictedPaths.none(len(centres))
+    times = dt * np.arange(max(math.ceil(horizon / dt - 1e-9), 1) + 1, dtype=np.float64)
+    go, heading, speed, rate = (np.where(on_path, departures[:, k], 0.0)[:, None] for k in range(4))
+    driven = np.maximum(times[None, :] - go, 0.0)
+    turn = rate * driven
+    straight = np.abs(turn) < 1e-9
+    # The chord of the arc driven, at the heading halfway round it.
+    chord = speed * driven * np.where(straight, 1.0, np.sin(0.5 * turn) / np.where(straight, 1.0, 0.5 * turn))
+    displacements = np.stack([chord * np.cos(heading + 0.5 * turn), chord * np.sin(heading + 0.5 * turn)], axis=-1)
+    return PredictedPaths(np.where(on_path[:, None, None], displacements, 0.0), dt, on_path)
 
 
 def _rms(values: list[float]) -> float:

@@ -45,8 +45,15 @@ from planners.dovs.optimize import optimize
 from planners.dovs.seed import Seed, generate_traj, reaches_goal
 from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, new_goal, upper_velocities
 from planners.dovs.trajectories import Stretch, StretchKind, Trajectory
-from planners.rollout import ObstacleSet, clearance_times, first_contact_time, prediction_spread, rollout_gaps
-from planners.tracking import Estimates, LastPeriod, ObstacleTracker, tracked
+from planners.rollout import (
+    ObstacleSet,
+    PredictedPaths,
+    clearance_times,
+    first_contact_time,
+    prediction_spread,
+    rollout_gaps,
+)
+from planners.tracking import Estimates, LastPeriod, ObstacleTracker, departure_paths, tracked
 from planners.velocity_space import alpha_of_radius, arc_rollout
 
 __all__ = ["DOVSPlanner", "Plan"]
@@ -342,13 +349,8 @@ class DOVSPlanner(Planner):
         dovs = compute_dovs(observation, self.robot, self.horizon)
         turn_rates = observation.get("obstacle_turn_rates")
         obstacles = ObstacleSet.from_observation(observation, spread)
-        if self.predict_crowds and estimates is not None and estimates.reactive.any():
-            real = np.asarray(observation["obstacle_mask"]) > 0.5
-            obstacles = obstacles.along(
-                crowd_paths(
-                    obstacles, estimates.preferred_velocities[real], estimates.reactive[real], self.dt, self.horizon
-                )
-            )
+        if estimates is not None:
+            obstacles = obstacles.along(self._predicted_paths(observation, obstacles, estimates))
         obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
@@ -399,6 +401,20 @@ class DOVSPlanner(Planner):
             turn_rates=turn_rates,
         )
         return plan, _WarmStart(), turn
+
+    def _predicted_paths(
+        self, observation: Observation, obstacles: ObstacleSet, estimates: Estimates
+    ) -> PredictedPaths:
+        """Return the paths of the obstacles that the tracker finds turning back on the spot, and (with
+        ``predict_crowds``) of those it finds reactive, by a crowd simulation (`planners.crowd_prediction`)."""
+        real = np.asarray(observation["obstacle_mask"]) > 0.5
+        paths = departure_paths(obstacles.centres, estimates.departures[real], self.dt, self.horizon)
+        if self.predict_crowds and estimates.reactive.any():
+            crowd = crowd_paths(
+                obstacles, estimates.preferred_velocities[real], estimates.reactive[real], self.dt, self.horizon
+            )
+            paths = paths.overridden(crowd)
+        return paths
 
     def _ranked(self, targets: list[Target], goal: tuple[float, float]) -> list[Target]:
         """Return the targets by the time to the goal of holding each from now (the paper's proximity to the

@@ -142,3 +142,44 @@ def test_a_swerving_crowd_agent_is_predicted_on_a_line() -> None:
         estimates = tracker.update(observation, (0.0, 0.0, 0.0) if k else None)
         rates.append(float(estimates.turn_rates[0]))
     assert rates[-1] == 0.0 and estimates.velocity_errors[0] > tracker.steady_error
+
+
+def test_discs_that_turn_back_at_a_wall_are_predicted_to_drive_off() -> None:
+    """On `arcs`, a disc at the wall stops, turns on the spot by pi and drives back on its arc: its predicted path
+    (`departure_paths`) against where the env takes it over the next 3 s, beside predicting that it stands."""
+    import copy
+
+    from planners.rollout import ObstacleSet
+    from planners.tracking import departure_paths
+
+    errors, standing = [], []
+    env = gym.make(dovs_gym.ENV_ID, scenario="arcs", n_obstacles=6)
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.0, 0.0)
+    for seed in range(2):
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt), None
+        for _ in range(120):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            moved = ego_motion(robot, dt, last, (0.0, 0.0), velocity) if last is not None else None
+            departures = tracker.update(observation, moved).departures[observation["obstacle_mask"] > 0.5]
+            if np.isfinite(departures[:, 0]).any():
+                obstacles = ObstacleSet.from_observation(observation)
+                paths = departure_paths(obstacles.centres, departures, dt, 3.0)
+                world = env.unwrapped.world  # type: ignore[attr-defined]
+                x, y, theta, *_ = world.state
+                to_robot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+                now = (world.obstacle_positions() - (x, y)) @ to_robot
+                order = [int(np.argmin(np.hypot(*(now - c).T))) for c in obstacles.centres]
+                future, truth = copy.deepcopy(world), [world.obstacle_positions()[order]]
+                for _ in range(paths.displacements.shape[1] - 1):
+                    future.step(0.0, 0.0)
+                    truth.append(future.obstacle_positions()[order])
+                truly = ((np.array(truth) - truth[0]) @ to_robot).transpose(1, 0, 2)
+                for n in np.flatnonzero(paths.on_path):
+                    errors.append(np.hypot(*(paths.displacements[n] - truly[n]).T).max())
+                    standing.append(np.hypot(*truly[n].T).max())
+            last = velocity
+            observation, *_ = env.step(action)
+    assert len(errors) > 100
+    assert np.median(errors) < 0.05 and np.percentile(errors, 90) < 0.25 * np.percentile(standing, 90)
