@@ -9,6 +9,10 @@ few periods, of its velocity's heading (unwrapped) against time, fitted by least
 start a track that has no turn rate yet; tracks that find no obstacle are dropped; obstacles that stop (a turn on
 the spot at a wall) have no heading, and lose their turn rate until they move again.
 
+An obstacle that stops and turns on the spot (its polygon turns while it stands: a disc of the DOVS group's test at
+a wall) is taken to be turning back: once it has turned by pi, at the rate it turns, it drives off on the arc it
+came on, turned back, at the speed it had (`Estimates.departures`, `departure_paths`).
+
 The velocities themselves are the env's (exact, the velocity of each polygon's bounding-box centre); the tracker
 estimates only what the observation lacks: the turn rates, and how far each obstacle's velocity departs from that
 prediction, its velocity error (the root mean square, over the last few periods, of the change of its velocity in a
