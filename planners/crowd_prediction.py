@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.crowd import OrcaSettings, add_agent, add_polygons, distinct_vertices, new_simulator
+from dovs_gym.geometry import rotate
 from planners.rollout import ObstacleSet, PredictedPaths
 
 __all__ = ["Preferences", "crowd_paths", "held_paths", "preferred_velocities"]
@@ -162,16 +163,15 @@ class _OrcaStep:
 def held_paths(obstacles: ObstacleSet, times: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Return the centres ``(N, T, 2)`` [m] of the obstacles at ``times`` [s] along their lines or arcs (their
     `ObstacleSet` prediction), and their velocities ``(N, T, 2)`` [m/s] then."""
-    w = obstacles.turn_rates[:, None]
-    turn = w * times[None, :]
-    c, s = np.cos(turn), np.sin(turn)
-    u = obstacles.velocities[:, None, :]
-    velocities = np.stack([c * u[..., 0] - s * u[..., 1], s * u[..., 0] + c * u[..., 1]], axis=-1)
-    r = obstacles.centres - obstacles.pivots  # from each pivot to its centre (the centre where it does not turn)
-    turned = np.stack([c * r[:, None, 0] - s * r[:, None, 1], s * r[:, None, 0] + c * r[:, None, 1]], axis=-1)
-    arcs = obstacles.pivots[:, None, :] + turned
-    lines = obstacles.centres[:, None, :] + times[None, :, None] * u
-    return np.where((w != 0.0)[..., None], arcs, lines), velocities
+    turn = obstacles.turn_rates[:, None] * times[None, :]
+    shape = (len(obstacles), len(times), 2)
+    velocities = rotate(np.broadcast_to(obstacles.velocities[:, None, :], shape), turn)
+    # A turning one turns rigidly about its pivot (the pivot is 0, unused, where it does not turn).
+    arcs = obstacles.pivots[:, None, :] + rotate(
+        np.broadcast_to((obstacles.centres - obstacles.pivots)[:, None], shape), turn
+    )
+    lines = obstacles.centres[:, None, :] + times[None, :, None] * obstacles.velocities[:, None, :]
+    return np.where((obstacles.turn_rates != 0.0)[:, None, None], arcs, lines), velocities
 
 
 def crowd_paths(
@@ -198,8 +198,8 @@ def crowd_paths(
     reactive = np.asarray(reactive, dtype=bool)
     if not reactive.any():
         return PredictedPaths.none(n)
-    steps = max(math.ceil(horizon / dt - 1e-9), 1) + 1
-    times = dt * np.arange(steps, dtype=np.float64)
+    times = PredictedPaths.sample_times(dt, horizon)
+    steps = len(times)
     held, held_velocities = held_paths(obstacles, times)
     moving = reactive | np.any(obstacles.velocities != 0.0, axis=1)
     settings = settings if settings is not None else OrcaSettings()

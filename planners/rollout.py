@@ -162,7 +162,7 @@ def turning_pivots(centres: FloatArray, velocities: FloatArray, turn_rates: Floa
 
 
 class PredictedPaths(NamedTuple):
-    """Where a motion model (a crowd simulation, say) predicts obstacles go, for `ObstacleSet.from_observation`.
+    """Where a motion model (a crowd simulation, say) predicts obstacles go, for `ObstacleSet.along`.
 
     Attributes:
         displacements: ``(N, S, 2)`` each obstacle's centre's displacement [m] from now at the times ``k step``
@@ -179,6 +179,11 @@ class PredictedPaths(NamedTuple):
     def none(cls, n: int) -> PredictedPaths:
         """Return paths that hold for none of ``n`` obstacles."""
         return cls(np.zeros((n, 2, 2)), 1.0, np.zeros(n, dtype=bool))
+
+    @staticmethod
+    def sample_times(step: float, horizon: float) -> FloatArray:
+        """Return the times [s] of the samples of paths ``step`` [s] apart that cover ``horizon`` [s], from 0."""
+        return step * np.arange(max(math.ceil(horizon / step - 1e-9), 1) + 1, dtype=np.float64)
 
     def overridden(self, other: PredictedPaths) -> PredictedPaths:
         """Return these paths with ``other``'s where it holds (both sampled alike where both hold somewhere)."""

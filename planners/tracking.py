@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from dovs_gym.geometry import rotate, to_frame
+from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
 from planners.crowd_prediction import preferred_velocities
@@ -204,9 +205,11 @@ class ObstacleTracker:
             speed = float(np.hypot(*velocity))
             track.top_speed = 0.0 if speed < self.min_speed else max(speed, old.top_speed if old else 0.0)
             track.orientation = math.atan2(polygons[j, 0, 1] - centre[1], polygons[j, 0, 0] - centre[0])
-            track.u_turn = self._u_turn(track, speed, old)
+            # How far its polygon turned over the period (for one that stands: turning on the spot).
+            turn = abs(math.remainder(track.orientation - old.orientation, 2.0 * math.pi)) if old else 0.0
+            track.u_turn = self._u_turn(speed, turn, old)
             if track.u_turn is not None:
-                estimates.departures[real[j]] = self._departure(track.u_turn, track, old)
+                estimates.departures[real[j]] = self._departure(track.u_turn, turn)
             track.unsteady = 0 if error > self.steady_error else (None if old is None else _later(old.unsteady))
             estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
             estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
@@ -223,11 +226,11 @@ class ObstacleTracker:
             estimates.reactive[k] = track.reactive
         return estimates
 
-    def _u_turn(self, track: _Track, speed: float, old: _Track | None) -> tuple[float, float, float, float] | None:
-        """Return the track's U-turn (`_Track.u_turn`), from its speed now and its old track (in this frame)."""
+    def _u_turn(self, speed: float, turn: float, old: _Track | None) -> tuple[float, float, float, float] | None:
+        """Return a track's U-turn (`_Track.u_turn`), from its speed now, its polygon's turn over the period [rad]
+        and its old track (in this frame)."""
         if old is None or speed >= self.min_speed:
             return None
-        turn = abs(math.remainder(track.orientation - old.orientation, 2.0 * math.pi))
         if old.u_turn is not None:
             heading, was, rate, turned = old.u_turn
             return heading, was, rate, turned + turn
@@ -236,12 +239,11 @@ class ObstacleTracker:
             return None
         return math.atan2(old.velocity[1], old.velocity[0]), old_speed, old.turn_rate, turn
 
-    def _departure(self, u_turn: tuple[float, float, float, float], track: _Track, old: _Track | None) -> FloatArray:
+    def _departure(self, u_turn: tuple[float, float, float, float], turn: float) -> FloatArray:
         """Return when and how a turning-back obstacle drives off: (time [s], heading [rad], speed [m/s], turn rate
-        [rad/s]), once it has turned back by pi at the rate it turns now."""
+        [rad/s]), once it has turned back by pi at the rate it turns now (``turn`` [rad] in the last period)."""
         heading, speed, rate, turned = u_turn
-        assert old is not None
-        spin = abs(math.remainder(track.orientation - old.orientation, 2.0 * math.pi)) / self.dt
+        spin = turn / self.dt
         left = max(math.pi - turned, 0.0)
         return np.array([left / spin if spin > 0.0 else math.inf, heading + math.pi, speed, rate])
 
@@ -294,21 +296,15 @@ class ObstacleTracker:
         observed = to_frame(velocities, (0.0, 0.0), dtheta)
         preferred = to_frame(np.array([track.preferred for track in self._tracks]), (0.0, 0.0), dtheta)
         return [
-            _Track(
-                centre,
-                velocity,
-                [h - dtheta for h in track.headings],
-                track.times,
-                track.turn_rate,
-                track.errors,
-                last,
-                track.top_speed,
-                track.orientation - dtheta,
-                None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
-                prefer,
-                track.unsteady,
-                track.model_errors,
-                track.reactive,
+            replace(
+                track,
+                centre=centre,
+                velocity=velocity,
+                headings=[h - dtheta for h in track.headings],
+                last_velocity=last,
+                orientation=track.orientation - dtheta,
+                u_turn=None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
+                preferred=prefer,
             )
             for track, centre, velocity, last, prefer in zip(
                 self._tracks, centres, predicted, observed, preferred, strict=True
@@ -353,15 +349,10 @@ def departure_paths(centres: FloatArray, departures: FloatArray, dt: float, hori
     on_path = np.isfinite(departures[:, 0])
     if not on_path.any():
         return PredictedPaths.none(len(centres))
-    times = dt * np.arange(max(math.ceil(horizon / dt - 1e-9), 1) + 1, dtype=np.float64)
+    times = PredictedPaths.sample_times(dt, horizon)
     go, heading, speed, rate = (np.where(on_path, departures[:, k], 0.0)[:, None] for k in range(4))
-    driven = np.maximum(times[None, :] - go, 0.0)
-    turn = rate * driven
-    straight = np.abs(turn) < 1e-9
-    # The chord of the arc driven, at the heading halfway round it.
-    chord = speed * driven * np.where(straight, 1.0, np.sin(0.5 * turn) / np.where(straight, 1.0, 0.5 * turn))
-    displacements = np.stack([chord * np.cos(heading + 0.5 * turn), chord * np.sin(heading + 0.5 * turn)], axis=-1)
-    return PredictedPaths(np.where(on_path[:, None, None], displacements, 0.0), dt, on_path)
+    x, y, *_ = propagate(0.0, 0.0, heading, speed, rate, 0.0, 0.0, np.maximum(times[None, :] - go, 0.0))
+    return PredictedPaths(np.where(on_path[:, None, None], np.stack([x, y], axis=-1), 0.0), dt, on_path)
 
 
 def _rms(values: list[float]) -> float:

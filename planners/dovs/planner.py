@@ -349,8 +349,9 @@ class DOVSPlanner(Planner):
         dovs = compute_dovs(observation, self.robot, self.horizon)
         turn_rates = observation.get("obstacle_turn_rates")
         obstacles = ObstacleSet.from_observation(observation, spread)
-        if estimates is not None:
-            obstacles = obstacles.along(self._predicted_paths(observation, obstacles, estimates))
+        paths = self._predicted_paths(observation, obstacles, estimates) if estimates is not None else None
+        if paths is not None and paths.on_path.any():
+            obstacles = obstacles.along(paths)
         obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
