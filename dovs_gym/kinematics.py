@@ -52,7 +52,7 @@ import numpy as np
 from numpy.polynomial import chebyshev
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["propagate", "propagate_chain", "propagate_chain_at"]
+__all__ = ["chain_ends", "evaluate_table", "propagate", "propagate_chain", "propagate_chain_at", "propagate_scalar"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -212,6 +212,22 @@ def propagate_chain(start: ArrayLike, dv: ArrayLike, dw: ArrayLike, durations: A
         ``(..., K + 1, 5)``: the start state, then the state at the end of each stretch.
     """
     return propagate_chain_at(start, dv, dw, durations, np.zeros(0))[0]
+
+
+_NO_TIMES = np.zeros(0)
+_NO_STATES = np.zeros((1, 0, 5))
+
+
+def chain_ends(start: FloatArray, dv: FloatArray, dw: FloatArray, durations: FloatArray) -> FloatArray:
+    """Return `propagate_chain` of one chain, without its broadcasting: ``start`` (5,) and ``dv``, ``dw``,
+    ``durations`` (K,), all float64, give the (K + 1, 5) states at the stretches' ends, the same numbers a few
+    microseconds sooner (the planner's seeds build dozens of chains a period)."""
+    k = len(durations)
+    ends = np.empty((1, k + 1, 5))
+    _chain(
+        start.reshape(1, 5), dv.reshape(1, k), dw.reshape(1, k), durations.reshape(1, k), _NO_TIMES, ends, _NO_STATES
+    )
+    return ends[0]
 
 
 def propagate_chain_at(
@@ -490,6 +506,36 @@ def _motion(theta: float, v: float, w: float, dv: float, dw: float, t: float) ->
     else:
         s0, s1 = _arc_series(q, phi)
     return (v * s0 + (dv * t) * s1) * (_unit(theta) * t)
+
+
+@numba.njit(cache=True)
+def propagate_scalar(
+    x: float, y: float, theta: float, v: float, w: float, dv: float, dw: float, t: float
+) -> tuple[float, float, float, float, float]:
+    """Return `propagate` of one motion, as floats: the same numbers without numpy's cost per call."""
+    dz = _motion(theta, v, w, dv, dw, t)
+    return x + dz.real, y + dz.imag, theta + w * t + 0.5 * dw * t * t, v + dv * t, w + dw * t
+
+
+@numba.njit(cache=True)
+def evaluate_table(table: FloatArray, times: FloatArray) -> FloatArray:
+    """Return the states (5, T) of a chain of stretches at ``times`` (T,) [s], clamped into [0, its duration], from
+    its table (8, K + 1): each stretch's start time, start state, dv and dw, one column per stretch, then a column
+    of the end time and end state. At a boundary the state is the next stretch's start (`propagate` of each time
+    from the start of its stretch: the same numbers)."""
+    starts = table[0]
+    end = starts[starts.shape[0] - 1]
+    out = np.empty((5, times.shape[0]))
+    for j in range(times.shape[0]):
+        at = min(max(times[j], 0.0), end)
+        i = np.searchsorted(starts, at, side="right") - 1
+        t = at - starts[i]
+        state = propagate_scalar(
+            table[1, i], table[2, i], table[3, i], table[4, i], table[5, i], table[6, i], table[7, i], t
+        )
+        for c in range(5):
+            out[c, j] = state[c]
+    return out
 
 
 # Compiled on import (or loaded from numba's cache), after the functions it calls.

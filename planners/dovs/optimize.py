@@ -74,6 +74,68 @@ class _Family:
         return ends[:, 1:], states[..., :2]
 
 
+class _Constraints:
+    """Section VI's constraints at durations ``x`` and at ``x + _STEP e_j`` (rows 0 and 1..k), and their
+    finite-difference Jacobians, each computed once for the last ``x`` asked about (SLSQP asks for the values and
+    the Jacobians of both kinds of constraint at every iterate)."""
+
+    def __init__(
+        self,
+        family: _Family,
+        goal: tuple[float, float],
+        robot: DifferentialDriveRobot,
+        within: NDArray[np.bool_],
+        obstacles: tuple[ObstacleSet, ObstacleSet],
+        safety: float,
+    ) -> None:
+        self.family = family
+        self.goal = np.array([goal[0], goal[1], 0.0])
+        self.robot = robot
+        self.within = within
+        self.moving, self.standing = obstacles
+        self.safety = safety
+        k = family.dv.shape[1]
+        self.steps = _STEP * np.eye(k)
+        self.key = b""
+        self.values: tuple[FloatArray, FloatArray] = (np.zeros(0), np.zeros(0))
+        self.derivatives: tuple[FloatArray, FloatArray] | None = None
+
+    def at(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Return the equalities (k + 1, 3) [m, m, rad/s] and the inequalities (k + 1, ...) [m/s, m] at x and its
+        steps."""
+        key = x.tobytes()
+        if key != self.key:
+            self.values = self._evaluate(np.vstack([x, x + self.steps]))
+            self.key, self.derivatives = key, None
+        return self.values
+
+    def jacobians(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Return the Jacobians of the equalities and the inequalities at x, one row per constraint."""
+        equal, inequal = self.at(x)
+        if self.derivatives is None:
+            self.derivatives = (((equal[1:] - equal[0]) / _STEP).T, ((inequal[1:] - inequal[0]) / _STEP).T)
+        return self.derivatives
+
+    def _evaluate(self, variants: FloatArray) -> tuple[FloatArray, FloatArray]:
+        robot, times, within = self.robot, self.family.times, self.within
+        ends, points = self.family.evaluate(variants)
+        equal = ends[:, -1][:, (0, 1, 4)] - self.goal
+        v, w = ends[..., 3], ends[..., 4]
+        half_base = 0.5 * robot.wheel_base
+        limits = np.concatenate([robot.v_max - v - w * half_base, robot.v_max - v + w * half_base, v], axis=1)
+        clearance = (
+            np.concatenate(
+                [
+                    _stepped_gaps(points[:, within], times[within], self.moving, robot.radius),
+                    _stepped_gaps(points, times, self.standing, robot.radius),
+                ],
+                axis=1,
+            )
+            - self.safety
+        )
+        return equal, np.concatenate([limits, clearance], axis=1)
+
+
 def optimize(
     seed: Trajectory,
     goal: tuple[float, float],
@@ -108,44 +170,15 @@ def optimize(
     k = len(seed.stretches)
     family = _Family(start, seed, times, rows=k + 1)
     x0 = np.array([s.duration for s in seed.stretches]) if warm_start is None else np.maximum(warm_start, 0.0)
-    half_base = 0.5 * robot.wheel_base
-    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
-
-    def values(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The equality and inequality constraints at x and at x + _STEP e_j, rows 0 and 1..k."""
-        key = x.tobytes()
-        if key not in cache:
-            variants = np.vstack([x, x + _STEP * np.eye(k)])
-            ends, points = family.evaluate(variants)
-            last = ends[:, -1]
-            equal = np.stack([last[:, 0] - goal[0], last[:, 1] - goal[1], last[:, 4]], axis=1)
-            v, w = ends[..., 3], ends[..., 4]
-            limits = np.concatenate([robot.v_max - v - w * half_base, robot.v_max - v + w * half_base, v], axis=1)
-            clearance = (
-                np.concatenate(
-                    [
-                        _stepped_gaps(points[:, within], times[within], moving, robot.radius),
-                        _stepped_gaps(points, times, standing, robot.radius),
-                    ],
-                    axis=1,
-                )
-                - safety
-            )
-            cache.clear()
-            cache[key] = (equal, np.concatenate([limits, clearance], axis=1))
-        return cache[key]
-
-    def jacobian(rows: FloatArray) -> FloatArray:
-        return ((rows[1:] - rows[0]) / _STEP).T
-
+    constraints = _Constraints(family, goal, robot, within, (moving, standing), safety)
     # An equality that no duration moves and that already holds (y and w on a straight seed) is dropped: SLSQP
     # takes a row of zeros for a dependent constraint.
-    equal0, inequal0 = values(x0)
+    equal0, inequal0 = constraints.at(x0)
     if warm_start is not None and np.abs(equal0[0]).max() < _KEEP_EQUAL and inequal0[0].min() > -_KEEP_INEQUAL:
         # The last period's optimum, one period on, still reaches the goal and meets every constraint: the obstacles
         # moved as predicted, so it is still the optimum and is kept without iterating.
         return OptimizationResult(_trajectory(seed, x0), True, 0, "warm start kept")
-    live = (np.abs(jacobian(equal0)).max(axis=1) > 1e-9) | (np.abs(equal0[0]) > 1e-9)
+    live = (np.abs(constraints.jacobians(x0)[0]).max(axis=1) > 1e-9) | (np.abs(equal0[0]) > 1e-9)
 
     result = minimize(
         lambda x: float(np.sum(x)),
@@ -154,13 +187,17 @@ def optimize(
         method="SLSQP",
         bounds=[(0.0, None)] * k,
         constraints=[
-            {"type": "eq", "fun": lambda x: values(x)[0][0][live], "jac": lambda x: jacobian(values(x)[0])[live]},
-            {"type": "ineq", "fun": lambda x: values(x)[1][0], "jac": lambda x: jacobian(values(x)[1])},
+            {
+                "type": "eq",
+                "fun": lambda x: constraints.at(x)[0][0][live],
+                "jac": lambda x: constraints.jacobians(x)[0][live],
+            },
+            {"type": "ineq", "fun": lambda x: constraints.at(x)[1][0], "jac": lambda x: constraints.jacobians(x)[1]},
         ],
         options={"maxiter": max_iterations, "ftol": 1e-3},
     )
     durations = np.maximum(result.x, 0.0)
-    equal, inequal = values(durations)
+    equal, inequal = constraints.at(durations)
     feasible = bool(np.abs(equal[0]).max() < 0.05 and inequal[0].min() > -1e-3)
     return OptimizationResult(_trajectory(seed, durations), feasible, int(result.nit), str(result.message))
 

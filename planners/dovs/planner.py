@@ -548,12 +548,15 @@ class DOVSPlanner(Planner):
         """Return whether the trajectory keeps the safety gap, at the samples of `clearance_times` up to ``until``
         [s], to every static obstacle, and to every moving one within the horizon."""
         moving, standing = obstacles.moving_and_static
-        for subset, end in ((moving, min(until, self.horizon)), (standing, until)):
+        # The moving obstacles' sample times are the first of the static ones'.
+        times = clearance_times(until if len(standing) else min(until, self.horizon), self.horizon)
+        x, y, *_ = trajectory.evaluate(times)
+        points = np.stack([x, y], axis=-1)
+        within = int(np.searchsorted(times, self.horizon + 1e-9))
+        for subset, count in ((moving, within), (standing, len(times))):
             if not len(subset):
                 continue
-            times = clearance_times(end, self.horizon)
-            x, y, *_ = trajectory.evaluate(times)
-            gaps = rollout_gaps(np.stack([x, y], axis=-1), times, subset, self.robot.radius, cap=1.0)
+            gaps = rollout_gaps(points[:count], times[:count], subset, self.robot.radius, cap=1.0)
             if gaps.min(initial=np.inf) < self.safety:
                 return False
         return True

@@ -26,9 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dovs_gym.kinematics import propagate_scalar
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.strategy import Situation, Target
-from planners.dovs.trajectories import Stretch, StretchKind, Trajectory, propagate
+from planners.dovs.trajectories import Stretch, StretchKind, Trajectory
 from planners.velocity_space import admissible_acceleration, admissible_speed, alpha_of_curvature
 
 __all__ = ["Seed", "generate_traj", "reaches_goal"]
@@ -97,7 +98,7 @@ def _aim_at_goal(
         return None
     turn = _clothoid(w3, 0.0, robot)
     # The straightening clothoid's displacement in its own start frame.
-    dx, dy, dtheta, *_ = (float(c) for c in propagate(0.0, 0.0, 0.0, v3, w3, 0.0, turn.dw, turn.duration))
+    dx, dy, dtheta, *_ = propagate_scalar(0.0, 0.0, 0.0, v3, w3, 0.0, turn.dw, turn.duration)
     c3, s3 = math.cos(theta3), math.sin(theta3)
     qx, qy = x3 + c3 * dx - s3 * dy, y3 + s3 * dx + c3 * dy
     heading = theta3 + dtheta

@@ -29,7 +29,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dovs_gym.kinematics import propagate, propagate_chain
+from dovs_gym.kinematics import chain_ends, evaluate_table, propagate
 
 __all__ = ["Stretch", "StretchKind", "Trajectory", "propagate"]
 
@@ -78,9 +78,9 @@ class Stretch:
     def __post_init__(self) -> None:
         if not isinstance(self.kind, StretchKind):
             raise ValueError(f"Stretch.kind must be a StretchKind, got {self.kind!r}")
-        for name in ("dv", "dw", "duration"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"Stretch.{name} must be finite, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.dv) and math.isfinite(self.dw) and math.isfinite(self.duration)):
+            name = next(name for name in ("dv", "dw", "duration") if not math.isfinite(getattr(self, name)))
+            raise ValueError(f"Stretch.{name} must be finite, got {getattr(self, name)!r}")
         if self.duration < 0.0:
             raise ValueError(f"Stretch.duration must be >= 0 [s], got {self.duration!r}")
         no_dv, no_dw = _HELD_AT_ZERO[self.kind]
@@ -92,8 +92,9 @@ class Stretch:
 class Trajectory:
     """A compound trajectory: an initial state and the stretches driven from it, one after another.
 
-    The state at the start of each stretch is the end of the one before, by `propagate_chain`. `evaluate` and
-    `curvature` take any array of times [s] and are vectorised over it: one `propagate` call for all of them.
+    The state at the start of each stretch is the end of the one before, by `propagate_chain` (its compiled
+    shortcut `chain_ends`). `evaluate` and `curvature` take any array of times [s] and are vectorised over it:
+    `propagate` from the start of the stretch each time falls in (compiled, `evaluate_table`, for `evaluate`).
 
     Args:
         start: the initial state (x [m], y [m], theta [rad], v [m/s], w [rad/s]).
@@ -101,24 +102,27 @@ class Trajectory:
     """
 
     def __init__(self, start: Sequence[float], stretches: Sequence[Stretch]) -> None:
-        initial = np.asarray(start, dtype=np.float64)
-        if initial.shape != (5,) or not np.all(np.isfinite(initial)):
+        initial = np.array(start, dtype=np.float64)
+        if initial.shape != (5,) or not all(map(math.isfinite, initial.tolist())):
             raise ValueError(f"Trajectory start must be 5 finite numbers (x, y, theta, v, w), got {start!r}")
         if not all(isinstance(stretch, Stretch) for stretch in stretches):
             raise ValueError("Trajectory stretches must all be Stretch instances")
         states = np.empty((len(stretches) + 1, 5))
         states[0] = initial
-        self._set(tuple(stretches), states, 0)
+        self._set(tuple(stretches), _parameters(stretches), states, 0)
 
-    def _set(self, stretches: tuple[Stretch, ...], states: FloatArray, known: int) -> None:
-        """Fill in the states after the first ``known + 1`` rows of ``states`` by `propagate_chain`."""
+    def _set(self, stretches: tuple[Stretch, ...], parameters: FloatArray, states: FloatArray, known: int) -> None:
+        """Fill in the states after the first ``known + 1`` rows of ``states`` by `chain_ends`, from the
+        stretches' ``parameters`` (their durations, dv and dw, shape (3, K))."""
         self._stretches = stretches
-        durations, dv, dw = np.array([(s.duration, s.dv, s.dw) for s in stretches], dtype=np.float64).reshape(-1, 3).T
+        self._parameters = parameters
+        durations, dv, dw = parameters
         if known < len(stretches):
-            states[known + 1 :] = propagate_chain(states[known], dv[known:], dw[known:], durations[known:])[1:]
+            states[known + 1 :] = chain_ends(states[known], dv[known:], dw[known:], durations[known:])[1:]
         self._states = states
-        self._start_times = np.concatenate(([0.0], np.cumsum(durations)))
-        self._accelerations = (dv, dw)
+        self._start_times = np.empty(len(stretches) + 1)
+        self._start_times[0] = 0.0
+        np.add.accumulate(durations, out=self._start_times[1:])  # np.cumsum's sums, without its wrapper
         self._table: FloatArray | None = None
 
     def _lookup_table(self) -> FloatArray:
@@ -129,7 +133,7 @@ class Trajectory:
             self._table = np.zeros((8, len(self._stretches) + 1))
             self._table[0] = self._start_times
             self._table[1:6] = self._states.T
-            self._table[6, :-1], self._table[7, :-1] = self._accelerations
+            self._table[6:, :-1] = self._parameters[1:]
         return self._table
 
     def extended(self, stretches: Sequence[Stretch]) -> Trajectory:
@@ -139,7 +143,8 @@ class Trajectory:
         longer = Trajectory.__new__(Trajectory)
         states = np.empty((len(self._stretches) + len(stretches) + 1, 5))
         states[: len(self._states)] = self._states
-        longer._set((*self._stretches, *stretches), states, len(self._stretches))
+        parameters = np.concatenate([self._parameters, _parameters(stretches)], axis=1)
+        longer._set((*self._stretches, *stretches), parameters, states, len(self._stretches))
         return longer
 
     @property
@@ -175,7 +180,15 @@ class Trajectory:
 
         At a boundary between two stretches the state is the next stretch's start state.
         """
-        return self._evaluate(t)[0]
+        times = np.asarray(t, dtype=np.float64)
+        x, y, theta, v, w = evaluate_table(self._lookup_table(), times.reshape(-1))
+        return (
+            x.reshape(times.shape),
+            y.reshape(times.shape),
+            theta.reshape(times.shape),
+            v.reshape(times.shape),
+            w.reshape(times.shape),
+        )
 
     def curvature(self, t: ArrayLike) -> FloatArray:
         """Return the curvature w / v [1/m] at times ``t`` [s] (clamped as in `evaluate`).
@@ -204,3 +217,10 @@ class Trajectory:
         rows = self._lookup_table()[:, np.searchsorted(self._start_times, times, side="right") - 1]
         start_time, x, y, theta, v, w, dv, dw = rows
         return propagate(x, y, theta, v, w, dv, dw, times - start_time), rows
+
+
+def _parameters(stretches: Sequence[Stretch]) -> FloatArray:
+    """Return the stretches' durations [s], dv [m/s^2] and dw [rad/s^2], shape (3, K)."""
+    return np.array(
+        [[s.duration for s in stretches], [s.dv for s in stretches], [s.dw for s in stretches]], dtype=np.float64
+    ).reshape(3, len(stretches))

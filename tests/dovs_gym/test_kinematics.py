@@ -12,10 +12,13 @@ from scipy.integrate import solve_ivp
 from dovs_gym.kinematics import (
     _FRESNEL_TAILS,
     _fresnel_tails,
+    chain_ends,
+    evaluate_table,
     fresnel_tail_table,
     propagate,
     propagate_chain,
     propagate_chain_at,
+    propagate_scalar,
 )
 
 TOLERANCE = 1e-9  # [m], [rad]
@@ -329,3 +332,28 @@ def test_chains_sharing_their_first_stretches_match_each_computed_alone() -> Non
     np.testing.assert_array_equal(states[:, 0], starts)
     np.testing.assert_array_equal(ends[1], propagate_chain_at(starts[1], dv, dw, durations, times)[0])
     np.testing.assert_array_equal(states[1], propagate_chain_at(starts[1], dv, dw, durations, times)[1])
+
+
+def test_compiled_shortcuts_give_the_same_numbers() -> None:
+    """`chain_ends`, `propagate_scalar` and `evaluate_table`, the planner's shortcuts past numpy's cost per call,
+    give bit for bit the numbers of `propagate_chain` and `propagate` (the published episodes rest on them)."""
+    rng = np.random.default_rng(11)
+    dv = np.array([0.3, 0.0, -0.2, 0.1, 0.0])
+    dw = np.array([0.0, 1.3, -0.9, 0.4, 0.0])
+    durations = rng.uniform(0.0, 3.0, size=5)
+    start = np.array([0.5, -1.0, 0.3, 0.2, -0.4])
+    ends = chain_ends(start, dv, dw, durations)
+    np.testing.assert_array_equal(ends, propagate_chain(start, dv, dw, durations))
+    for motion in rng.uniform(-2.0, 2.0, size=(50, 8)):
+        np.testing.assert_array_equal(propagate_scalar(*motion), [float(c) for c in propagate(*motion)])
+    # The table of the chain (each stretch's start time, start state, dv, dw; then the end), at times that fall
+    # inside stretches, on their boundaries and outside the chain.
+    begins = np.concatenate(([0.0], np.cumsum(durations)))
+    table = np.vstack([begins, ends.T, np.append(dv, 0.0), np.append(dw, 0.0)])
+    times = np.concatenate([rng.uniform(-1.0, begins[-1] + 1.0, size=40), begins])
+    column = np.searchsorted(begins, np.clip(times, 0.0, begins[-1]), side="right") - 1
+    offset = np.clip(times, 0.0, begins[-1]) - begins[column]
+    expected = propagate(
+        *ends[column].T, dv[np.minimum(column, 4)] * (column < 5), dw[np.minimum(column, 4)] * (column < 5), offset
+    )
+    np.testing.assert_array_equal(evaluate_table(table, times), np.array(expected))
