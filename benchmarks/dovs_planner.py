@@ -5,7 +5,7 @@ comes from timing the planner's own functions (the model, the strategy, the seed
 optimisation) with a wrapper around each. Times are the thread's CPU time (``--clock cpu``, the default), which
 other load on the machine does not inflate, or wall-clock time (``--clock wall``).
 
-    python benchmarks/dovs_planner.py [--episodes 5]
+    python benchmarks/dovs_planner.py [--episodes 5] [--motion unicycle] [--counts 12]
 """
 
 from __future__ import annotations
@@ -68,6 +68,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=5, help="episodes per obstacle count")
     parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu")
+    parser.add_argument(
+        "--motion",
+        choices=("linear", "unicycle"),
+        default="linear",
+        help="the obstacles' motion: straight lines, or turning at up to 0.52 rad/s (tracked, not observed)",
+    )
+    parser.add_argument("--counts", type=int, nargs="+", default=[5, 12, 25], help="obstacle counts")
     args = parser.parse_args()
     global clock
     clock = CLOCKS[args.clock]
@@ -80,8 +87,8 @@ def main() -> None:
     columns = " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"])
     print(f"| obstacles | decisions | median ms | p95 ms | {columns} |")
     print("|---:|---:|---:|---:|" + "---:|" * (len(STEPS) + 1))
-    for n in (5, 12, 25):
-        env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n)
+    for n in args.counts:
+        env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n, obstacle_motion=args.motion)
         planner = DOVSPlanner.from_env(env)
         spent.clear()
         decisions = []

@@ -289,6 +289,28 @@ def _uniform_rays(
     return alpha, paths
 
 
+_QUERY_PATHS: dict[tuple[bytes, bytes, float, float], _Paths] = {}
+_QUERY_PATHS_KEPT = 8
+
+
+def _query_paths(v: FloatArray, w: FloatArray, horizon: float, margin: float) -> _Paths:
+    """Return the samples of the circles of the queried velocities (v [m/s], w [rad/s]) (K,), each as far as it
+    takes the robot within ``horizon`` [s]. The last few sets asked for are kept, read-only: a grid of fixed cells
+    (the DOVS observation's) asks for the same ones every step."""
+    key = (v.tobytes(), w.tobytes(), horizon, margin)
+    paths = _QUERY_PATHS.get(key)
+    if paths is None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kappa = np.where(v > 0.0, w / v, 0.0)
+        paths = _Paths.sample(kappa, v * horizon, margin)
+        for array in (paths.s, paths.x, paths.y, paths.path, paths.half_step):
+            array.setflags(write=False)
+        if len(_QUERY_PATHS) >= _QUERY_PATHS_KEPT:
+            del _QUERY_PATHS[next(iter(_QUERY_PATHS))]
+        _QUERY_PATHS[key] = paths
+    return paths
+
+
 def _occupancy(
     obstacles: _Obstacles, paths: _Paths, horizon: float, robot_speed: FloatArray | None = None
 ) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
@@ -632,9 +654,7 @@ class CollisionModel:
 
     def _first_contact(self, v: FloatArray, w: FloatArray) -> FloatArray:
         """Return the first contact time [s] (inf if none within the horizon) of each (v [m/s], w [rad/s])."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            kappa = np.where(v > 0.0, w / v, 0.0)
-        paths = _Paths.sample(kappa, v * self.horizon, self.margin)
+        paths = _query_paths(v, w, self.horizon, self.margin)
         _, point, t_in, t_out = _occupancy(self._obstacles, paths, self.horizon, v)
         query = paths.path[point // _BLOCK]
         s, half_step = paths.s[point], paths.half_step[query]
