@@ -353,8 +353,18 @@ def _turn_occupancy(
     """
     mx, my = paths.x[_BLOCK // 2 :: _BLOCK], paths.y[_BLOCK // 2 :: _BLOCK]
     reach = _BLOCK * paths.half_step[paths.path]
-    distance = np.hypot(mx - turning.position[:, 0, None], my - turning.position[:, 1, None])
-    near = distance <= (turning.speed * horizon + turning.radius)[:, None] + reach
+    mid_x, mid_y = mx - turning.position[:, 0, None], my - turning.position[:, 1, None]
+    near = np.hypot(mid_x, mid_y) <= (turning.speed * horizon + turning.radius)[:, None] + reach
+    # Only the annulus of the orbit's radius +- r about the pivot is ever covered: a block whose middle is farther
+    # than its reach from it holds no covered sample (rho - R changes by at most |p - middle| within a block).
+    orbit = turning.orbit[:, None]
+    gain = (
+        mid_x * mid_x
+        + mid_y * mid_y
+        + 2.0 * orbit * (mid_x * turning.axis[:, 0, None] + mid_y * turning.axis[:, 1, None])
+    )
+    mid_off = gain / (np.sqrt(np.maximum(orbit * orbit + gain, 0.0)) + orbit)  # the middle's rho - R, as below
+    near &= np.abs(mid_off) <= turning.radius[:, None] + reach + 1e-9
     disc, block = np.nonzero(near)
     point = block * _BLOCK + np.arange(_BLOCK)[:, None]
     dx, dy = paths.x[point] - turning.position[disc, 0], paths.y[point] - turning.position[disc, 1]
