@@ -59,6 +59,7 @@ _KEY_STRIDE = 4.0  # spacing of the obstacles' blocks of normalised chord keys (
 _CREEP = 1e-9  # the speed a static obstacle is given [m/s], so that it needs no case apart (5 nm in 5 s)
 _BLOCK = 8  # path samples per block, the unit of the first, coarse test against each obstacle
 _QUERY_POINTS = 2_000_000  # obstacle x path-sample points evaluated at once by the queries
+_SLACK = 1e-9  # [m], [rad] what the blocks' coarse tests allow for rounding
 
 
 @dataclass(frozen=True)
@@ -353,18 +354,7 @@ def _turn_occupancy(
     """
     mx, my = paths.x[_BLOCK // 2 :: _BLOCK], paths.y[_BLOCK // 2 :: _BLOCK]
     reach = _BLOCK * paths.half_step[paths.path]
-    mid_x, mid_y = mx - turning.position[:, 0, None], my - turning.position[:, 1, None]
-    near = np.hypot(mid_x, mid_y) <= (turning.speed * horizon + turning.radius)[:, None] + reach
-    # Only the annulus of the orbit's radius +- r about the pivot is ever covered: a block whose middle is farther
-    # than its reach from it holds no covered sample (rho - R changes by at most |p - middle| within a block).
-    orbit = turning.orbit[:, None]
-    gain = (
-        mid_x * mid_x
-        + mid_y * mid_y
-        + 2.0 * orbit * (mid_x * turning.axis[:, 0, None] + mid_y * turning.axis[:, 1, None])
-    )
-    mid_off = gain / (np.sqrt(np.maximum(orbit * orbit + gain, 0.0)) + orbit)  # the middle's rho - R, as below
-    near &= np.abs(mid_off) <= turning.radius[:, None] + reach + 1e-9
+    near = _may_cover(turning, mx, my, reach, horizon)
     disc, block = np.nonzero(near)
     point = block * _BLOCK + np.arange(_BLOCK)[:, None]
     dx, dy = paths.x[point] - turning.position[disc, 0], paths.y[point] - turning.position[disc, 1]
@@ -394,6 +384,32 @@ def _turn_occupancy(
         t_out[turn_of, offset, pair],
         turn_of,
     )
+
+
+def _may_cover(turning: _Turning, mx: FloatArray, my: FloatArray, reach: FloatArray, horizon: float) -> BoolArray:
+    """Return (m, blocks) whether each turning disc may cover a sample of each block (middles ``mx``, ``my`` [m],
+    every sample within ``reach`` [m] of its middle) within ``horizon`` [s]: the block's middle is within the disc's
+    travel, within the annulus of the orbit's radius +- r about the pivot (rho - R of a sample differs from its
+    middle's by at most the reach), and within the arc that the disc's centre sweeps about the pivot, widened by the
+    disc's half-angle beta (below `_turn_occupancy`'s, from the block's least rho) and the block's own half-angle
+    from the pivot, ``asin(reach / rho)``. Blocks left out hold no sample that the disc covers."""
+    dx, dy = mx - turning.position[:, 0, None], my - turning.position[:, 1, None]
+    orbit, r = turning.orbit[:, None], turning.radius[:, None]
+    ax, ay = turning.axis[:, 0, None], turning.axis[:, 1, None]
+    along, across = dx * ax + dy * ay, ax * dy - ay * dx
+    gain = dx * dx + dy * dy + 2.0 * orbit * along  # rho^2 - R^2
+    rho = np.sqrt(np.maximum(orbit * orbit + gain, 0.0))
+    near = (np.hypot(dx, dy) <= (turning.speed * horizon)[:, None] + r + reach) & (
+        np.abs(gain / (rho + orbit)) <= r + reach + _SLACK
+    )
+    inner = rho - reach
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half_block = np.where(inner > 0.0, np.arcsin(np.minimum(reach / rho, 1.0)), np.pi)
+        beta = np.where(inner > 0.0, 2.0 * np.arcsin(np.minimum(r / (2.0 * np.sqrt(inner * orbit)), 1.0)), np.pi)
+    past = np.remainder(np.sign(turning.turn_rate)[:, None] * np.arctan2(across, along + orbit), 2.0 * np.pi)
+    sweep = (np.abs(turning.turn_rate) * horizon)[:, None]
+    off_arc = np.where(past <= sweep, 0.0, np.minimum(past - sweep, 2.0 * np.pi - past))
+    return near & (off_arc <= half_block + beta + _SLACK)
 
 
 def _line_occupancy(
