@@ -202,6 +202,30 @@ def test_turning_discs_match_brute_force() -> None:
     assert false_colliding < 0.02, false_colliding
 
 
+def test_the_turning_discs_coarse_test_drops_no_covered_sample(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The blocks of path samples that the coarse test of turning discs leaves out (outside the annulus and the arc
+    each disc sweeps about its pivot) hold no sample that a disc covers within the horizon: with every block
+    measured, the model is the same, array for array, bit for bit; and some blocks were left out."""
+    import planners.dovs.model as model
+
+    rng = np.random.default_rng(8)
+    scenes = [turning_scene(rng, 12, discs=bool(k % 2)) for k in range(6)]
+    pruned = [compute_dovs(obs, ROBOT, HORIZON) for obs in scenes]
+    kept = []
+    real_may_cover = model._may_cover
+
+    def every_block(turning, mx, my, reach, horizon):  # type: ignore[no-untyped-def]
+        kept.append(real_may_cover(turning, mx, my, reach, horizon).mean())
+        return np.ones((turning.index.size, mx.size), dtype=bool)
+
+    monkeypatch.setattr(model, "_may_cover", every_block)
+    for obs, fast in zip(scenes, pruned, strict=True):
+        full = compute_dovs(obs, ROBOT, HORIZON)
+        for name in ("ray", "obstacle", "v1", "v2", "t1", "t2", "ttc", "obstacle_order"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(full, name))
+    assert 0.0 < np.mean(kept) < 0.3, np.mean(kept)  # 13 % of the blocks are measured here
+
+
 def test_turning_polygons_match_brute_force_conservatively() -> None:
     polygons = lambda rng, n: turning_scene(rng, n, discs=False)  # noqa: E731
     false_free, false_colliding, contacts, clear = error_rates(20, 300, seed=4, scene=polygons)
