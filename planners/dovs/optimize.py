@@ -117,6 +117,8 @@ class _Constraints:
         return self.derivatives
 
     def _evaluate(self, variants: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Return the constraints of each row of durations ``variants`` (k + 1, k) [s]: (1)-(4) the goal and
+        w = 0 at the end, (5)-(6) the wheel limits and v >= 0 at every stretch's end, (8) the clearances."""
         robot, times, within = self.robot, self.family.times, self.within
         ends, points = self.family.evaluate(variants)
         equal = ends[:, -1][:, (0, 1, 4)] - self.goal
