@@ -34,7 +34,9 @@ accurate for its ``(q, phi)``, whatever the kind:
 
 The forms are compiled by numba into one ufunc (`_displacement`) that picks each element's form: a call costs a
 few microseconds whatever the mix of forms, where numpy's cost per call on the planner's small arrays dominated.
-Chains of stretches (`propagate_chain_at`) are driven in one compiled loop over the same scalar form (`_motion`).
+Chains of stretches (`propagate_chain_at`) are driven in one compiled loop over the same scalar form (`_motion`);
+`chain_ends`, `propagate_scalar` and `evaluate_table` give the same numbers as `propagate_chain` and `propagate`
+for one chain or one motion, without numpy's cost per call (the planner builds dozens of chains a period).
 The compiled code is cached beside the module, so only the first use after a change compiles it (the ufunc on
 import, about 2 s; the chain loop on its first call, a few seconds more).
 
