@@ -196,8 +196,10 @@ class Trajectory:
         Where v = 0 it is the limit along the stretch: +-inf turning on the spot (w != 0), dw / dv starting
         from rest, and 0 standing still.
         """
-        (_, _, _, v, w), rows = self._evaluate(t)
-        dv, dw = rows[6], rows[7]
+        _, _, _, v, w = self.evaluate(t)
+        times = np.clip(np.asarray(t, dtype=np.float64), 0.0, self._start_times[-1])
+        # The accelerations of the stretch each time falls in (the end's column holds none).
+        dv, dw = self._lookup_table()[6:, np.searchsorted(self._start_times, times, side="right") - 1]
         moving = v != 0.0
         return np.select(
             [moving, w != 0.0, dv != 0.0, dw != 0.0],
@@ -209,14 +211,6 @@ class Trajectory:
             ],
             default=0.0,
         )
-
-    def _evaluate(self, t: ArrayLike) -> tuple[StateArrays, FloatArray]:
-        """Return the state at times ``t`` [s] (clamped into [0, total_duration]) and the column of the table
-        of the stretch each falls in (start time, start state, dv, dw), along a first axis."""
-        times = np.clip(np.asarray(t, dtype=np.float64), 0.0, self._start_times[-1])
-        rows = self._lookup_table()[:, np.searchsorted(self._start_times, times, side="right") - 1]
-        start_time, x, y, theta, v, w, dv, dw = rows
-        return propagate(x, y, theta, v, w, dv, dw, times - start_time), rows
 
 
 def _parameters(stretches: Sequence[Stretch]) -> FloatArray:
