@@ -7,6 +7,7 @@ from abc import ABC, abstractmethod
 from typing import Any
 
 import gymnasium as gym
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -169,26 +170,32 @@ def convex_polygons(polygons: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
+@numba.njit(cache=True)
 def _convex_ccw(polygons: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Return which polygons (N, V, 2) are convex, counter-clockwise and of positive area, padding aside: every
     turn from an edge to the next non-empty one is to the left (or none), and they add up to one whole turn."""
-    v = polygons.shape[1]
-    edges = np.roll(polygons, -1, axis=1) - polygons
-    real = np.hypot(edges[..., 0], edges[..., 1]) > 1e-12
-    index = np.arange(v)
-    # The next non-empty edge after each one (cyclically), by a running minimum over two laps.
-    laps = np.concatenate([np.where(real, index, 2 * v), np.where(real, index + v, 2 * v)], axis=1)
-    following = np.minimum.accumulate(laps[:, ::-1], axis=1)[:, ::-1][:, 1 : v + 1] % v
-    after = np.take_along_axis(edges, following[..., None], axis=1)
-    cross = edges[..., 0] * after[..., 1] - edges[..., 1] * after[..., 0]
-    dot = np.sum(edges * after, axis=-1)
-    turn = np.where(real, np.arctan2(cross, dot), 0.0)
-    scale = np.sum(edges * edges, axis=-1)
-    return (
-        np.all(~real | (cross >= -1e-9 * scale), axis=1)
-        & (np.abs(turn.sum(axis=1) - 2.0 * np.pi) < 1e-6)
-        & (real.sum(axis=1) >= 3)
-    )
+    n, v = polygons.shape[:2]
+    convex = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        edges = np.empty((v, 2))
+        for j in range(v):
+            edges[j] = polygons[i, (j + 1) % v] - polygons[i, j]
+        real = np.array([math.hypot(edges[j, 0], edges[j, 1]) > 1e-12 for j in range(v)])
+        left, total = True, 0.0
+        for j in range(v):
+            if not real[j]:
+                continue
+            after = 0  # the next non-empty edge after this one, cyclically
+            for k in range(j + 1, j + 1 + v):
+                if real[k % v]:
+                    after = k % v
+                    break
+            cross = edges[j, 0] * edges[after, 1] - edges[j, 1] * edges[after, 0]
+            dot = edges[j, 0] * edges[after, 0] + edges[j, 1] * edges[after, 1]
+            left = left and cross >= -1e-9 * (edges[j, 0] * edges[j, 0] + edges[j, 1] * edges[j, 1])
+            total += math.atan2(cross, dot)
+        convex[i] = left and abs(total - 2.0 * np.pi) < 1e-6 and real.sum() >= 3
+    return convex
 
 
 def convex_hull(points: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -41,6 +41,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -142,6 +143,8 @@ class _Turning:
         velocities (n, 2) [m/s] and turn rates (n,) [rad/s], grown by ``radius`` [m]."""
         speed = np.hypot(velocities[:, 0], velocities[:, 1])
         turning = (turn_rates != 0.0) & (speed > 1e-9)
+        if not turning.any():
+            return ~turning, _NO_TURNING
         index = np.flatnonzero(turning)
         polygons, velocities, speed, turn_rate = polygons[index], velocities[index], speed[index], turn_rates[index]
         position = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
@@ -152,36 +155,64 @@ class _Turning:
         return ~turning, _Turning(index, position, axis, speed / np.abs(turn_rate), turn_rate, speed, disc)
 
 
+_NO_TURNING = _Turning(np.empty(0, np.intp), *(np.empty((0, 2)),) * 2, *(np.empty(0),) * 4)
+for _array in vars(_NO_TURNING).values():
+    _array.setflags(write=False)
+
+
 def _chords(A: FloatArray, B: FloatArray, radius: float) -> _Chords:
     """Return the chords of the polygons (A, B) [m] (n, V), counter-clockwise, grown by ``radius`` [m].
 
     The grown polygon's boundary alternates corner arcs (around each vertex, over the cone between its two edges'
     outward normals) and offset edges. Its front is the part whose outward normal points along +a (normal angle
     psi in (-pi/2, pi/2)), its back the part along -a; both run over the band from its lowest b to its highest.
+    Each polygon's 4V pieces start wherever a piece of either side does (`_polygon_chords`).
     """
+    keys, params = _chord_tables(A, B, radius)
+    return _Chords(keys=keys.ravel(), params=params.reshape(8, -1))
+
+
+@numba.njit(cache=True)
+def _chord_tables(A: FloatArray, B: FloatArray, radius: float) -> tuple[FloatArray, FloatArray]:
+    """Return `_chords`'s keys (n, 4V) and parameters (8, n, 4V)."""
     n, V = A.shape
-    dA = np.roll(A, -1, axis=1) - A
-    dB = np.roll(B, -1, axis=1) - B
+    keys, params = np.empty((n, 4 * V)), np.empty((8, n, 4 * V))
+    for i in range(n):
+        _polygon_chords(A[i], B[i], radius, keys[i], params[:, i])
+        keys[i] += _KEY_STRIDE * i
+    return keys, params
+
+
+@numba.njit(cache=True)
+def _polygon_chords(A: FloatArray, B: FloatArray, radius: float, keys: FloatArray, params: FloatArray) -> None:
+    """Write one polygon's chord pieces (`_Chords`, before the obstacle's shift) into ``keys`` (4V,) and
+    ``params`` (8, 4V), from its vertices (A, B) [m] (V,), counter-clockwise, grown by ``radius`` [m].
+
+    A repeated vertex (the padding of unused slots) gives a zero-length edge: it takes the normal of the next real
+    edge, so its corner's cone is empty and the cone of the vertex before it is whole.
+    """
+    V = A.size
+    dA, dB = np.roll(A, -1) - A, np.roll(B, -1) - B
     length = np.hypot(dA, dB)
     degenerate = length <= 1e-12
-    # A repeated vertex (the padding of unused slots) gives a zero-length edge: it takes the normal of the next
-    # real edge, so its corner's cone is empty and the cone of the vertex before it is whole.
-    index = np.arange(V)
-    real = np.concatenate([np.where(degenerate, 2 * V, index), np.where(degenerate, 2 * V, index + V)], axis=1)
-    following = np.minimum.accumulate(real[:, ::-1], axis=1)[:, ::-1][:, :V] % V
-    n_a = np.take_along_axis(dB / np.maximum(length, 1e-300), following, axis=1)
-    n_b = np.take_along_axis(-dA / np.maximum(length, 1e-300), following, axis=1)
+    following = np.zeros(V, dtype=np.intp)  # the next real edge, cyclically (the first if there is none)
+    for j in range(V):
+        for k in range(j, j + V):
+            if not degenerate[k % V]:
+                following[j] = k % V
+                break
+    n_a = (dB / np.maximum(length, 1e-300))[following]
+    n_b = (-dA / np.maximum(length, 1e-300))[following]
     psi = np.arctan2(n_b, n_a)
-    psi_prev = np.roll(psi, 1, axis=1)
+    psi_prev = np.roll(psi, 1)
     cone = np.mod(psi - psi_prev, 2.0 * np.pi)
     cone = np.where(cone > 2.0 * np.pi - 1e-9, 0.0, cone)  # a hair's turn back: collinear vertices
     start = np.mod(psi_prev + 0.5 * np.pi, 2.0 * np.pi) - 0.5 * np.pi  # in [-pi/2, 3pi/2)
     end = start + cone
-    band_lo = B.min(axis=1, keepdims=True) - radius
-    inv_width = 1.0 / (B.max(axis=1, keepdims=True) + radius - band_lo)
+    band_lo = B.min() - radius
+    inv_width = 1.0 / (B.max() + radius - band_lo)
     slope = np.where(degenerate, 0.0, dA / np.where(dB == 0.0, 1.0, dB))
     edge_ca, edge_cb = A + radius * n_a, B + radius * n_b
-    zeros = np.zeros_like(A)
 
     # Front corner: [start, min(end, pi/2)] or, wrapping past 3pi/2, [3pi/2, end]; b = B + r sin(psi) rises.
     wraps = start >= 0.5 * np.pi
@@ -190,46 +221,34 @@ def _chords(A: FloatArray, B: FloatArray, radius: float) -> _Chords:
     front_arc = (f_hi > f_lo) & (~wraps | (end > 1.5 * np.pi))
     front_edge = (n_a > 0.0) & ~degenerate & (dB > 0.0)
     # Back corner: [max(start, pi/2), min(end, 3pi/2)]; b = B + r sin(psi) falls, so it starts at the far end.
-    k_lo, k_hi = np.maximum(start, 0.5 * np.pi), np.minimum(end, 1.5 * np.pi)
-    back_arc = k_hi > k_lo
+    k_hi = np.minimum(end, 1.5 * np.pi)
+    back_arc = k_hi > np.maximum(start, 0.5 * np.pi)
     back_edge = (n_a < 0.0) & ~degenerate & (dB < 0.0)
-
-    def side(
-        arc_start: FloatArray, arc: BoolArray, edge_start: FloatArray, edge: BoolArray, sign: float
-    ) -> tuple[FloatArray, FloatArray]:
-        """Return one side's sorted keys (n, 2V) and parameters (4, n, 2V): corners first, then edges."""
-        first = np.concatenate([np.where(arc, arc_start, np.inf), np.where(edge, edge_start, np.inf)], axis=1)
-        key = np.where(np.isfinite(first), (first - band_lo) * inv_width, 2.0)
-        order = np.argsort(key, axis=1, kind="stable")
-        params = np.stack([A, B, zeros, sign + zeros, edge_ca, edge_cb, slope, zeros])
-        params = np.concatenate([params[:4], params[4:]], axis=2)
-        return np.take_along_axis(key, order, axis=1), np.take_along_axis(params, order[None], axis=2)
-
-    front_key, front = side(B + radius * np.sin(f_lo), front_arc, edge_cb, front_edge, 1.0)
-    back_key, back = side(B + radius * np.sin(k_hi), back_arc, np.roll(B, -1, axis=1) + radius * n_b, back_edge, -1.0)
+    # Each side's pieces, corners then edges: their first b (normalised over the band; 2 for none) and rows
+    # (centre a, centre b, slope, sign), sorted by first b (stably: equal keys keep their order).
+    sides = np.empty((2, 2 * V))
+    rows = np.empty((2, 4, 2 * V))
+    firsts = (B + radius * np.sin(f_lo), edge_cb, B + radius * np.sin(k_hi), np.roll(B, -1) + radius * n_b)
+    pieces = (front_arc, front_edge, back_arc, back_edge)
+    for side in range(2):
+        sign = 1.0 if side == 0 else -1.0
+        for j in range(V):
+            for part in range(2):
+                first = firsts[2 * side + part][j] if pieces[2 * side + part][j] else np.inf
+                sides[side, part * V + j] = (first - band_lo) * inv_width if np.isfinite(first) else 2.0
+            rows[side, :, j] = (A[j], B[j], 0.0, sign)
+            rows[side, :, V + j] = (edge_ca[j], edge_cb[j], slope[j], 0.0)
+        order = np.argsort(sides[side], kind="mergesort")
+        sides[side] = sides[side][order]
+        rows[side] = rows[side][:, order]
     # The pieces of the chord start wherever a piece of either side does; the first one from below the band,
     # so that rounding at its edge cannot fall into the obstacle before.
-    key = np.sort(np.concatenate([front_key, back_key], axis=1), axis=1)
-    key[:, 0] = -1.0
-    at_front = np.maximum(np.sum(front_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
-    at_back = np.maximum(np.sum(back_key[:, None, :] <= key[:, :, None], axis=2) - 1, 0)
-    params = np.concatenate(
-        [np.take_along_axis(front, at_front[None], axis=2), np.take_along_axis(back, at_back[None], axis=2)]
-    )
-    return _Chords(keys=(key + _KEY_STRIDE * np.arange(n)[:, None]).ravel(), params=params.reshape(8, -1))
-
-
-def _chord(chords: _Chords, key: FloatArray, b: FloatArray, radius: float) -> tuple[FloatArray, FloatArray]:
-    """Return the along coordinates a [m] of the front and the back of the obstacles at ``b`` [m] in their bands.
-
-    ``key`` is ``b`` normalised over each obstacle's band and shifted to its block, as ``chords.keys``.
-    """
-    index = (np.searchsorted(chords.keys, key.T, side="right") - 1).T  # in block order, the faster
-    ca, cb, slope, sign, back_ca, back_cb, back_slope, back_sign = np.take(chords.params, index, axis=1)
-    db, back_db = b - cb, b - back_cb
-    front = ca + slope * db + sign * np.sqrt(np.maximum(radius * radius - db * db, 0.0))
-    back = back_ca + back_slope * back_db + back_sign * np.sqrt(np.maximum(radius * radius - back_db * back_db, 0.0))
-    return front, back
+    keys[:] = np.sort(sides.ravel())
+    keys[0] = -1.0
+    for k in range(4 * V):
+        for side in range(2):
+            at = max(np.sum(sides[side] <= keys[k]) - 1, 0)
+            params[4 * side : 4 * side + 4, k] = rows[side, :, at]
 
 
 @dataclass(frozen=True)
@@ -420,54 +439,119 @@ def _line_occupancy(
     A sample matters to an obstacle if it lies in the obstacle's band and the obstacle covers it within
     ``horizon`` [s] or, given the speed at which the robot drives each circle (``robot_speed`` [m/s] (K,)),
     while the robot passes there. Blocks of ``_BLOCK`` samples are first tested by their middle one, with the
-    block's reach.
+    block's reach (`_line_pairs`).
 
     Returns:
         obstacle, point: the index of the obstacle (into ``obstacles``) and of the sample (into ``paths``) of each
             pair that matters, sorted by obstacle, then sample.
         t_in, t_out: the times [s] at which the grown obstacle's front reaches the sample and its back leaves it.
     """
-    u_hat, n_hat, speed = obstacles.u_hat, obstacles.n_hat, obstacles.speed
-    mx, my = paths.x[_BLOCK // 2 :: _BLOCK], paths.y[_BLOCK // 2 :: _BLOCK]
-    a = u_hat[:, 0, None] * mx + u_hat[:, 1, None] * my
-    b = n_hat[:, 0, None] * mx + n_hat[:, 1, None] * my
-    half_step = paths.half_step[paths.path]
-    reach = _BLOCK * half_step
-    early: FloatArray | float = 0.0
-    late: FloatArray | float = horizon
-    if robot_speed is not None:  # the robot passes the block between early and late [s]; standing, all along
-        v = robot_speed[paths.path]
-        inv_speed = np.divide(1.0, v, out=np.zeros_like(v), where=v > 0.0)
-        mid, stretch = paths.s[_BLOCK // 2 :: _BLOCK], reach + half_step  # and the stretches the samples stand for
-        early = (mid - stretch) * inv_speed
-        late = np.minimum((mid + stretch) * inv_speed + horizon * (v == 0.0), horizon)
-    # Neither gone before the robot comes, nor still to come after it has gone.
-    u = speed[:, None]
-    near = (
-        obstacles.linear[:, None]
-        & (a + reach - obstacles.back[:, None] >= u * early)
-        & (a - reach - obstacles.front[:, None] <= u * late)
-        & (b >= obstacles.band_lo[:, None] - reach)
-        & (b <= obstacles.band_hi[:, None] + reach)
+    return _line_pairs(
+        paths.s,
+        paths.x,
+        paths.y,
+        paths.path,
+        paths.half_step,
+        np.empty(0) if robot_speed is None else robot_speed,
+        robot_speed is not None,
+        np.flatnonzero(obstacles.linear),
+        obstacles.u_hat,
+        obstacles.n_hat,
+        obstacles.speed,
+        obstacles.back,
+        obstacles.front,
+        obstacles.band_lo,
+        obstacles.band_hi,
+        obstacles.inv_width,
+        obstacles.chords.keys,
+        obstacles.chords.params,
+        obstacles.radius,
+        horizon,
     )
-    obstacle, block = np.nonzero(near)
-    # The blocks' samples, (_BLOCK, blocks): each column against its block's obstacle.
-    point = block * _BLOCK + np.arange(_BLOCK)[:, None]
-    px, py = paths.x[point], paths.y[point]
-    a = u_hat[obstacle, 0] * px + u_hat[obstacle, 1] * py
-    b = n_hat[obstacle, 0] * px + n_hat[obstacle, 1] * py
-    lo_b = obstacles.band_lo[obstacle]
-    # The keys of the chords' pieces: b normalised over the band, shifted to the obstacle's block. Samples off
-    # the band (within a block's reach of it) read some piece or other, and are dropped.
-    key = (b - lo_b) * obstacles.inv_width[obstacle] + _KEY_STRIDE * obstacle
-    front, back = _chord(obstacles.chords, key, b, obstacles.radius)
-    u = speed[obstacle]
-    t_in, t_out = (a - front) / u, (a - back) / u
-    keep = (b >= lo_b) & (b <= obstacles.band_hi[obstacle]) & (t_in <= horizon) & (t_out >= 0.0)
-    # In the order of the blocks (obstacle, then sample).
-    kept_block, offset = np.nonzero(keep.T)
-    kept = offset * keep.shape[1] + kept_block
-    return obstacle[kept_block], point.ravel()[kept], t_in.ravel()[kept], t_out.ravel()[kept]
+
+
+@numba.njit(cache=True)
+def _line_pairs(
+    s: FloatArray,
+    x: FloatArray,
+    y: FloatArray,
+    path: IntArray,
+    half_step: FloatArray,
+    robot_speed: FloatArray,
+    timed: bool,
+    linear: IntArray,
+    u_hat: FloatArray,
+    n_hat: FloatArray,
+    speed: FloatArray,
+    back: FloatArray,
+    front: FloatArray,
+    band_lo: FloatArray,
+    band_hi: FloatArray,
+    inv_width: FloatArray,
+    keys: FloatArray,
+    params: FloatArray,
+    radius: float,
+    horizon: float,
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """`_line_occupancy`'s loops, over the `_Paths` fields, the `_Obstacles` fields and the indices of the
+    obstacles on lines (``linear``); ``robot_speed`` counts only if ``timed``."""
+    blocks = path.size
+    pieces = keys.size // max(speed.size, 1)
+    # Each block is tested by its middle sample, with its reach: the obstacle is neither gone before the robot
+    # comes nor still to come after it has gone (early and late [s]; without the robot's speed, the horizon).
+    near = np.zeros((linear.size, blocks), dtype=np.bool_)
+    for block in range(blocks):
+        mid = block * _BLOCK + _BLOCK // 2
+        step = half_step[path[block]]
+        reach = _BLOCK * step
+        early, late = 0.0, horizon
+        if timed:  # the robot passes the block between early and late; standing, all along
+            v = robot_speed[path[block]]
+            inv_speed = 1.0 / v if v > 0.0 else 0.0
+            stretch = reach + step  # and the stretches the samples stand for
+            early = (s[mid] - stretch) * inv_speed
+            late = min((s[mid] + stretch) * inv_speed + horizon * (1.0 if v == 0.0 else 0.0), horizon)
+        for i in range(linear.size):
+            o = linear[i]
+            a = u_hat[o, 0] * x[mid] + u_hat[o, 1] * y[mid]
+            b = n_hat[o, 0] * x[mid] + n_hat[o, 1] * y[mid]
+            near[i, block] = (
+                (a + reach - back[o] >= speed[o] * early)
+                and (a - reach - front[o] <= speed[o] * late)
+                and (b >= band_lo[o] - reach)
+                and (b <= band_hi[o] + reach)
+            )
+    capacity = _BLOCK * int(near.sum())
+    obstacle, point = np.empty(capacity, dtype=np.intp), np.empty(capacity, dtype=np.intp)
+    t_in, t_out = np.empty(capacity), np.empty(capacity)
+    kept = 0
+    squared = radius * radius
+    for i in range(linear.size):
+        o = linear[i]
+        first, last = o * pieces, (o + 1) * pieces
+        for block in range(blocks):
+            if not near[i, block]:
+                continue
+            for p in range(block * _BLOCK, (block + 1) * _BLOCK):
+                a = u_hat[o, 0] * x[p] + u_hat[o, 1] * y[p]
+                b = n_hat[o, 0] * x[p] + n_hat[o, 1] * y[p]
+                if not (band_lo[o] <= b <= band_hi[o]):
+                    continue
+                # The chord's piece at b: b normalised over the band, shifted to the obstacle's block of keys.
+                key = (b - band_lo[o]) * inv_width[o] + _KEY_STRIDE * o
+                at = max(first + np.searchsorted(keys[first:last], key, side="right") - 1, first)
+                db, back_db = b - params[1, at], b - params[5, at]
+                front_a = params[0, at] + params[2, at] * db + params[3, at] * math.sqrt(max(squared - db * db, 0.0))
+                back_a = (
+                    params[4, at]
+                    + params[6, at] * back_db
+                    + params[7, at] * math.sqrt(max(squared - back_db * back_db, 0.0))
+                )
+                enter, leave = (a - front_a) / speed[o], (a - back_a) / speed[o]
+                if enter <= horizon and leave >= 0.0:
+                    obstacle[kept], point[kept], t_in[kept], t_out[kept] = o, p, enter, leave
+                    kept += 1
+    return obstacle[:kept], point[:kept], t_in[:kept], t_out[:kept]
 
 
 def _speed_bounds(
