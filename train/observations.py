@@ -7,6 +7,7 @@ sees at test time exactly what it saw in training.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
@@ -137,13 +138,25 @@ class DOVSGridObservation:
         """Return the flat vector of one raw observation."""
         # The grid queries each cell's own circle: the DOVS's sampled rays, which serve plots, are not built.
         model = compute_collision_model(observation, self.robot, self.horizon, margin=self.margin)
-        v, w = self.centres()
-        vv, ww = np.meshgrid(v, w, indexing="ij")
-        colliding = np.asarray(model.collides(vv, ww), dtype=np.float32)
+        out = np.empty(self.n_v * self.n_w + 4, np.float32)
+        out[:-4] = model.collides(*self._cells)
         gx, gy = (float(g) for g in observation["goal"])
-        velocity = np.clip(observation["velocity"], [0.0, -self.robot.w_max], [self.robot.v_max, self.robot.w_max])
-        tail = np.array([math.hypot(gx, gy), math.atan2(gy, gx), *velocity], np.float32)
-        return np.concatenate([colliding.ravel(), tail])
+        v, w = (float(x) for x in observation["velocity"])
+        out[-4:] = (
+            math.hypot(gx, gy),
+            math.atan2(gy, gx),
+            min(max(v, 0.0), self.robot.v_max),
+            min(max(w, -self.robot.w_max), self.robot.w_max),
+        )
+        return out
+
+    @functools.cached_property
+    def _cells(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return every cell's centre, row-major: v (n_v * n_w,) [m/s] and w [rad/s], read-only."""
+        vv, ww = (np.ravel(c) for c in np.meshgrid(*self.centres(), indexing="ij"))
+        vv.setflags(write=False)
+        ww.setflags(write=False)
+        return vv, ww
 
 
 OBSERVATION_TYPES = ("raw", "dovs")

@@ -245,9 +245,11 @@ def _polygon_chords(A: FloatArray, B: FloatArray, radius: float, keys: FloatArra
     # so that rounding at its edge cannot fall into the obstacle before.
     keys[:] = np.sort(sides.ravel())
     keys[0] = -1.0
-    for k in range(4 * V):
-        for side in range(2):
-            at = max(np.sum(sides[side] <= keys[k]) - 1, 0)
+    for side in range(2):
+        at = 0  # each side's last piece that starts at or below the chord's piece (its first, if none)
+        for k in range(4 * V):
+            while at + 1 < 2 * V and sides[side, at + 1] <= keys[k]:
+                at += 1
             params[4 * side : 4 * side + 4, k] = rows[side, :, at]
 
 
@@ -836,6 +838,8 @@ class DOVS(CollisionModel):
         lo, hi = self.v1, np.minimum(self.v2, top)
         keep = lo <= hi
         ray, lo, hi = self.ray[keep], lo[keep], hi[keep]
+        if not ray.size:
+            return ray, lo, hi
         order = np.lexsort((lo, ray))
         ray, lo, hi = ray[order], lo[order], hi[order]
         # Shifting each ray's speeds by a stride larger than any speed lets one running maximum serve all rays.

@@ -85,8 +85,6 @@ def _rays_nearest(dovs: DOVS, alpha_goal: float) -> NDArray[np.int_]:
 
 def _forbidden(dovs: DOVS) -> dict[int, list[tuple[float, float]]]:
     """Return, for each ray with any, its merged forbidden speed intervals [m/s] within the admissible set."""
-    if not np.any(dovs.v1 <= np.minimum(dovs.v2, dovs.v_adm[dovs.ray])):
-        return {}
     ray, lo, hi = dovs.union()
     intervals: dict[int, list[tuple[float, float]]] = {}
     for r, a, b in zip(ray.tolist(), lo.tolist(), hi.tolist(), strict=True):

@@ -381,6 +381,15 @@ def test_the_horizon_bounds_the_contacts() -> None:
     assert not compute_dovs(obs, ROBOT, 5.0).collides(0.3, 0.0)  # 2.5 m at 0.3 m/s: 8.3 s
 
 
+def test_the_union_of_a_dovs_without_intervals_is_empty() -> None:
+    """An obstacle that never comes within the horizon forbids nothing: the union is three empty arrays."""
+    obs = observation([square((4.0, 4.0), 0.2)], [(0.5, 0.0)])
+    model = compute_dovs(obs, ROBOT, 1.0)
+    ray, lo, hi = model.union()
+    assert ray.size == lo.size == hi.size == 0
+    assert not np.any(model.collides(0.3, np.linspace(-1.0, 1.0, 5)))
+
+
 def test_a_circle_that_crosses_a_band_twice_keeps_the_gap() -> None:
     """Two obstacles on one ray leave the speeds between them free; the union keeps the gap."""
     # The near one crosses 1.5 m ahead between about 1 and 2.3 s, the far one 3.5 m ahead between 11 and 14 s.
