@@ -113,13 +113,15 @@ class _Obstacles:
 
 @dataclass(frozen=True)
 class _Turning:
-    """The obstacles that turn (a nonzero turn rate and speed), each as the disc that holds its grown polygon,
-    whose centre runs on a circle: the velocity u, turning at w_o, is that of the disc's centre c, so the circle's
-    centre (the pivot) is ``c + (|u| / w_o) n_hat`` and its radius the orbit ``|u| / |w_o|``. The polygon itself
-    turns with its heading about the same pivot, and stays within the disc.
+    """The obstacles that turn (a nonzero turn rate and speed), as discs that hold their grown polygons, whose
+    centres run on circles: the velocity u, turning at w_o, is that of the centre c of the polygon's bounding box,
+    so the pivot is ``c + (|u| / w_o) n_hat`` and c's orbit about it has the radius ``|u| / |w_o|``. The polygon
+    turns with its heading about the same pivot, rigidly, so each of its points runs on its own circle about the
+    pivot at w_o. A polygon is held by the disc about c, or, where that is much larger than the polygon is wide,
+    by up to ``_COVER_DISCS`` smaller discs about points of the polygon (`_cover`), each on its own orbit.
 
     Attributes:
-        index: (m,) their indices among the obstacles [-].
+        index: (m,) the obstacle of each disc, among the obstacles [-] (an elongated one has several discs).
         position: (m, 2) the discs' centres now [m]; ``axis`` (m, 2) the unit vectors from the pivots to them.
         orbit: (m,) the radii of the circles the centres run on [m].
         turn_rate: (m,) their turn rates [rad/s], positive to the left.
@@ -148,11 +150,154 @@ class _Turning:
         index = np.flatnonzero(turning)
         polygons, velocities, speed, turn_rate = polygons[index], velocities[index], speed[index], turn_rates[index]
         position = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
-        disc = np.linalg.norm(polygons - position[:, None, :], axis=-1).max(axis=1, initial=0.0) + radius
+        disc = np.linalg.norm(polygons - position[:, None, :], axis=-1).max(axis=1, initial=0.0)
         # From the pivot to the centre: to the right of the velocity when turning left, to its left when right.
         u_hat = velocities / np.maximum(speed, 1e-300)[:, None]
         axis = np.sign(turn_rate)[:, None] * np.stack([u_hat[:, 1], -u_hat[:, 0]], axis=1)
-        return ~turning, _Turning(index, position, axis, speed / np.abs(turn_rate), turn_rate, speed, disc)
+        orbit = speed / np.abs(turn_rate)
+        owner, centre, cover, whole = _cover(polygons, position, disc)
+        # A smaller disc's centre is fixed to the polygon: its arm from the pivot turns at w_o.
+        arm = orbit[owner, None] * axis[owner] + (centre - position[owner])
+        length = np.hypot(arm[:, 0], arm[:, 1])
+        arm_axis = np.divide(arm, length[:, None], out=np.zeros_like(arm), where=length[:, None] > 0.0)
+        return ~turning, _Turning(
+            index[owner],
+            centre,
+            np.where(whole[:, None], axis[owner], arm_axis),
+            np.where(whole, orbit[owner], length),
+            turn_rate[owner],
+            np.where(whole, speed[owner], length * np.abs(turn_rate[owner])),
+            cover + radius,
+        )
+
+
+_COVER_DISCS = 4  # the most discs that hold one turning polygon
+_COVER_SHRINK = 0.9  # more discs only where they reach this much less far past the polygon [-]
+_COVER_DIRECTIONS = 64  # the directions in which how far the discs reach past the polygon is measured
+
+
+@numba.njit(cache=True)
+def _excess(centres: FloatArray, radii: FloatArray, directions: FloatArray, support: FloatArray) -> float:
+    """Return how far [m] discs (centres (k, 2), radii (k,) [m]) that hold a convex polygon reach past it, at
+    most over ``directions`` (d, 2): the largest excess of their support function over the polygon's
+    (``support`` (d,), max over its vertices of p . u)."""
+    reach = np.full(support.size, -np.inf)
+    for j in range(radii.size):
+        reach = np.maximum(reach, centres[j, 0] * directions[:, 0] + centres[j, 1] * directions[:, 1] + radii[j])
+    return (reach - support).max()
+
+
+@numba.njit(cache=True)
+def _cover(
+    polygons: FloatArray, position: FloatArray, disc: FloatArray
+) -> tuple[IntArray, FloatArray, FloatArray, BoolArray]:
+    """Return discs that hold the convex polygons (m, V, 2) [m]: each disc's polygon, its centre (2,) [m], its
+    radius [m], and whether it is the polygon's own disc (about its bounding box's centre ``position``, of radius
+    ``disc``).
+
+    An elongated polygon is cut along its length into k slabs of equal length (`_slab_discs`), each piece held by
+    its smallest enclosing disc. Of the polygon's own disc and the k = 1 (its smallest enclosing disc) to
+    ``_COVER_DISCS`` discs of slabs, the cover is the one that reaches least far past the polygon in any direction
+    (`_excess`), each larger k only where it reaches less than ``_COVER_SHRINK`` times as far as the best before.
+    A round polygon (the env's octagons, its discs) keeps its own disc.
+    """
+    m = polygons.shape[0]
+    owner = np.empty(m * _COVER_DISCS, dtype=np.intp)
+    centre = np.empty((m * _COVER_DISCS, 2))
+    cover = np.empty(m * _COVER_DISCS)
+    whole = np.zeros(m * _COVER_DISCS, dtype=np.bool_)
+    angles = np.linspace(0.0, 2.0 * np.pi, _COVER_DIRECTIONS + 1)[:-1]
+    directions = np.stack((np.cos(angles), np.sin(angles)), axis=1)
+    count = 0
+    for i in range(m):
+        polygon = polygons[i]
+        support = np.full(_COVER_DIRECTIONS, -np.inf)
+        for vertex in polygon:
+            support = np.maximum(support, vertex[0] * directions[:, 0] + vertex[1] * directions[:, 1])
+        best = 0  # the polygon's own disc
+        best_excess = _excess(position[i : i + 1], disc[i : i + 1], directions, support)
+        best_centres, best_radii = np.empty((0, 2)), np.empty(0)
+        for k in range(1, _COVER_DISCS + 1):
+            centres, radii = _slab_discs(polygon, k)
+            excess = _excess(centres, radii, directions, support)
+            if excess < _COVER_SHRINK * best_excess:
+                best, best_excess, best_centres, best_radii = k, excess, centres, radii
+        if best == 0:
+            owner[count], centre[count], cover[count], whole[count] = i, position[i], disc[i], True
+            count += 1
+            continue
+        for j in range(best):
+            owner[count], centre[count], cover[count] = i, best_centres[j], best_radii[j]
+            count += 1
+    return owner[:count], centre[:count], cover[:count], whole[:count]
+
+
+@numba.njit(cache=True)
+def _slab_discs(polygon: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
+    """Return the centres (k, 2) [m] and radii (k,) [m] of the discs that hold the pieces of the convex polygon
+    (V, 2) [m] in k slabs of equal length along its length (a along the edge across which it is narrowest, b
+    across): each the piece's smallest enclosing disc (`_enclosing_circle`)."""
+    V = polygon.shape[0]
+    # Along the edge across which the polygon is narrowest (the least width of a convex polygon is across an edge).
+    d, narrowest = np.array([1.0, 0.0]), np.inf
+    for p in range(V):
+        edge = polygon[(p + 1) % V] - polygon[p]
+        length = math.hypot(edge[0], edge[1])
+        if length <= 1e-12:
+            continue
+        across = (polygon[:, 1] * edge[0] - polygon[:, 0] * edge[1]) / length
+        if across.max() - across.min() < narrowest:
+            d, narrowest = edge / length, across.max() - across.min()
+    a = polygon[:, 0] * d[0] + polygon[:, 1] * d[1]
+    b = polygon[:, 1] * d[0] - polygon[:, 0] * d[1]
+    start, step = a.min(), (a.max() - a.min()) / k
+    centres, radii = np.empty((k, 2)), np.empty(k)
+    for j in range(k):
+        lo, hi = start + j * step, a.max() if j == k - 1 else start + (j + 1) * step
+        # The piece: the vertices within the slab and the edges' crossings of its two sides.
+        pa, pb = [], []
+        for p in range(V):
+            q = (p + 1) % V
+            if lo <= a[p] <= hi:
+                pa.append(a[p])
+                pb.append(b[p])
+            for side in (lo, hi):
+                if (a[p] - side) * (a[q] - side) < 0.0:
+                    pa.append(side)
+                    pb.append(b[p] + (side - a[p]) / (a[q] - a[p]) * (b[q] - b[p]))
+        ca, cb, radii[j] = _enclosing_circle(np.array(pa), np.array(pb))
+        centres[j, 0], centres[j, 1] = ca * d[0] - cb * d[1], ca * d[1] + cb * d[0]
+    return centres, radii
+
+
+@numba.njit(cache=True)
+def _enclosing_circle(x: FloatArray, y: FloatArray) -> tuple[float, float, float]:
+    """Return the centre (x, y) [m] and radius [m] of the smallest circle that holds the few points (x, y) [m]:
+    the incremental construction (each point outside the circle so far lies on the next one, which goes through it
+    and one or two of the points before it), its radius then the distance to the farthest point, so that rounding
+    leaves none outside."""
+    n = x.size
+    cx, cy, r = x[0], y[0], 0.0
+    for i in range(1, n):
+        if math.hypot(x[i] - cx, y[i] - cy) <= r:
+            continue
+        cx, cy, r = x[i], y[i], 0.0
+        for j in range(i):
+            if math.hypot(x[j] - cx, y[j] - cy) <= r:
+                continue
+            cx, cy = 0.5 * (x[i] + x[j]), 0.5 * (y[i] + y[j])
+            r = 0.5 * math.hypot(x[i] - x[j], y[i] - y[j])
+            for k in range(j):
+                if math.hypot(x[k] - cx, y[k] - cy) <= r:
+                    continue
+                bx, by, qx, qy = x[j] - x[i], y[j] - y[i], x[k] - x[i], y[k] - y[i]
+                det = 2.0 * (bx * qy - by * qx)
+                if abs(det) < 1e-12:  # collinear: the circle on the two farthest apart
+                    continue
+                cx = x[i] + (qy * (bx * bx + by * by) - by * (qx * qx + qy * qy)) / det
+                cy = y[i] + (bx * (qx * qx + qy * qy) - qx * (bx * bx + by * by)) / det
+                r = math.hypot(x[i] - cx, y[i] - cy)
+    return cx, cy, np.sqrt(np.max((x - cx) ** 2 + (y - cy) ** 2))
 
 
 _NO_TURNING = _Turning(np.empty(0, np.intp), *(np.empty((0, 2)),) * 2, *(np.empty(0),) * 4)
@@ -373,64 +518,132 @@ def _turn_occupancy(
         obstacle, point, t_in, t_out: as `_line_occupancy`'s, ``obstacle`` indexing all the obstacles.
         turn: the pass of each pair: 0 the first time the disc covers the sample, 1 the next turn, and so on.
     """
-    mx, my = paths.x[_BLOCK // 2 :: _BLOCK], paths.y[_BLOCK // 2 :: _BLOCK]
-    reach = _BLOCK * paths.half_step[paths.path]
-    near = _may_cover(turning, mx, my, reach, horizon)
-    disc, block = np.nonzero(near)
-    point = block * _BLOCK + np.arange(_BLOCK)[:, None]
-    dx, dy = paths.x[point] - turning.position[disc, 0], paths.y[point] - turning.position[disc, 1]
-    ax, ay = turning.axis[disc, 0], turning.axis[disc, 1]
-    orbit, r = turning.orbit[disc], turning.radius[disc]
-    along, across = dx * ax + dy * ay, ax * dy - ay * dx
-    rho = np.sqrt(np.maximum(orbit * orbit + dx * dx + dy * dy + 2.0 * orbit * along, 0.0))
-    off = (dx * dx + dy * dy + 2.0 * orbit * along) / (rho + orbit)  # rho - R
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q = np.where(
-            rho * orbit > 0.0, (r * r - off * off) / (4.0 * rho * orbit), np.where(np.abs(off) <= r, np.inf, -np.inf)
-        )
-    rate = np.abs(turning.turn_rate[disc])
-    delta = np.sign(turning.turn_rate[disc]) * np.arctan2(across, along + orbit)
-    beta = 2.0 * np.arcsin(np.sqrt(np.clip(q, 0.0, 1.0)))
-    always = q >= 1.0
-    passes = int(np.floor(rate.max(initial=0.0) * horizon / (2.0 * np.pi))) + 2
-    turn = np.arange(passes)[:, None, None]
-    t_in = np.where(always, -1.0, (delta - beta + 2.0 * np.pi * turn) / rate)
-    t_out = np.where(always, horizon + 1.0, (delta + beta + 2.0 * np.pi * turn) / rate)
-    keep = (q >= 0.0) & (t_in <= horizon) & (t_out >= 0.0) & ((turn == 0) | ~always)
-    turn_of, offset, pair = np.nonzero(keep)
-    return (
-        turning.index[disc[pair]],
-        point[offset, pair],
-        t_in[turn_of, offset, pair],
-        t_out[turn_of, offset, pair],
-        turn_of,
+    return _turn_pairs(
+        paths.x,
+        paths.y,
+        paths.path,
+        paths.half_step,
+        turning.index,
+        turning.position,
+        turning.axis,
+        turning.orbit,
+        turning.turn_rate,
+        turning.speed,
+        turning.radius,
+        horizon,
+        True,
     )
 
 
-def _may_cover(turning: _Turning, mx: FloatArray, my: FloatArray, reach: FloatArray, horizon: float) -> BoolArray:
-    """Return (m, blocks) whether each turning disc may cover a sample of each block (middles ``mx``, ``my`` [m],
-    every sample within ``reach`` [m] of its middle) within ``horizon`` [s]: the block's middle is within the disc's
-    travel, within the annulus of the orbit's radius +- r about the pivot (rho - R of a sample differs from its
-    middle's by at most the reach), and within the arc that the disc's centre sweeps about the pivot, widened by the
-    disc's half-angle beta (below `_turn_occupancy`'s, from the block's least rho) and the block's own half-angle
-    from the pivot, ``asin(reach / rho)``. Blocks left out hold no sample that the disc covers."""
-    dx, dy = mx - turning.position[:, 0, None], my - turning.position[:, 1, None]
-    orbit, r = turning.orbit[:, None], turning.radius[:, None]
-    ax, ay = turning.axis[:, 0, None], turning.axis[:, 1, None]
+@numba.njit(cache=True, error_model="numpy")
+def _turn_pairs(
+    x: FloatArray,
+    y: FloatArray,
+    path: IntArray,
+    half_step: FloatArray,
+    index: IntArray,
+    position: FloatArray,
+    axis: FloatArray,
+    orbit: FloatArray,
+    turn_rate: FloatArray,
+    speed: FloatArray,
+    radius: FloatArray,
+    horizon: float,
+    prune: bool,
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray, IntArray]:
+    """`_turn_occupancy`'s loops, over the `_Paths` fields and the `_Turning` fields: each disc against the blocks
+    that it may cover (`_may_cover`; every block unless ``prune``), then against their samples."""
+    blocks = path.size
+    near = np.ones((index.size, blocks), dtype=np.bool_)
+    for block in range(blocks if prune else 0):
+        mid = block * _BLOCK + _BLOCK // 2
+        reach = _BLOCK * half_step[path[block]]
+        for disc in range(index.size):
+            near[disc, block] = _may_cover(
+                x[mid] - position[disc, 0],
+                y[mid] - position[disc, 1],
+                reach,
+                axis[disc],
+                orbit[disc],
+                radius[disc],
+                turn_rate[disc],
+                speed[disc],
+                horizon,
+            )
+    rate_max = 0.0
+    for disc in range(index.size):
+        if near[disc].any():
+            rate_max = max(rate_max, abs(turn_rate[disc]))
+    passes = math.floor(rate_max * horizon / (2.0 * np.pi)) + 2
+    capacity = passes * _BLOCK * int(near.sum())
+    obstacle, point = np.empty(capacity, dtype=np.intp), np.empty(capacity, dtype=np.intp)
+    t_in, t_out, turn = np.empty(capacity), np.empty(capacity), np.empty(capacity, dtype=np.intp)
+    kept = 0
+    for disc in range(index.size):
+        ax, ay, R, r = axis[disc, 0], axis[disc, 1], orbit[disc], radius[disc]
+        rate = abs(turn_rate[disc])
+        for block in range(blocks):
+            if not near[disc, block]:
+                continue
+            for p in range(block * _BLOCK, (block + 1) * _BLOCK):
+                dx, dy = x[p] - position[disc, 0], y[p] - position[disc, 1]
+                along, across = dx * ax + dy * ay, ax * dy - ay * dx
+                rho = math.sqrt(max(R * R + dx * dx + dy * dy + 2.0 * R * along, 0.0))
+                off = (dx * dx + dy * dy + 2.0 * R * along) / (rho + R)  # rho - R
+                outside = np.inf if abs(off) <= r else -np.inf  # where rho R = 0
+                q = (r * r - off * off) / (4.0 * rho * R) if rho * R > 0.0 else outside
+                if not q >= 0.0:
+                    continue
+                delta = np.sign(turn_rate[disc]) * np.arctan2(across, along + R)
+                beta = 2.0 * np.arcsin(math.sqrt(min(max(q, 0.0), 1.0)))
+                always = q >= 1.0
+                for n in range(1 if always else passes):
+                    enter = -1.0 if always else (delta - beta + 2.0 * np.pi * n) / rate
+                    leave = horizon + 1.0 if always else (delta + beta + 2.0 * np.pi * n) / rate
+                    if enter <= horizon and leave >= 0.0:
+                        obstacle[kept], point[kept], t_in[kept], t_out[kept], turn[kept] = (
+                            index[disc],
+                            p,
+                            enter,
+                            leave,
+                            n,
+                        )
+                        kept += 1
+    return obstacle[:kept], point[:kept], t_in[:kept], t_out[:kept], turn[:kept]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _may_cover(
+    dx: float,
+    dy: float,
+    reach: float,
+    axis: FloatArray,
+    orbit: float,
+    r: float,
+    turn_rate: float,
+    speed: float,
+    horizon: float,
+) -> bool:
+    """Return whether a turning disc may cover a sample of a block within ``horizon`` [s], from the offset (dx, dy)
+    [m] of the block's middle from the disc's centre and the block's ``reach`` [m] (every sample within it of the
+    middle): the middle is within the disc's travel, within the annulus of the orbit's radius +- r about the pivot
+    (rho - R of a sample differs from its middle's by at most the reach), and within the arc that the disc's centre
+    sweeps about the pivot, widened by the disc's half-angle beta (below `_turn_occupancy`'s, from the block's
+    least rho) and the block's own half-angle from the pivot, ``asin(reach / rho)``. Blocks left out hold no
+    sample that the disc covers."""
+    ax, ay = axis[0], axis[1]
     along, across = dx * ax + dy * ay, ax * dy - ay * dx
     gain = dx * dx + dy * dy + 2.0 * orbit * along  # rho^2 - R^2
-    rho = np.sqrt(np.maximum(orbit * orbit + gain, 0.0))
-    near = (np.hypot(dx, dy) <= (turning.speed * horizon)[:, None] + r + reach) & (
-        np.abs(gain / (rho + orbit)) <= r + reach + _SLACK
-    )
+    rho = math.sqrt(max(orbit * orbit + gain, 0.0))
+    if not (math.hypot(dx, dy) <= speed * horizon + r + reach and abs(gain / (rho + orbit)) <= r + reach + _SLACK):
+        return False
     inner = rho - reach
-    with np.errstate(divide="ignore", invalid="ignore"):
-        half_block = np.where(inner > 0.0, np.arcsin(np.minimum(reach / rho, 1.0)), np.pi)
-        beta = np.where(inner > 0.0, 2.0 * np.arcsin(np.minimum(r / (2.0 * np.sqrt(inner * orbit)), 1.0)), np.pi)
-    past = np.remainder(np.sign(turning.turn_rate)[:, None] * np.arctan2(across, along + orbit), 2.0 * np.pi)
-    sweep = (np.abs(turning.turn_rate) * horizon)[:, None]
-    off_arc = np.where(past <= sweep, 0.0, np.minimum(past - sweep, 2.0 * np.pi - past))
-    return near & (off_arc <= half_block + beta + _SLACK)
+    half_block = np.arcsin(min(reach / rho, 1.0)) if inner > 0.0 else np.pi
+    beta = 2.0 * np.arcsin(min(r / (2.0 * math.sqrt(inner * orbit)), 1.0)) if inner > 0.0 else np.pi
+    past = np.remainder(np.sign(turn_rate) * np.arctan2(across, along + orbit), 2.0 * np.pi)
+    sweep = abs(turn_rate) * horizon
+    off_arc = 0.0 if past <= sweep else min(past - sweep, 2.0 * np.pi - past)
+    return off_arc <= half_block + beta + _SLACK
 
 
 def _line_occupancy(

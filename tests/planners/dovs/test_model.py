@@ -202,27 +202,37 @@ def test_turning_discs_match_brute_force() -> None:
     assert false_colliding < 0.02, false_colliding
 
 
-def test_the_turning_discs_coarse_test_drops_no_covered_sample(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_turning_discs_coarse_test_drops_no_covered_sample() -> None:
     """The blocks of path samples that the coarse test of turning discs leaves out (outside the annulus and the arc
     each disc sweeps about its pivot) hold no sample that a disc covers within the horizon: with every block
-    measured, the model is the same, array for array, bit for bit; and some blocks were left out."""
-    import planners.dovs.model as model
+    measured, the pairs are the same, array for array, bit for bit; and most blocks were left out."""
+    from planners.dovs import model
 
     rng = np.random.default_rng(8)
-    scenes = [turning_scene(rng, 12, discs=bool(k % 2)) for k in range(6)]
-    pruned = [compute_dovs(obs, ROBOT, HORIZON) for obs in scenes]
+    _, paths = model._uniform_rays(91, ROBOT, HORIZON, 0.015)
     kept = []
-    real_may_cover = model._may_cover
-
-    def every_block(turning, mx, my, reach, horizon):  # type: ignore[no-untyped-def]
-        kept.append(real_may_cover(turning, mx, my, reach, horizon).mean())
-        return np.ones((turning.index.size, mx.size), dtype=bool)
-
-    monkeypatch.setattr(model, "_may_cover", every_block)
-    for obs, fast in zip(scenes, pruned, strict=True):
-        full = compute_dovs(obs, ROBOT, HORIZON)
-        for name in ("ray", "obstacle", "v1", "v2", "t1", "t2", "ttc", "obstacle_order"):
-            np.testing.assert_array_equal(getattr(fast, name), getattr(full, name))
+    for k in range(6):
+        turning = model._obstacles(turning_scene(rng, 12, discs=bool(k % 2)), ROBOT.radius + 0.015).turning
+        fields = (turning.index, turning.position, turning.axis, turning.orbit, turning.turn_rate, turning.speed)
+        arguments = (paths.x, paths.y, paths.path, paths.half_step, *fields, turning.radius, HORIZON)
+        for pruned, full in zip(model._turn_pairs(*arguments, True), model._turn_pairs(*arguments, False), strict=True):
+            np.testing.assert_array_equal(pruned, full)
+        middle = np.arange(paths.path.size) * 8 + 4
+        for disc in range(turning.index.size):
+            dx, dy = paths.x[middle] - turning.position[disc, 0], paths.y[middle] - turning.position[disc, 1]
+            reach = 8 * paths.half_step[paths.path]
+            kept += [
+                model._may_cover(
+                    *offset,
+                    turning.axis[disc],
+                    turning.orbit[disc],
+                    turning.radius[disc],
+                    turning.turn_rate[disc],
+                    turning.speed[disc],
+                    HORIZON,
+                )
+                for offset in zip(dx, dy, reach, strict=True)
+            ]
     assert 0.0 < np.mean(kept) < 0.3, np.mean(kept)  # 13 % of the blocks are measured here
 
 
@@ -231,8 +241,45 @@ def test_turning_polygons_match_brute_force_conservatively() -> None:
     false_free, false_colliding, contacts, clear = error_rates(20, 300, seed=4, scene=polygons)
     assert contacts > 1000 and clear > 1000
     assert false_free == 0.0
-    # A turning polygon is its bounding disc: up to 1.2 m long and half as wide, it is 7.9 % conservative here.
-    assert false_colliding < 0.09, false_colliding
+    # Up to 1.2 m long and half as wide, held by up to four discs (`_cover`): 4.6 % conservative here (7.9 % as
+    # the one disc about each polygon).
+    assert false_colliding < 0.05, false_colliding
+
+
+def test_a_turning_polygons_discs_hold_it_and_reach_less_far_past_it() -> None:
+    """The discs of a turning polygon hold every point of it (its vertices and its edges' points), reach no farther
+    past it than its own disc does, and an elongated one gets several; a round one (the env's octagons) keeps its
+    own disc, so that the model of discs is what it was, bit for bit."""
+    from planners.base import convex_polygons
+    from planners.dovs.model import _cover
+
+    rng = np.random.default_rng(21)
+    polygons = []
+    for _ in range(200):
+        angles = np.sort(rng.uniform(0.0, 2.0 * np.pi, int(rng.integers(3, 9))))
+        ellipse = np.stack([np.cos(angles), rng.uniform(0.2, 1.0) * np.sin(angles)], axis=1) * rng.uniform(0.3, 1.2)
+        polygons.append(ellipse + rng.uniform(-3.0, 3.0, 2))
+    octagon = 0.3 * np.stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)], axis=1)
+    padded = convex_polygons(np.array([np.pad(p, ((0, 8 - len(p)), (0, 0)), mode="edge") for p in polygons]))
+    shapes = np.concatenate([padded, octagon[None] + 1.0])
+    position = 0.5 * (shapes.min(axis=1) + shapes.max(axis=1))
+    disc = np.linalg.norm(shapes - position[:, None, :], axis=-1).max(axis=1)
+    owner, centre, radius, whole = _cover(shapes, position, disc)
+    t = np.linspace(0.0, 1.0, 21)[:, None, None]
+    directions = np.stack([np.cos(np.linspace(0, 2 * np.pi, 360)), np.sin(np.linspace(0, 2 * np.pi, 360))], axis=1)
+    for i, shape in enumerate(shapes):
+        points = (shape + t * (np.roll(shape, -1, axis=0) - shape)).reshape(-1, 2)
+        mine = owner == i
+        inside = np.linalg.norm(points[:, None, :] - centre[mine], axis=-1) <= radius[mine] + 1e-12
+        assert np.all(inside.any(axis=1))
+        reach = (centre[mine] @ directions.T + radius[mine, None]).max(axis=0)
+        own = position[i] @ directions.T + disc[i]
+        assert np.all(
+            reach - (shape @ directions.T).max(axis=0) <= (own - (shape @ directions.T).max(axis=0)).max() + 1e-9
+        )
+    counts = np.bincount(owner, minlength=len(shapes))
+    assert counts[-1] == 1 and whole[owner == len(shapes) - 1].all()  # the octagon keeps its own disc
+    assert np.mean(counts[:-1] > 1) > 0.3 and counts.max() <= 4
 
 
 def test_a_zero_turn_rate_is_the_line_model_bit_for_bit() -> None:
