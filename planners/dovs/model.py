@@ -484,11 +484,15 @@ def _occupancy(
     """Return when each obstacle covers the samples of the robot's circles: those on lines (`_line_occupancy`),
     and the turning ones (`_turn_occupancy`), sorted by obstacle, then by each one's passes over the sample, then
     by sample. The arguments and results are `_line_occupancy`'s; a turning obstacle may cover a sample more than
-    once within the horizon, each time a pair of its own."""
+    once within the horizon, each time a pair of its own (the windows of an elongated one's discs joined where they
+    overlap, `_join_windows`)."""
     lines = _line_occupancy(obstacles, paths, horizon, robot_speed)
     if not obstacles.turning.index.size:
         return lines
     obstacle, point, t_in, t_out, turn = _turn_occupancy(obstacles.turning, paths, horizon)
+    if obstacles.turning.index.size > np.unique(obstacles.turning.index).size:
+        order = np.lexsort((t_in, point, obstacle))
+        obstacle, point, t_in, t_out, turn = _join_windows(obstacle[order], point[order], t_in[order], t_out[order])
     obstacle = np.concatenate([lines[0], obstacle])
     point = np.concatenate([lines[1], point])
     turn = np.concatenate([np.zeros(lines[0].size, dtype=np.intp), turn])
@@ -499,6 +503,29 @@ def _occupancy(
         np.concatenate([lines[2], t_in])[order],
         np.concatenate([lines[3], t_out])[order],
     )
+
+
+@numba.njit(cache=True)
+def _join_windows(
+    obstacle: IntArray, point: IntArray, t_in: FloatArray, t_out: FloatArray
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray, IntArray]:
+    """Return the windows [t_in, t_out] [s] of pairs sorted by obstacle, sample and t_in with those of one
+    obstacle and sample that overlap joined into one (an elongated obstacle's discs cover a sample one after the
+    other), and each window's pass: its rank among its sample's windows."""
+    n = obstacle.size
+    joined, rank = np.empty(n, dtype=np.intp), np.zeros(n, dtype=np.intp)
+    t_end = t_out.copy()
+    k = -1
+    for i in range(n):
+        same = k >= 0 and obstacle[i] == obstacle[joined[k]] and point[i] == point[joined[k]]
+        if same and t_in[i] <= t_end[k]:
+            t_end[k] = max(t_end[k], t_out[i])
+            continue
+        k += 1
+        joined[k], t_end[k] = i, t_out[i]
+        rank[k] = rank[k - 1] + 1 if same else 0
+    first = joined[: k + 1]
+    return obstacle[first], point[first], t_in[first], t_end[: k + 1], rank[: k + 1]
 
 
 def _turn_occupancy(

@@ -282,6 +282,20 @@ def test_a_turning_polygons_discs_hold_it_and_reach_less_far_past_it() -> None:
     assert np.mean(counts[:-1] > 1) > 0.3 and counts.max() <= 4
 
 
+def test_the_windows_of_an_elongated_obstacles_discs_are_joined_where_they_overlap() -> None:
+    """Windows of one obstacle over one sample that overlap become one (from the first's start to the last's end);
+    the others stay, ranked as passes; other samples and obstacles are apart."""
+    from planners.dovs.model import _join_windows
+
+    obstacle = np.array([0, 0, 0, 0, 1])
+    point = np.array([5, 5, 5, 6, 5])
+    t_in, t_out = np.array([0.0, 0.5, 3.0, 0.7, 0.9]), np.array([1.0, 2.0, 4.0, 1.0, 1.2])
+    joined = _join_windows(obstacle, point, t_in, t_out)
+    expected = ([0, 0, 0, 1], [5, 5, 6, 5], [0.0, 3.0, 0.7, 0.9], [2.0, 4.0, 1.0, 1.2], [0, 1, 0, 0])
+    for got, want in zip(joined, expected, strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
 def test_a_zero_turn_rate_is_the_line_model_bit_for_bit() -> None:
     obs = random_scene(np.random.default_rng(5))
     lines = compute_dovs(obs, ROBOT, HORIZON)
