@@ -29,8 +29,9 @@ How it is computed: each grown polygon becomes, in its own frame (a along its ve
 pieces of its chord along a: at each b both ends are an offset edge or a rounded corner, so ``t_in`` and
 ``t_out`` of any point are closed forms. The rays kept for plotting and for reading the model per path are
 uniform in ``alpha`` plus the critical ones whose circles are tangent to a band's edge; the queries sample the
-queried velocity's own circle, up to where it takes the robot within the horizon. All of it is vectorised over
-obstacles x samples, after a coarse test of blocks of samples against each obstacle's band.
+queried velocity's own circle, up to where it takes the robot within the horizon. Obstacles x samples are
+measured in compiled loops (numba, each operation in numpy's order), after a coarse test of blocks of samples
+against each obstacle's band. A turning obstacle is a disc, or an elongated one several smaller discs (`_cover`).
 """
 
 from __future__ import annotations
