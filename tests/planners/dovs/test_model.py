@@ -630,7 +630,7 @@ def test_awkward_polygons_are_never_called_free_in_contact() -> None:
 def test_the_envs_turning_crossers_are_modelled_conservatively_within_5_percent() -> None:
     """The env's own turning crossers (crossing-12, turning at up to 0.52 rad/s, their polygons turning with their
     headings), seen some periods into their episodes: none of the colliding velocities is called free, and under
-    5 % of those with more than 5 cm of clearance are called colliding (3.4 % here)."""
+    5 % of those with more than 5 cm of clearance are called colliding (1.0 % here; 3.4 % with one disc each)."""
     import gymnasium as gym
 
     import dovs_gym
