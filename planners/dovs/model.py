@@ -559,7 +559,7 @@ def _turn_occupancy(
         turning.speed,
         turning.radius,
         horizon,
-        True,
+        prune=True,
     )
 
 
