@@ -15,18 +15,25 @@ the seed. The problem:
   ``safety`` at sample times over the planning horizon for moving obstacles, and all along for static ones
   (more sparsely past the horizon: `clearance_times`).
 
-scipy's SLSQP solves it from the seed (or the previous period's solution), with finite-difference gradients
+scipy's SLSQP solves it from the seed (or the previous period's solution), driven by its own loop here (`_slsqp`,
+``minimize``'s numbers without its wrappers), with finite-difference gradients
 computed for all unknowns in one vectorised evaluation of the trajectory family (the clearance's from the gap's
 gradient, the unit vector from the nearest obstacle point, and the positions' differences).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
+
+try:
+    from scipy.optimize._slsqplib import slsqp as _slsqp_step
+except ImportError:  # scipy < 1.16, whose SLSQP is Fortran behind another interface
+    _slsqp_step = None
 
 from dovs_gym.kinematics import propagate_chain_at
 from dovs_gym.robot import DifferentialDriveRobot
@@ -37,6 +44,7 @@ __all__ = ["OptimizationResult", "optimize"]
 
 FloatArray = NDArray[np.float64]
 
+_FTOL = 1e-3  # [s] SLSQP's tolerance on the time to the goal
 _STEP = 1e-6  # [s] the finite-difference step of the durations
 _GAP_CAP = 1.0  # [m] gaps are capped here: an obstacle farther off constrains nothing
 _STATIC_REACH = 30.0  # [s] static obstacles are checked this far along the trajectory at most
@@ -182,26 +190,93 @@ def optimize(
         return OptimizationResult(_trajectory(seed, x0), True, 0, "warm start kept")
     live = (np.abs(constraints.jacobians(x0)[0]).max(axis=1) > 1e-9) | (np.abs(equal0[0]) > 1e-9)
 
-    result = minimize(
-        lambda x: float(np.sum(x)),
+    x, iterations, message = _slsqp(
         x0,
-        jac=lambda x: np.ones(k),
-        method="SLSQP",
-        bounds=[(0.0, None)] * k,
-        constraints=[
-            {
-                "type": "eq",
-                "fun": lambda x: constraints.at(x)[0][0][live],
-                "jac": lambda x: constraints.jacobians(x)[0][live],
-            },
-            {"type": "ineq", "fun": lambda x: constraints.at(x)[1][0], "jac": lambda x: constraints.jacobians(x)[1]},
-        ],
-        options={"maxiter": max_iterations, "ftol": 1e-3},
+        lambda x: (constraints.at(x)[0][0][live], constraints.at(x)[1][0]),
+        lambda x: (constraints.jacobians(x)[0][live], constraints.jacobians(x)[1]),
+        max_iterations,
     )
-    durations = np.maximum(result.x, 0.0)
+    durations = np.maximum(x, 0.0)
     equal, inequal = constraints.at(durations)
     feasible = bool(np.abs(equal[0]).max() < 0.05 and inequal[0].min() > -1e-3)
-    return OptimizationResult(_trajectory(seed, durations), feasible, int(result.nit), str(result.message))
+    return OptimizationResult(_trajectory(seed, durations), feasible, iterations, message)
+
+
+_EXIT_MESSAGES = {
+    0: "Optimization terminated successfully",
+    2: "More equality constraints than independent variables",
+    3: "More than 3*n iterations in LSQ subproblem",
+    4: "Inequality constraints incompatible",
+    5: "Singular matrix E in LSQ subproblem",
+    6: "Singular matrix C in LSQ subproblem",
+    7: "Rank-deficient equality constraint subproblem HFTI",
+    8: "Positive directional derivative for linesearch",
+    9: "Iteration limit reached",
+}
+
+
+def _slsqp(
+    x0: FloatArray,
+    values: Callable[[FloatArray], tuple[FloatArray, FloatArray]],
+    jacobians: Callable[[FloatArray], tuple[FloatArray, FloatArray]],
+    max_iterations: int,
+) -> tuple[FloatArray, int, str]:
+    """Return SLSQP's durations [s], iterations and exit message for ``min sum(t)`` subject to ``t >= 0`` and to
+    the equalities and inequalities that ``values(t)`` returns (``jacobians(t)``: their Jacobians).
+
+    The steps of ``scipy.optimize.minimize(method="SLSQP", bounds=[(0, None)] * k, options={"ftol": 1e-3})``,
+    the same numbers, without its wrapping of the objective and constraints (about a millisecond a decision):
+    scipy's own solver (``scipy.optimize._slsqplib``, scipy >= 1.16) driven by its reverse-communication loop.
+    Where scipy has no such solver, `minimize` itself."""
+    k = len(x0)
+    if _slsqp_step is None:
+        result = minimize(
+            lambda x: float(np.sum(x)),
+            x0,
+            jac=lambda x: np.ones(k),
+            method="SLSQP",
+            bounds=[(0.0, None)] * k,
+            constraints=[
+                {"type": "eq", "fun": lambda x: values(x)[0], "jac": lambda x: jacobians(x)[0]},
+                {"type": "ineq", "fun": lambda x: values(x)[1], "jac": lambda x: jacobians(x)[1]},
+            ],
+            options={"maxiter": max_iterations, "ftol": _FTOL},
+        )
+        return result.x, int(result.nit), str(result.message)
+    x = np.clip(x0.astype(np.float64), 0.0, np.inf)
+    equal, inequal = values(x)
+    meq, m = len(equal), len(equal) + len(inequal)
+    state: dict[str, float | int] = {
+        **dict.fromkeys(("alpha", "f0", "gs", "h1", "h2", "h3", "h4", "t", "t0"), 0.0),
+        **dict.fromkeys(("exact", "inconsistent", "reset", "iter", "line", "mode"), 0),
+        "acc": _FTOL,
+        "tol": 10.0 * _FTOL,
+        "itermax": max_iterations,
+        "m": m,
+        "meq": meq,
+        "n": k,
+    }
+    buffer = np.zeros(
+        max(k * (k + 1) // 2 + 3 * m * k - (m + 5 * k + 7) * meq + 9 * m + 8 * k * k + 35 * k + meq * meq + 28, 1)
+    )
+    indices = np.zeros(max(m + 2 * k + 2, 1), dtype=np.int32)
+    multipliers = np.zeros(max(1, m + 2 * k + 2))
+    normals = np.zeros((max(1, m), k), order="F")
+    levels = np.zeros(max(1, m))
+    lower, upper = np.zeros(k), np.full(k, np.nan)
+    objective, gradient = float(np.sum(x)), np.ones(k)
+    levels[:meq], levels[meq:m] = equal, inequal
+    normals[:meq], normals[meq:m] = jacobians(x)
+    while True:
+        _slsqp_step(state, objective, gradient, normals, levels, x, multipliers, lower, upper, buffer, indices)
+        if state["mode"] == 1:  # the objective and the constraints wanted at the new x
+            objective = float(np.sum(x))
+            levels[:meq], levels[meq:m] = values(x)
+        if state["mode"] == -1:  # ... and their gradients
+            gradient = np.ones(k)
+            normals[:meq], normals[meq:m] = jacobians(x)
+        if abs(state["mode"]) != 1:
+            return x, int(state["iter"]), _EXIT_MESSAGES[int(state["mode"])]
 
 
 def _stepped_gaps(points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float) -> FloatArray:

@@ -12,6 +12,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import dovs_gym
+import planners.dovs.optimize as optimize_module
+import planners.dovs.planner as planner_module
 from dovs_gym.env import DynamicObstaclesEnv
 from dovs_gym.evaluation import run_episode
 from dovs_gym.robot import DifferentialDriveRobot
@@ -167,6 +169,28 @@ def test_optimised_trajectory_meets_every_constraint() -> None:
     px, py, *_ = trajectory.evaluate(times)
     gaps = rollout_gaps(np.stack([px, py], axis=-1), times, obstacles, ROBOT.radius, cap=1.0)
     assert gaps.min() >= 0.05 - 1e-3  # (8)
+
+
+def test_the_solver_loop_is_scipy_minimizes_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """`optimize` drives scipy's SLSQP itself; on the problems of a crossing-12 episode it gives what
+    ``scipy.optimize.minimize`` gives, bit for bit (the published tables rest on these numbers)."""
+    problems: list[tuple[tuple, dict]] = []
+
+    def recorded(*args, **kwargs):  # type: ignore[no-untyped-def]
+        problems.append((args, kwargs))
+        return optimize(*args, **kwargs)
+
+    monkeypatch.setattr(planner_module, "optimize", recorded)
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
+    run_episode(DOVSPlanner.from_env(env), env, seed=3)
+    monkeypatch.undo()
+    driven = [optimize(*args, **kwargs) for args, kwargs in problems]
+    monkeypatch.setattr(optimize_module, "_slsqp_step", None)  # scipy's minimize, as where scipy < 1.16
+    by_minimize = [optimize(*args, **kwargs) for args, kwargs in problems]
+    assert sum(result.iterations > 0 for result in driven) >= 20
+    for ours, theirs in zip(driven, by_minimize, strict=True):
+        assert (ours.iterations, ours.message, ours.success) == (theirs.iterations, theirs.message, theirs.success)
+        assert [s.duration for s in ours.trajectory.stretches] == [s.duration for s in theirs.trajectory.stretches]
 
 
 def random_observations(count: int) -> list[dict[str, np.ndarray]]:
