@@ -35,8 +35,8 @@ accurate for its ``(q, phi)``, whatever the kind:
 The forms are compiled by numba into one ufunc (`_displacement`) that picks each element's form: a call costs a
 few microseconds whatever the mix of forms, where numpy's cost per call on the planner's small arrays dominated.
 Chains of stretches (`propagate_chain_at`) are driven in one compiled loop over the same scalar form (`_motion`);
-`chain_ends`, `propagate_scalar` and `evaluate_table` give the same numbers as `propagate_chain` and `propagate`
-for one chain or one motion, without numpy's cost per call (the planner builds dozens of chains a period).
+`chain_ends`, `chains_into`, `propagate_scalar` and `evaluate_table` give the same numbers as `propagate_chain` and
+`propagate` for one chain or one motion, without numpy's cost per call (the planner builds dozens of chains a period).
 The compiled code is cached beside the module, so only the first use after a change compiles it (the ufunc on
 import, about 2 s; the chain loop on its first call, a few seconds more).
 
@@ -54,7 +54,15 @@ import numpy as np
 from numpy.polynomial import chebyshev
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["chain_ends", "evaluate_table", "propagate", "propagate_chain", "propagate_chain_at", "propagate_scalar"]
+__all__ = [
+    "chain_ends",
+    "chains_into",
+    "evaluate_table",
+    "propagate",
+    "propagate_chain",
+    "propagate_chain_at",
+    "propagate_scalar",
+]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -230,6 +238,21 @@ def chain_ends(start: FloatArray, dv: FloatArray, dw: FloatArray, durations: Flo
         start.reshape(1, 5), dv.reshape(1, k), dw.reshape(1, k), durations.reshape(1, k), _NO_TIMES, ends, _NO_STATES
     )
     return ends[0]
+
+
+def chains_into(
+    start: FloatArray,
+    dv: FloatArray,
+    dw: FloatArray,
+    durations: FloatArray,
+    times: FloatArray,
+    ends: FloatArray,
+    states: FloatArray,
+) -> None:
+    """Fill ``ends`` (M, K + 1, 5) and ``states`` (M, T, 5) with `propagate_chain_at` of the M chains ``start``
+    (M, 5), ``dv``, ``dw``, ``durations`` (M, K) at ``times`` (T,), all float64 and C-contiguous: the same numbers,
+    without its broadcasting and allocation (the planner's optimiser evaluates one family of chains many times)."""
+    _chain(start, dv, dw, durations, times, ends, states)
 
 
 def propagate_chain_at(

@@ -23,6 +23,7 @@ from planners.base import Observation
 
 __all__ = [
     "MAX_MARGIN",
+    "GapQuery",
     "ObstacleSet",
     "PredictedPaths",
     "clearance_times",
@@ -251,6 +252,39 @@ def rollout_gaps_and_gradients(
     return gaps, gradients
 
 
+class GapQuery:
+    """`rollout_gaps_and_gradients` of one obstacle set at fixed times, for many rollouts: the compiled loop's
+    arguments gathered once (an optimiser asks at every iterate)."""
+
+    def __init__(self, obstacles: ObstacleSet, times: FloatArray, radius: float, cap: float) -> None:
+        self.times = np.ascontiguousarray(times, dtype=np.float64)
+        self.arguments = (
+            self.times,
+            obstacles.velocities,
+            obstacles.turn_rates,
+            obstacles.pivots,
+            obstacles.spread,
+            obstacles.paths,
+            obstacles.path_step,
+            obstacles.on_path,
+            obstacles.centres,
+            obstacles.radii + radius + cap,
+            obstacles.polygons,
+            obstacles.edges.vectors,
+            obstacles.edges.inverse_length_sq,
+            radius,
+            cap,
+        )
+
+    def gaps(self, points: FloatArray, with_gradient: bool) -> tuple[FloatArray, FloatArray]:
+        """Return the gaps (M, T) [m] of the positions ``points`` (M, T, 2) [m] at the query's times and,
+        ``with_gradient``, their gradients (M, T, 2) (else an empty array)."""
+        gaps = np.empty(points.shape[:2])
+        gradients = np.empty(points.shape if with_gradient else (0, 0, 2))
+        _gap_kernel(points, *self.arguments, with_gradient, gaps, gradients)
+        return gaps, gradients
+
+
 def _gaps(
     points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float, cap: float, with_gradient: bool
 ) -> tuple[FloatArray, FloatArray | None]:
@@ -258,29 +292,7 @@ def _gaps(
     if points.shape[-2:] != (len(times), 2):
         raise ValueError(f"points must be (..., {len(times)}, 2) for {len(times)} times, got {points.shape}")
     flat = np.ascontiguousarray(points, dtype=np.float64).reshape(math.prod(points.shape[:-2]), len(times), 2)
-    gaps = np.empty(flat.shape[:2])
-    gradients = np.empty(flat.shape if with_gradient else (0, 0, 2))
-    _gap_kernel(
-        flat,
-        np.ascontiguousarray(times, dtype=np.float64),
-        obstacles.velocities,
-        obstacles.turn_rates,
-        obstacles.pivots,
-        obstacles.spread,
-        obstacles.paths,
-        obstacles.path_step,
-        obstacles.on_path,
-        obstacles.centres,
-        obstacles.radii + radius + cap,
-        obstacles.polygons,
-        obstacles.edges.vectors,
-        obstacles.edges.inverse_length_sq,
-        radius,
-        cap,
-        with_gradient,
-        gaps,
-        gradients,
-    )
+    gaps, gradients = GapQuery(obstacles, times, radius, cap).gaps(flat, with_gradient)
     return gaps.reshape(points.shape[:-1]), gradients.reshape(points.shape) if with_gradient else None
 
 

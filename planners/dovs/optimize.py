@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
@@ -35,10 +36,10 @@ try:
 except ImportError:  # scipy < 1.16, whose SLSQP is Fortran behind another interface
     _slsqp_step = None
 
-from dovs_gym.kinematics import propagate_chain_at
+from dovs_gym.kinematics import chains_into
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.trajectories import Stretch, Trajectory
-from planners.rollout import ObstacleSet, clearance_times, rollout_gaps_and_gradients
+from planners.rollout import GapQuery, ObstacleSet, clearance_times
 
 __all__ = ["OptimizationResult", "optimize"]
 
@@ -73,13 +74,16 @@ class _Family:
         self.start = np.tile(start, (rows, 1))
         self.dv = np.tile([s.dv for s in seed.stretches], (rows, 1))
         self.dw = np.tile([s.dw for s in seed.stretches], (rows, 1))
-        self.times = times
+        self.times = np.ascontiguousarray(times, dtype=np.float64)
+        self.ends = np.empty((rows, len(seed.stretches) + 1, 5))
+        self.states = np.empty((rows, len(times), 5))
 
     def evaluate(self, durations: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Return, for each of the ``rows`` rows of ``durations`` (rows, K) [s], the states at the stretches' ends
-        (rows, K, 5) and the positions (rows, T, 2) [m] at the sample times (clamped to each trajectory's end)."""
-        ends, states = propagate_chain_at(self.start, self.dv, self.dw, durations, self.times)
-        return ends[:, 1:], states[..., :2]
+        """Return, for each of the ``rows`` rows of ``durations`` (rows, K) [s], the start and the states at the
+        stretches' ends (rows, K + 1, 5) and the states (rows, T, 5) at the sample times (clamped to each
+        trajectory's end), in arrays that the next call overwrites."""
+        chains_into(self.start, self.dv, self.dw, durations, self.times, self.ends, self.states)
+        return self.ends, self.states
 
 
 class _Constraints:
@@ -92,15 +96,18 @@ class _Constraints:
         family: _Family,
         goal: tuple[float, float],
         robot: DifferentialDriveRobot,
-        within: NDArray[np.bool_],
+        horizon_samples: int,
         obstacles: tuple[ObstacleSet, ObstacleSet],
         safety: float,
     ) -> None:
         self.family = family
         self.goal = np.array([goal[0], goal[1], 0.0])
         self.robot = robot
-        self.within = within
-        self.moving, self.standing = obstacles
+        self.horizon_samples = horizon_samples
+        moving, standing = obstacles
+        times = family.times
+        self.moving = GapQuery(moving, times[:horizon_samples], robot.radius, _GAP_CAP)
+        self.standing = GapQuery(standing, times, robot.radius, _GAP_CAP)
         self.safety = safety
         k = family.dv.shape[1]
         self.steps = _STEP * np.eye(k)
@@ -126,24 +133,58 @@ class _Constraints:
 
     def _evaluate(self, variants: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Return the constraints of each row of durations ``variants`` (k + 1, k) [s]: (1)-(4) the goal and
-        w = 0 at the end, (5)-(6) the wheel limits and v >= 0 at every stretch's end, (8) the clearances."""
-        robot, times, within = self.robot, self.family.times, self.within
-        ends, points = self.family.evaluate(variants)
-        equal = ends[:, -1][:, (0, 1, 4)] - self.goal
-        v, w = ends[..., 3], ends[..., 4]
-        half_base = 0.5 * robot.wheel_base
-        limits = np.concatenate([robot.v_max - v - w * half_base, robot.v_max - v + w * half_base, v], axis=1)
-        clearance = (
-            np.concatenate(
-                [
-                    _stepped_gaps(points[:, within], times[within], self.moving, robot.radius),
-                    _stepped_gaps(points, times, self.standing, robot.radius),
-                ],
-                axis=1,
-            )
-            - self.safety
+        w = 0 at the end, (5)-(6) the wheel limits and v >= 0 at every stretch's end, (8) the clearances (row 0's
+        gaps exact, the others' to first order from them: `_constraint_rows`)."""
+        ends, states = self.family.evaluate(variants)
+        moving = self.moving.gaps(states[:1, : self.horizon_samples, :2], with_gradient=True)
+        standing = self.standing.gaps(states[:1, :, :2], with_gradient=True)
+        rows, k = variants.shape
+        equal = np.empty((rows, 3))
+        inequal = np.empty((rows, 3 * k + self.horizon_samples + states.shape[1]))
+        robot = self.robot
+        _constraint_rows(
+            ends, states, self.goal, robot.v_max, 0.5 * robot.wheel_base, self.safety, moving, standing, equal, inequal
         )
-        return equal, np.concatenate([limits, clearance], axis=1)
+        return equal, inequal
+
+
+@numba.njit(cache=True)
+def _constraint_rows(
+    ends: FloatArray,
+    states: FloatArray,
+    goal: FloatArray,
+    v_max: float,
+    half_base: float,
+    safety: float,
+    moving: tuple[FloatArray, FloatArray],
+    standing: tuple[FloatArray, FloatArray],
+    equal: FloatArray,
+    inequal: FloatArray,
+) -> None:
+    """Fill ``equal`` (M, 3) and ``inequal`` (M, 3 K + T_h + T) with the constraints of the M trajectories whose
+    stretches end in ``ends`` (M, K + 1, 5) and which pass ``states`` (M, T, 5) at the sample times: the end's x, y
+    and w less ``goal`` [m, m, rad/s]; ``v_max - v - w b / 2``, ``v_max - v + w b / 2`` and ``v`` at every
+    stretch's end [m/s]; the gaps less ``safety`` [m] at the first T_h samples to the ``moving`` obstacles and at
+    all T to the ``standing`` ones. Each is a (gaps (1, T'), gradients (1, T', 2)) pair of row 0's positions
+    (`GapQuery`): the other rows' gaps are row 0's moved along the gradient by their positions' differences (what
+    the finite differences make of them, at a ninth of the distance queries)."""
+    k = ends.shape[1] - 1
+    for m in range(ends.shape[0]):
+        for c, axis in enumerate((0, 1, 4)):
+            equal[m, c] = ends[m, k, axis] - goal[c]
+        for i in range(k):
+            v, w = ends[m, i + 1, 3], ends[m, i + 1, 4]
+            inequal[m, i] = v_max - v - w * half_base
+            inequal[m, k + i] = v_max - v + w * half_base
+            inequal[m, 2 * k + i] = v
+        column = 3 * k
+        for gaps, gradients in (moving, standing):
+            for t in range(gaps.shape[1]):
+                step = gradients[0, t, 0] * (states[m, t, 0] - states[0, t, 0]) + gradients[0, t, 1] * (
+                    states[m, t, 1] - states[0, t, 1]
+                )
+                inequal[m, column] = gaps[0, t] + step - safety
+                column += 1
 
 
 def optimize(
@@ -176,11 +217,11 @@ def optimize(
     moving, standing = obstacles.moving_and_static
     reach = max(horizon, min(_STATIC_REACH_FACTOR * seed.total_duration, _STATIC_REACH)) if len(standing) else horizon
     times = clearance_times(reach, horizon, sample_period)
-    within = times <= horizon + 1e-9
+    horizon_samples = int(np.count_nonzero(times <= horizon + 1e-9))  # the times ascend: the horizon's come first
     k = len(seed.stretches)
     family = _Family(start, seed, times, rows=k + 1)
     x0 = np.array([s.duration for s in seed.stretches]) if warm_start is None else np.maximum(warm_start, 0.0)
-    constraints = _Constraints(family, goal, robot, within, (moving, standing), safety)
+    constraints = _Constraints(family, goal, robot, horizon_samples, (moving, standing), safety)
     # An equality that no duration moves and that already holds (y and w on a straight seed) is dropped: SLSQP
     # takes a row of zeros for a dependent constraint.
     equal0, inequal0 = constraints.at(x0)
@@ -277,16 +318,6 @@ def _slsqp(
             normals[:meq], normals[meq:m] = jacobians(x)
         if abs(state["mode"]) != 1:
             return x, int(state["iter"]), _EXIT_MESSAGES[int(state["mode"])]
-
-
-def _stepped_gaps(points: FloatArray, times: FloatArray, obstacles: ObstacleSet, radius: float) -> FloatArray:
-    """Return the gaps [m] (capped at 1 m) of the positions ``points`` (M, T, 2) of a trajectory (row 0) and of
-    its variants a tiny step away (rows 1..): row 0's exactly, the others to first order in the step from row 0's
-    gradients (what the finite differences make of them, at a ninth of the distance queries)."""
-    if not len(obstacles):
-        return np.full(points.shape[:2], _GAP_CAP)
-    gaps, gradients = rollout_gaps_and_gradients(points[0], times, obstacles, radius, cap=_GAP_CAP)
-    return gaps + np.einsum("ti,mti->mt", gradients, points - points[0])
 
 
 def _trajectory(seed: Trajectory, durations: FloatArray) -> Trajectory:

@@ -13,6 +13,7 @@ from dovs_gym.kinematics import (
     _FRESNEL_TAILS,
     _fresnel_tails,
     chain_ends,
+    chains_into,
     evaluate_table,
     fresnel_tail_table,
     propagate,
@@ -335,8 +336,9 @@ def test_chains_sharing_their_first_stretches_match_each_computed_alone() -> Non
 
 
 def test_compiled_shortcuts_give_the_same_numbers() -> None:
-    """`chain_ends`, `propagate_scalar` and `evaluate_table`, the planner's shortcuts past numpy's cost per call,
-    give bit for bit the numbers of `propagate_chain` and `propagate` (the published episodes rest on them)."""
+    """`chain_ends`, `chains_into`, `propagate_scalar` and `evaluate_table`, the planner's shortcuts past numpy's
+    cost per call, give bit for bit the numbers of `propagate_chain`, `propagate_chain_at` and `propagate` (the
+    published episodes rest on them)."""
     rng = np.random.default_rng(11)
     dv = np.array([0.3, 0.0, -0.2, 0.1, 0.0])
     dw = np.array([0.0, 1.3, -0.9, 0.4, 0.0])
@@ -344,6 +346,16 @@ def test_compiled_shortcuts_give_the_same_numbers() -> None:
     start = np.array([0.5, -1.0, 0.3, 0.2, -0.4])
     ends = chain_ends(start, dv, dw, durations)
     np.testing.assert_array_equal(ends, propagate_chain(start, dv, dw, durations))
+    # The optimiser's family: one chain and its variants a step longer in one stretch each.
+    rows = np.vstack([durations, durations + 1e-6 * np.eye(5)])
+    sample_times = np.linspace(-0.5, rows.sum(axis=1).max() + 0.5, 30)
+    chains_ends, chains_states = np.empty((6, 6, 5)), np.empty((6, 30, 5))
+    chains_into(
+        np.tile(start, (6, 1)), np.tile(dv, (6, 1)), np.tile(dw, (6, 1)), rows, sample_times, chains_ends, chains_states
+    )
+    expected_ends, expected_states = propagate_chain_at(start, dv, dw, rows, sample_times)
+    np.testing.assert_array_equal(chains_ends, expected_ends)
+    np.testing.assert_array_equal(chains_states, expected_states)
     for motion in rng.uniform(-2.0, 2.0, size=(50, 8)):
         np.testing.assert_array_equal(propagate_scalar(*motion), [float(c) for c in propagate(*motion)])
     # The table of the chain (each stretch's start time, start state, dv, dw; then the end), at times that fall
