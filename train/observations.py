@@ -77,7 +77,8 @@ class DOVSGridObservation:
 
     | part | size | meaning | unit |
     |---|---|---|---|
-    | grid | ``n_v * n_w`` | 1.0 where holding the cell centre's (v, w) collides within ``horizon`` (row-major) | - |
+    | grid | ``n_v * n_w`` | where holding the cell centre's (v, w) collides within ``horizon`` (row-major): 1.0 | - |
+    |  |  | (``encoding="binary"``), or how soon, ``1 - t / horizon`` for a first contact at t (``"time"``); else 0 |  |
     | goal distance | 1 | distance from the robot's centre to the goal | m |
     | goal angle | 1 | bearing of the goal in the robot frame, atan2(y, x) | rad |
     | velocity | 2 | the robot's current (v, w) | m/s, rad/s |
@@ -93,6 +94,8 @@ class DOVSGridObservation:
         n_w: cells along w over [-w_max, w_max] [-].
         margin: the DOVS model's certified margin [m] (`planners.dovs.model.compute_dovs`); larger is faster and
             more conservative.
+        encoding: ``"binary"`` (collides or not, RL-DOVS's grid) or ``"time"`` (how soon: the DOVS planner's
+            choice between passing before and after an obstacle turns on its times, which the binary grid drops).
     """
 
     robot: DifferentialDriveRobot
@@ -100,6 +103,7 @@ class DOVSGridObservation:
     n_v: int = 20
     n_w: int = 40
     margin: float = 0.03
+    encoding: str = "binary"
 
     name = "dovs"
 
@@ -108,6 +112,8 @@ class DOVSGridObservation:
             raise ValueError(f"DOVS observation: horizon must be a finite number > 0 [s], got {self.horizon!r}")
         if not (math.isfinite(self.margin) and self.margin > 0.0):
             raise ValueError(f"DOVS observation: margin must be a finite number > 0 [m], got {self.margin!r}")
+        if self.encoding not in GRID_ENCODINGS:
+            raise ValueError(f"DOVS observation: encoding must be one of {GRID_ENCODINGS}, got {self.encoding!r}")
         for name in ("n_v", "n_w"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -139,7 +145,10 @@ class DOVSGridObservation:
         # The grid queries each cell's own circle: the DOVS's sampled rays, which serve plots, are not built.
         model = compute_collision_model(observation, self.robot, self.horizon, margin=self.margin)
         out = np.empty(self.n_v * self.n_w + 4, np.float32)
-        out[:-4] = model.collides(*self._cells)
+        if self.encoding == "binary":
+            out[:-4] = model.collides(*self._cells)
+        else:
+            out[:-4] = np.maximum(1.0 - model.time_to_collision(*self._cells) / self.horizon, 0.0)
         gx, gy = (float(g) for g in observation["goal"])
         v, w = (float(x) for x in observation["velocity"])
         out[-4:] = (
@@ -159,6 +168,9 @@ class DOVSGridObservation:
         return vv, ww
 
 
+GRID_ENCODINGS = ("binary", "time")
+"""What a cell of the DOVS grid observation holds (`DOVSGridObservation`)."""
+
 OBSERVATION_TYPES = ("raw", "dovs")
 """The observation types `make_observation` knows."""
 
@@ -175,7 +187,7 @@ def make_observation(name: str, robot: DifferentialDriveRobot, params: Mapping[s
             raise ValueError(f"the raw observation takes no parameters, got {sorted(params)}")
         return RawObservation()
     if name == "dovs":
-        known = {"horizon", "n_v", "n_w", "margin"}
+        known = {"horizon", "n_v", "n_w", "margin", "encoding"}
         unknown = sorted(set(params) - known)
         if unknown:
             raise ValueError(f"unknown DOVS observation parameters {unknown}; known: {sorted(known)}")

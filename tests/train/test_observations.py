@@ -47,6 +47,22 @@ def test_grid_is_compute_dovs_queried_cell_by_cell(env: gym.Env) -> None:
     assert colliding_cells > 0  # the episode meets obstacles: the comparison is not of empty grids
 
 
+def test_time_encoding_is_how_soon_each_cell_collides(env: gym.Env) -> None:
+    robot = env.unwrapped.robot
+    binary = DOVSGridObservation(robot, horizon=3.0, n_v=10, n_w=20)
+    timed = DOVSGridObservation(robot, horizon=3.0, n_v=10, n_w=20, encoding="time")
+    vv, ww = (np.ravel(c) for c in np.meshgrid(*timed.centres(), indexing="ij"))
+    for observation in crossing_observations(12)[::4]:
+        soon = timed.observe(observation)
+        times = compute_dovs(observation, robot, 3.0, margin=0.03).time_to_collision(vv, ww)
+        np.testing.assert_allclose(soon[:200], np.where(times <= 3.0, 1.0 - times / 3.0, 0.0), atol=1e-6)
+        assert np.all((soon[:200] > 0.0) <= (binary.observe(observation)[:200] == 1.0))  # colliding where > 0
+        np.testing.assert_array_equal(soon[200:], binary.observe(observation)[200:])
+    assert timed.space().contains(soon)
+    with pytest.raises(ValueError, match="encoding"):
+        DOVSGridObservation(robot, encoding="seconds")
+
+
 def test_cell_centres_span_the_velocity_limits(env: gym.Env) -> None:
     robot = env.unwrapped.robot
     v, w = DOVSGridObservation(robot, n_v=20, n_w=40).centres()
