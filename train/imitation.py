@@ -2,7 +2,7 @@
 
 The hyperparameter key ``pretrain`` (a mapping) asks for it::
 
-    pretrain: {policy: dovs, episodes: 100, epochs: 20, seed: 3000000}
+    pretrain: {policy: dovs, episodes: 100, epochs: 20, seed: 3000000, dagger_rounds: 8, dagger_episodes: 40}
 
 The teacher (any policy of the harness, `dovs_gym.evaluation.make_policy`: ``dovs`` by default) drives
 ``episodes`` episodes of the run's env, seeded ``seed, seed + 1, ...`` (far from the seeds of the evaluations and of
@@ -11,10 +11,18 @@ and the discounted return from there on are kept (`demonstrate`). Then `pretrain
 over them, the policy's mean action to the teacher's (PPO: the Gaussian's mean, its spread left as it is, so that
 exploration starts where it would have; SAC and TD3: the actor's deterministic action) and, for PPO, its value to
 the returns, so that the first updates do not undo the cloning with a critic that knows nothing.
+
+A clone drifts: its small errors take it to states the teacher never showed it, where its errors grow (it drove
+crossing-12 behind the shield in 32 s, with 13 % timeouts, where the DOVS planner takes 16 s). DAgger (Ross, Gordon
+and Bagnell, AISTATS 2011) mends that: ``dagger_rounds`` times, the learner drives ``dagger_episodes`` episodes
+itself (deterministically, behind the run's shield if it has one, on the seeds after the demonstrations'), the
+teacher labels every state it reaches with its own action, and the policy is fitted again, ``dagger_epochs``
+passes, to all the labels so far (`imitate`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -30,7 +38,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from dovs_gym import ENV_ID
 from dovs_gym.evaluation import make_policy
 
-__all__ = ["PRETRAIN_DEFAULTS", "Demonstrations", "demonstrate", "pretrain", "pretrain_settings"]
+__all__ = ["PRETRAIN_DEFAULTS", "Demonstrations", "demonstrate", "imitate", "pretrain", "pretrain_settings"]
 
 PRETRAIN_DEFAULTS: dict[str, Any] = {
     "policy": "dovs",
@@ -39,6 +47,9 @@ PRETRAIN_DEFAULTS: dict[str, Any] = {
     "seed": 3_000_000,
     "batch_size": 256,
     "learning_rate": 1e-3,
+    "dagger_rounds": 0,
+    "dagger_episodes": 40,
+    "dagger_epochs": 10,
 }
 """The ``pretrain`` mapping's keys and defaults."""
 
@@ -55,9 +66,11 @@ def pretrain_settings(value: Any) -> dict[str, Any]:
     if unknown:
         raise ValueError(f"pretrain: unknown keys {unknown}; known: {sorted(PRETRAIN_DEFAULTS)}")
     settings = {**PRETRAIN_DEFAULTS, **dict(value)}
-    for key in ("episodes", "epochs", "batch_size"):
+    for key in ("episodes", "epochs", "batch_size", "dagger_episodes", "dagger_epochs"):
         if not isinstance(settings[key], int) or settings[key] < 1:
             raise ValueError(f"pretrain.{key} must be an integer >= 1, got {settings[key]!r}")
+    if not isinstance(settings["dagger_rounds"], int) or settings["dagger_rounds"] < 0:
+        raise ValueError(f"pretrain.dagger_rounds must be an integer >= 0, got {settings['dagger_rounds']!r}")
     return settings
 
 
@@ -88,23 +101,76 @@ def demonstrate(
     """Return the demonstrations of ``settings["policy"]`` on the env of ``env_kwargs``, seen through the learning
     ``observation`` type, returns discounted by ``gamma``; ``wrap`` (env -> env) puts the env behind the run's
     shield."""
+    seeds = range(settings["seed"], settings["seed"] + settings["episodes"])
+    return _drive(env_kwargs, observation, settings["policy"], seeds, gamma, wrap)[0]
+
+
+def imitate(
+    model: BaseAlgorithm,
+    env_kwargs: Mapping[str, Any],
+    observation: Any,
+    settings: Mapping[str, Any],
+    wrap: Any = None,
+) -> dict[str, Any]:
+    """Clone the teacher into ``model`` (`demonstrate`, `pretrain`), then run the DAgger rounds of ``settings``
+    (see the module's docstring); return the cloning's losses and teacher's success rate, and each round's learner
+    success rate and mean time to the goal [s] (``dagger``)."""
+    gamma = float(model.gamma)  # type: ignore[attr-defined]
+    demonstrations = demonstrate(env_kwargs, observation, settings, gamma, wrap)
+    report: dict[str, Any] = pretrain(model, demonstrations, settings)
+    refit = {**settings, "epochs": settings["dagger_epochs"]}
+    first = settings["seed"] + settings["episodes"]
+    rounds = []
+    for k in range(settings["dagger_rounds"]):
+        seeds = range(first + k * settings["dagger_episodes"], first + (k + 1) * settings["dagger_episodes"])
+        labelled, times = _drive(env_kwargs, observation, settings["policy"], seeds, gamma, wrap, learner=model)
+        demonstrations = _joined(demonstrations, labelled)
+        losses = pretrain(model, demonstrations, refit)
+        rounds.append(
+            {
+                "learner_success_rate": labelled.successes / len(seeds),
+                "learner_time_to_goal": float(np.mean(times)) if times else math.nan,
+                "labels": len(demonstrations.actions),
+                "action_loss": losses["action_loss"],
+            }
+        )
+    if rounds:
+        report["dagger"] = rounds
+    return report
+
+
+def _drive(
+    env_kwargs: Mapping[str, Any],
+    observation: Any,
+    teacher_name: str,
+    seeds: range,
+    gamma: float,
+    wrap: Any,
+    learner: BaseAlgorithm | None = None,
+) -> tuple[Demonstrations, list[float]]:
+    """Return the teacher's actions at every period of the episodes ``seeds``, driven by the teacher itself or, given
+    a ``learner``, by the learner's deterministic actions; and the times [s] of the episodes that reached the goal."""
     env: gym.Env[Any, Any] = gym.make(ENV_ID, **env_kwargs)
     env = wrap(env) if wrap is not None else env
-    teacher = make_policy(settings["policy"], env)
-    seen, actions, returns, successes = [], [], [], 0
-    for seed in range(settings["seed"], settings["seed"] + settings["episodes"]):
+    teacher = make_policy(teacher_name, env)
+    seen, actions, returns, successes, times = [], [], [], 0, []
+    for seed in seeds:
         raw, _ = env.reset(seed=seed)
         rewards, start = [], True
         while True:
             action, _ = teacher.predict(raw, episode_start=np.array([start]), deterministic=True)
             seen.append(observation.observe(raw))
             actions.append(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
+            if learner is not None:
+                action, _ = learner.predict(seen[-1], deterministic=True)
             raw, reward, terminated, truncated, info = env.step(action)
             rewards.append(float(reward))
             start = False
             if terminated or truncated:
                 break
         successes += bool(info["is_success"])
+        if info["is_success"]:
+            times.append(float(info["time"]))
         total, episode = 0.0, []
         for reward in reversed(rewards):
             total = reward + gamma * total
@@ -114,7 +180,23 @@ def demonstrate(
     stacked = (
         {key: np.stack([s[key] for s in seen]) for key in seen[0]} if isinstance(seen[0], Mapping) else np.stack(seen)
     )
-    return Demonstrations(stacked, np.stack(actions), np.asarray(returns, dtype=np.float32), successes)
+    return Demonstrations(stacked, np.stack(actions), np.asarray(returns, dtype=np.float32), successes), times
+
+
+def _joined(first: Demonstrations, second: Demonstrations) -> Demonstrations:
+    """Return the labels of both (the first's teacher successes kept: they count the teacher's own episodes)."""
+    if isinstance(first.observations, Mapping):
+        observations: Any = {
+            key: np.concatenate([first.observations[key], second.observations[key]]) for key in first.observations
+        }
+    else:
+        observations = np.concatenate([first.observations, second.observations])
+    return Demonstrations(
+        observations,
+        np.concatenate([first.actions, second.actions]),
+        np.concatenate([first.returns, second.returns]),
+        first.successes,
+    )
 
 
 def pretrain(model: BaseAlgorithm, demonstrations: Demonstrations, settings: Mapping[str, Any]) -> dict[str, float]:

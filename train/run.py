@@ -37,7 +37,7 @@ from train.config import (
     write_config,
 )
 from train.curves import plot_learning_curve
-from train.imitation import demonstrate, pretrain, pretrain_settings
+from train.imitation import imitate, pretrain_settings
 from train.observations import OBSERVATION_TYPES, LearningObservation, make_observation
 
 __all__ = ["ARTIFACTS", "EVAL_SEED", "RunSettings", "make_venv", "train"]
@@ -70,7 +70,8 @@ class RunSettings:
         out: the run's folder.
         scenario: the env's scenario.
         n_obstacles: its moving obstacles (None: the scenario's default).
-        timesteps: total env steps (None: the hyperparameter file's ``n_timesteps``).
+        timesteps: total env steps (None: the hyperparameter file's ``n_timesteps``); 0 with ``pretrain``: the
+            imitation alone.
         n_envs: envs stepped together (None: the file's ``n_envs``, else 8).
         seed: the run's seed (the algorithm's and the envs' first resets).
         obs: the observation type, ``raw`` or ``dovs``.
@@ -132,8 +133,10 @@ def train(settings: RunSettings) -> Path:
     key, section = load_hyperparams(settings.algo, settings.scenario, settings.obs, settings.hyperparams)
     n_envs = settings.n_envs if settings.n_envs is not None else int(section.get("n_envs", 8))
     timesteps = settings.timesteps if settings.timesteps is not None else int(section.get("n_timesteps", 100_000))
-    if n_envs < 1 or timesteps < 1:
-        raise ValueError(f"n_envs and timesteps must be >= 1, got {n_envs} and {timesteps}")
+    if n_envs < 1 or timesteps < (0 if section.get("pretrain") is not None else 1):
+        raise ValueError(
+            f"n_envs and timesteps must be >= 1 (timesteps >= 0 with pretrain), got {n_envs} and {timesteps}"
+        )
     normalize = _normalize_kwargs(settings.normalize, section.get("normalize", False))
     frame_stack = section.get("frame_stack", 1)
     if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
@@ -183,8 +186,7 @@ def train(settings: RunSettings) -> Path:
         model = _make_model(settings, section, config, venv, start, out)
         if cloning is not None and start is None:
             wrap = None if shield is None else functools.partial(_wrap, observation=None, shield=shield)
-            demonstrations = demonstrate(env_kwargs, observation, cloning, float(model.gamma), wrap)  # type: ignore[attr-defined]
-            config["pretrained"] = pretrain(model, demonstrations, cloning)
+            config["pretrained"] = imitate(model, env_kwargs, observation, cloning, wrap)
         callbacks: list[BaseCallback] = []
         if settings.checkpoint_every:
             save_freq = max(settings.checkpoint_every // n_envs, 1)

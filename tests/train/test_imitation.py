@@ -61,5 +61,32 @@ def test_the_cloned_policy_drives_as_the_teacher(tmp_path: Path, algo: str) -> N
 def test_pretrain_is_checked(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="unknown keys"):
         pretrain_settings({"teacher": "dovs"})
+    with pytest.raises(ValueError, match="dagger_rounds"):
+        pretrain_settings({"dagger_rounds": -1})
     with pytest.raises(ValueError, match="normalize: false"):
         run(tmp_path, "ppo", {"normalize": True, "pretrain": {}})
+
+
+def test_dagger_rounds_label_the_learners_own_states(tmp_path: Path) -> None:
+    cloning = {"policy": "dovs", "episodes": 2, "epochs": 50, "seed": 7, "batch_size": 64}
+    cloning |= {"dagger_rounds": 2, "dagger_episodes": 2, "dagger_epochs": 20}
+    section = {"policy_kwargs": {"net_arch": [32]}, "observation_kwargs": GRID, "env_kwargs": {"goal_distance": 3.0}}
+    section |= {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    path = run(tmp_path, "ppo", {**section, "pretrain": cloning}, timesteps=0)  # the imitation alone
+    config = yaml.safe_load(path.with_name("config.yml").read_text())
+    assert config["trained_timesteps"] == 0
+    rounds = config["pretrained"]["dagger"]
+    assert len(rounds) == 2
+    env = gym.make(dovs_gym.ENV_ID, **ENV)
+    observation = make_observation("dovs", env.unwrapped.robot, GRID)
+    shown = demonstrate(ENV, observation, pretrain_settings(cloning), 0.99)
+    # Each round adds the labels of the episodes the learner drove (the teacher's 2 episodes first).
+    assert len(shown.actions) < rounds[0]["labels"] < rounds[1]["labels"]
+    assert all(0.0 <= r["learner_success_rate"] <= 1.0 and r["action_loss"] >= 0.0 for r in rounds)
+    actions, _ = load_agent(path, env).model.predict(shown.observations, deterministic=True)
+    assert np.mean(np.abs(actions - shown.actions)) < 0.15
+
+
+def test_no_steps_without_imitation(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="timesteps"):
+        run(tmp_path, "ppo", {"n_steps": 32}, timesteps=0)
