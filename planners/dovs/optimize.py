@@ -297,9 +297,9 @@ def _slsqp(
         "meq": meq,
         "n": k,
     }
-    buffer = np.zeros(
-        max(k * (k + 1) // 2 + 3 * m * k - (m + 5 * k + 7) * meq + 9 * m + 8 * k * k + 35 * k + meq * meq + 28, 1)
-    )
+    # The solver's workspace, sized as minimize sizes it (its subproblems' worst case).
+    size = k * (k + 1) // 2 + 3 * m * k - (m + 5 * k + 7) * meq + 9 * m + 8 * k * k + 35 * k + meq * meq + 28
+    buffer = np.zeros(max(size + (2 * k * (k + 1) if m == meq else 0), 1))
     indices = np.zeros(max(m + 2 * k + 2, 1), dtype=np.int32)
     multipliers = np.zeros(max(1, m + 2 * k + 2))
     normals = np.zeros((max(1, m), k), order="F")
