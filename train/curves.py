@@ -1,11 +1,12 @@
-"""The learning curve: the harness's success (and collision) rate against env steps, from ``evaluations.csv``."""
+"""The learning curve: the harness's success (and collision) rate against env steps, from ``evaluations.csv``; and
+an imitation's, the learner's success and time to the goal over its DAgger rounds."""
 
 from __future__ import annotations
 
 import csv
 from pathlib import Path
 
-__all__ = ["plot_learning_curve", "plot_learning_curves", "read_evaluations"]
+__all__ = ["plot_imitation_curve", "plot_learning_curve", "plot_learning_curves", "read_evaluations"]
 
 
 def read_evaluations(csv_path: str | Path) -> dict[str, list[float]]:
@@ -60,6 +61,30 @@ def plot_learning_curves(runs: dict[str, str | Path], png_path: str | Path, titl
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
     success.legend(loc="lower right", fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png_path)
+    plt.close(fig)
+
+
+def plot_imitation_curve(rounds: list[dict[str, float]], png_path: str | Path, title: str = "") -> None:
+    """Draw the learner's success rate and time to the goal [s] in the episodes it drove in each DAgger round
+    (`train.imitation.imitate`'s ``dagger``), against the round, into a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (success, time) = plt.subplots(1, 2, figsize=(9.0, 3.4), dpi=100, sharex=True)
+    index = list(range(1, len(rounds) + 1))
+    success.plot(index, [r["learner_success_rate"] for r in rounds], marker=".")
+    time.plot(index, [r["learner_time_to_goal"] for r in rounds], marker=".")
+    success.set_ylabel("success rate (the round's episodes)")
+    success.set_ylim(-0.02, 1.02)
+    time.set_ylabel("time to goal [s]")
+    for ax in (success, time):
+        ax.set_xlabel("DAgger round (the learner drives, the teacher labels)")
+        ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(png_path)

@@ -36,7 +36,7 @@ from train.config import (
     read_config,
     write_config,
 )
-from train.curves import plot_learning_curve
+from train.curves import plot_imitation_curve, plot_learning_curve
 from train.imitation import imitate, pretrain_settings
 from train.observations import OBSERVATION_TYPES, LearningObservation, make_observation
 
@@ -232,9 +232,11 @@ def train(settings: RunSettings) -> Path:
         wall_time_s=round(wall + float(config.get("wall_time_s", 0.0)), 1),
     )
     write_config(out / "config.yml", config)
+    title = f"{settings.algo} on {settings.obs} observations, {settings.scenario}-{env_kwargs['n_obstacles']}"
     if (out / "evaluations.csv").is_file():
-        title = f"{settings.algo} on {settings.obs} observations, {settings.scenario}-{env_kwargs['n_obstacles']}"
         plot_learning_curve(out / "evaluations.csv", out / "learning_curve.png", title)
+    elif config.get("pretrained", {}).get("dagger"):
+        plot_imitation_curve(config["pretrained"]["dagger"], out / "learning_curve.png", f"{title}, imitation")
     return out / "model.zip"
 
 

@@ -83,6 +83,7 @@ def test_dagger_rounds_label_the_learners_own_states(tmp_path: Path) -> None:
     # Each round adds the labels of the episodes the learner drove (the teacher's 2 episodes first).
     assert len(shown.actions) < rounds[0]["labels"] < rounds[1]["labels"]
     assert all(0.0 <= r["learner_success_rate"] <= 1.0 and r["action_loss"] >= 0.0 for r in rounds)
+    assert path.with_name("learning_curve.png").is_file()  # the rounds' curve, without RL's evaluations
     actions, _ = load_agent(path, env).model.predict(shown.observations, deterministic=True)
     assert np.mean(np.abs(actions - shown.actions)) < 0.15
 
