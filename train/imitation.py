@@ -23,6 +23,7 @@ passes, to all the labels so far (`imitate`).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -114,7 +115,8 @@ def imitate(
 ) -> dict[str, Any]:
     """Clone the teacher into ``model`` (`demonstrate`, `pretrain`), then run the DAgger rounds of ``settings``
     (see the module's docstring); return the cloning's losses and teacher's success rate, and each round's learner
-    success rate and mean time to the goal [s] (``dagger``)."""
+    success rate and mean time to the goal [s] (``dagger``), and the wall time it all took [s]."""
+    began = time.perf_counter()
     gamma = float(model.gamma)  # type: ignore[attr-defined]
     demonstrations = demonstrate(env_kwargs, observation, settings, gamma, wrap)
     report: dict[str, Any] = pretrain(model, demonstrations, settings)
@@ -136,6 +138,7 @@ def imitate(
         )
     if rounds:
         report["dagger"] = rounds
+    report["wall_time_s"] = round(time.perf_counter() - began, 1)
     return report
 
 
