@@ -234,25 +234,10 @@ def chain_ends(start: FloatArray, dv: FloatArray, dw: FloatArray, durations: Flo
     microseconds sooner (the planner's seeds build dozens of chains a period)."""
     k = len(durations)
     ends = np.empty((1, k + 1, 5))
-    _chain(
+    chains_into(
         start.reshape(1, 5), dv.reshape(1, k), dw.reshape(1, k), durations.reshape(1, k), _NO_TIMES, ends, _NO_STATES
     )
     return ends[0]
-
-
-def chains_into(
-    start: FloatArray,
-    dv: FloatArray,
-    dw: FloatArray,
-    durations: FloatArray,
-    times: FloatArray,
-    ends: FloatArray,
-    states: FloatArray,
-) -> None:
-    """Fill ``ends`` (M, K + 1, 5) and ``states`` (M, T, 5) with `propagate_chain_at` of the M chains ``start``
-    (M, 5), ``dv``, ``dw``, ``durations`` (M, K) at ``times`` (T,), all float64 and C-contiguous: the same numbers,
-    without its broadcasting and allocation (the planner's optimiser evaluates one family of chains many times)."""
-    _chain(start, dv, dw, durations, times, ends, states)
 
 
 def propagate_chain_at(
@@ -261,7 +246,7 @@ def propagate_chain_at(
     """Return the states at the ends of a chain of stretches (`propagate_chain`) and at the given times along it.
 
     Each stretch's motion in its own start frame is `propagate`'s (its start velocities are the sums of the
-    velocity changes before it); the chain turns and adds them up, in one compiled loop (`_chain`).
+    velocity changes before it); the chain turns and adds them up, in one compiled loop (`chains_into`).
 
     Args:
         start, dv, dw, durations: the chain, as in `propagate_chain`.
@@ -284,12 +269,12 @@ def propagate_chain_at(
 
     ends = np.empty((batch, k + 1, 5))
     states = np.empty((batch, len(times), 5))
-    _chain(flat(start, 5), flat(dv, k), flat(dw, k), flat(durations, k), times, ends, states)
+    chains_into(flat(start, 5), flat(dv, k), flat(dw, k), flat(durations, k), times, ends, states)
     return ends.reshape(*shape[:-1], k + 1, 5), states.reshape(*shape[:-1], len(times), 5)
 
 
 @numba.njit(cache=True)
-def _chain(
+def chains_into(
     start: FloatArray,
     dv: FloatArray,
     dw: FloatArray,
@@ -299,7 +284,8 @@ def _chain(
     states: FloatArray,
 ) -> None:
     """Fill ``ends`` (M, K + 1, 5) and ``states`` (M, T, 5) for the chains ``start`` (M, 5), ``dv``, ``dw``,
-    ``durations`` (M, K) at ``times`` (T,) (see `propagate_chain_at`).
+    ``durations`` (M, K) at ``times`` (T,), all float64 and C-contiguous: `propagate_chain_at` without its
+    broadcasting and allocation (the planner's optimiser evaluates one family of chains many times).
 
     The sums run in the order of the stretches: the velocities ``v_i = v_0 + sum_{j < i} dv_j t_j``, the headings
     and the positions, each stretch's displacement turned by the heading it starts with. A chain that starts as the
