@@ -24,7 +24,8 @@ def test_the_project_ships_a_raw_and_a_dovs_agent() -> None:
 def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
     config = read_config(path)
     scenario, n_obstacles = config["env_kwargs"]["scenario"], config["env_kwargs"]["n_obstacles"]
-    assert config["status"] in ("done", "interrupted", "checkpoint") and config["trained_timesteps"] > 0
+    assert config["status"] in ("done", "interrupted", "checkpoint")
+    assert config["trained_timesteps"] > 0 or config["pretrained"]  # RL steps, or an imitation alone
     assert path.with_suffix(".png").is_file() and path.with_suffix(".eval.json").is_file()
     assert companion(path, "vecnormalize.pkl").is_file() == bool(config["normalize"])
     env = gym.make(dovs_gym.ENV_ID, scenario=scenario, n_obstacles=n_obstacles)
