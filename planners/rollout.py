@@ -257,9 +257,8 @@ class GapQuery:
     arguments gathered once (an optimiser asks at every iterate)."""
 
     def __init__(self, obstacles: ObstacleSet, times: FloatArray, radius: float, cap: float) -> None:
-        self.times = np.ascontiguousarray(times, dtype=np.float64)
         self.arguments = (
-            self.times,
+            np.ascontiguousarray(times, dtype=np.float64),
             obstacles.velocities,
             obstacles.turn_rates,
             obstacles.pivots,

@@ -231,12 +231,15 @@ def optimize(
         return OptimizationResult(_trajectory(seed, x0), True, 0, "warm start kept")
     live = (np.abs(constraints.jacobians(x0)[0]).max(axis=1) > 1e-9) | (np.abs(equal0[0]) > 1e-9)
 
-    x, iterations, message = _slsqp(
-        x0,
-        lambda x: (constraints.at(x)[0][0][live], constraints.at(x)[1][0]),
-        lambda x: (constraints.jacobians(x)[0][live], constraints.jacobians(x)[1]),
-        max_iterations,
-    )
+    def values(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        equal, inequal = constraints.at(x)
+        return equal[0][live], inequal[0]
+
+    def jacobians(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        equal, inequal = constraints.jacobians(x)
+        return equal[live], inequal
+
+    x, iterations, message = _slsqp(x0, values, jacobians, max_iterations)
     durations = np.maximum(x, 0.0)
     equal, inequal = constraints.at(durations)
     feasible = bool(np.abs(equal[0]).max() < 0.05 and inequal[0].min() > -1e-3)
