@@ -1,7 +1,7 @@
 # PPO's policy on the DOVS grid (how soon each cell collides, over the DOVS planner's 5 s horizon), crossing-12,
 # behind the shield, learned by imitating the DOVS planner alone: behaviour cloning, then DAgger rounds in which the
 # agent drives and the planner labels the states it reaches (train.imitation). n_timesteps 0: no RL after it.
-crossing-dovs:
+crossing-dovs: &dagger
   n_envs: 2
   n_timesteps: 0
   policy: MlpPolicy
@@ -28,3 +28,7 @@ crossing-dovs:
     dagger_rounds: 16
     dagger_episodes: 40
     dagger_epochs: 15
+
+# The same recipe on the arcs family (pass --scenario arcs --n-obstacles 12): obstacles on circular arcs, the planner
+# and the shield tracking their turn rates.
+arcs-dovs: *dagger
