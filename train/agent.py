@@ -36,7 +36,8 @@ class Agent:
             statistics are read (it is never stepped), so a live one from training may be given.
         frame_stack: the frames of the (flat) observation the model sees at once, as SB3's ``VecFrameStack``
             stacks them in training: oldest first, zeros before an episode's first frame. Each env of a batch
-            keeps its own frames, by its index, restarted by ``episode_start``.
+            keeps its own frames, by its index, restarted by ``episode_start``, and so its observation type's
+            memory (a tracked grid's obstacle tracks: `train.observations.DOVSGridObservation.observe_step`).
         robot, dt: the robot and control period of the env it drives (None where unknown), for those who wrap
             it, such as the DOVS shield.
     """
@@ -59,6 +60,7 @@ class Agent:
         self.robot = robot
         self.dt = dt
         self._frames: NDArray[np.float32] | None = None
+        self._memories: dict[int, Any] = {}
 
     def predict(
         self,
@@ -74,7 +76,15 @@ class Agent:
             if batch
             else [observation]
         )
-        features = _stack([self.observation.observe(single) for single in singles])
+        starts = np.zeros(len(singles), dtype=bool)
+        if episode_start is not None:
+            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[: len(singles)]
+        observed = []
+        for i, single in enumerate(singles):
+            memory = self.observation.new_memory() if starts[i] or i not in self._memories else self._memories[i]
+            features_i, self._memories[i] = self.observation.observe_step(single, memory)
+            observed.append(features_i)
+        features = _stack(observed)
         if self.frame_stack > 1:
             features = self._stacked(features, episode_start)
         if self.normalizer is not None:
@@ -119,7 +129,8 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
     if algo not in ALGOS:
         raise ValueError(f"{path}: its config names the unknown algorithm {algo!r}; known: {', '.join(ALGOS)}")
     kind = config["observation"]["type"]
-    observation = make_observation(kind, env.unwrapped.robot, config["observation"].get("params"))  # type: ignore[attr-defined]
+    unwrapped: Any = env.unwrapped
+    observation = make_observation(kind, unwrapped.robot, config["observation"].get("params"), unwrapped.dt)
     model = ALGOS[algo].load(path, device="cpu")
     frame_stack = config.get("hyperparams", {}).get("frame_stack", 1)
     expected = stacked_space(observation.space(env.observation_space), frame_stack)
@@ -137,7 +148,6 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
         with open(stats, "rb") as f:
             normalizer = pickle.load(f)
         normalizer.training = False
-    unwrapped: Any = env.unwrapped
     return Agent(model, observation, normalizer, frame_stack, unwrapped.robot, unwrapped.dt)
 
 

@@ -159,10 +159,11 @@ def _drive(
     seen, actions, returns, successes, times = [], [], [], 0, []
     for seed in seeds:
         raw, _ = env.reset(seed=seed)
-        rewards, start = [], True
+        rewards, start, memory = [], True, observation.new_memory()
         while True:
             action, _ = teacher.predict(raw, episode_start=np.array([start]), deterministic=True)
-            seen.append(observation.observe(raw))
+            features, memory = observation.observe_step(raw, memory)
+            seen.append(features)
             actions.append(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
             if learner is not None:
                 action, _ = learner.predict(seen[-1], deterministic=True)

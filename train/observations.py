@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from dovs_gym.observation import GOAL_LIMIT
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.dovs.model import compute_collision_model
+from planners.tracking import LastPeriod, ObstacleTracker, tracked
 
 __all__ = [
     "OBSERVATION_TYPES",
@@ -28,6 +29,7 @@ __all__ = [
     "LearningObservation",
     "ObservationType",
     "RawObservation",
+    "TrackingMemory",
     "make_observation",
 ]
 
@@ -49,6 +51,15 @@ class ObservationType(Protocol):
         """Return the transform of one (not batched) raw observation."""
         ...
 
+    def new_memory(self) -> Any:
+        """Return what the type carries from one observation to the next at an episode's start (None: nothing)."""
+        ...
+
+    def observe_step(self, observation: Mapping[str, NDArray[np.float32]], memory: Any) -> tuple[Any, Any]:
+        """Return the transform of one raw observation of an episode and the memory for the next (``memory``:
+        the last observation's, or `new_memory`'s at the episode's start; it is not changed)."""
+        ...
+
 
 @dataclass(frozen=True)
 class RawObservation:
@@ -67,6 +78,28 @@ class RawObservation:
     def observe(self, observation: Mapping[str, NDArray[np.float32]]) -> Any:
         """Return the observation itself."""
         return observation
+
+    def new_memory(self) -> None:
+        """Return nothing: the raw observation carries nothing over."""
+        return None
+
+    def observe_step(self, observation: Mapping[str, NDArray[np.float32]], memory: None) -> tuple[Any, None]:
+        """Return the observation itself, and nothing to carry over."""
+        return observation, None
+
+
+@dataclass(frozen=True)
+class TrackingMemory:
+    """What a tracked DOVS grid carries from one observation of an episode to the next.
+
+    Attributes:
+        tracker: the obstacles' tracks (`planners.tracking.ObstacleTracker`).
+        last: the robot's velocity at the last observation, twice (as the command it ran: `observe_step`); None at
+            the episode's start.
+    """
+
+    tracker: ObstacleTracker
+    last: LastPeriod | None = None
 
 
 @dataclass(frozen=True)
@@ -96,6 +129,11 @@ class DOVSGridObservation:
             more conservative.
         encoding: ``"binary"`` (collides or not, RL-DOVS's grid) or ``"time"`` (how soon: the DOVS planner's
             choice between passing before and after an obstacle turns on its times, which the binary grid drops).
+        track_obstacles: where the observation has no ``"obstacle_turn_rates"``, estimate them by the DOVS
+            planner's tracker (`planners.tracking.ObstacleTracker`) over the episode's observations
+            (`observe_step`), so that the grid predicts each obstacle on its arc, as the planner and the shield do;
+            else on its line.
+        dt: the env's control period [s], which the tracker needs (not a parameter of the grid: the env's).
     """
 
     robot: DifferentialDriveRobot
@@ -104,6 +142,8 @@ class DOVSGridObservation:
     n_w: int = 40
     margin: float = 0.03
     encoding: str = "binary"
+    track_obstacles: bool = False
+    dt: float | None = None
 
     name = "dovs"
 
@@ -114,6 +154,10 @@ class DOVSGridObservation:
             raise ValueError(f"DOVS observation: margin must be a finite number > 0 [m], got {self.margin!r}")
         if self.encoding not in GRID_ENCODINGS:
             raise ValueError(f"DOVS observation: encoding must be one of {GRID_ENCODINGS}, got {self.encoding!r}")
+        if not isinstance(self.track_obstacles, bool):
+            raise ValueError(f"DOVS observation: track_obstacles must be true or false, got {self.track_obstacles!r}")
+        if self.track_obstacles and not (self.dt is not None and math.isfinite(self.dt) and self.dt > 0.0):
+            raise ValueError(f"DOVS observation: tracking needs the env's control period dt > 0 [s], got {self.dt!r}")
         for name in ("n_v", "n_w"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -122,7 +166,7 @@ class DOVSGridObservation:
     def params(self) -> dict[str, Any]:
         """Return the grid's parameters (the robot comes from the env)."""
         params = asdict(self)
-        del params["robot"]
+        del params["robot"], params["dt"]
         return params
 
     def centres(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -159,6 +203,28 @@ class DOVSGridObservation:
         )
         return out
 
+    def new_memory(self) -> TrackingMemory | None:
+        """Return the obstacle tracks of an episode's start (None without ``track_obstacles``)."""
+        if not self.track_obstacles:
+            return None
+        assert self.dt is not None  # checked on construction
+        return TrackingMemory(ObstacleTracker(self.dt))
+
+    def observe_step(
+        self, observation: Mapping[str, NDArray[np.float32]], memory: TrackingMemory | None
+    ) -> tuple[NDArray[np.float32], TrackingMemory | None]:
+        """Return the flat vector of one raw observation of an episode, the obstacles' turn rates tracked from
+        ``memory`` (`new_memory`'s at the episode's start; None: not tracked), and the memory for the next.
+
+        The robot's own motion over each period (`planners.tracking.ego_motion`) is the arc of the mean of its
+        velocities at the period's two ends: the command the policy sent is not used, since a shield may have
+        replaced it, so that training and inference see the same grid."""
+        if memory is None:
+            return self.observe(observation), None
+        tracker, observation, _ = tracked(memory.tracker, dict(observation), memory.last, self.robot)
+        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        return self.observe(observation), TrackingMemory(tracker, (velocity, velocity))
+
     @functools.cached_property
     def _cells(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Return every cell's centre, row-major: v (n_v * n_w,) [m/s] and w [rad/s], read-only."""
@@ -175,8 +241,11 @@ OBSERVATION_TYPES = ("raw", "dovs")
 """The observation types `make_observation` knows."""
 
 
-def make_observation(name: str, robot: DifferentialDriveRobot, params: Mapping[str, Any] | None = None) -> Any:
-    """Return the observation type ``name`` (`OBSERVATION_TYPES`) with ``params`` for ``robot``.
+def make_observation(
+    name: str, robot: DifferentialDriveRobot, params: Mapping[str, Any] | None = None, dt: float | None = None
+) -> Any:
+    """Return the observation type ``name`` (`OBSERVATION_TYPES`) with ``params`` for ``robot``, in an env of
+    control period ``dt`` [s] (which a tracked DOVS grid needs).
 
     Raises:
         ValueError: an unknown name, or parameters the type does not take.
@@ -187,16 +256,17 @@ def make_observation(name: str, robot: DifferentialDriveRobot, params: Mapping[s
             raise ValueError(f"the raw observation takes no parameters, got {sorted(params)}")
         return RawObservation()
     if name == "dovs":
-        known = {"horizon", "n_v", "n_w", "margin", "encoding"}
+        known = {"horizon", "n_v", "n_w", "margin", "encoding", "track_obstacles"}
         unknown = sorted(set(params) - known)
         if unknown:
             raise ValueError(f"unknown DOVS observation parameters {unknown}; known: {sorted(known)}")
-        return DOVSGridObservation(robot, **params)
+        return DOVSGridObservation(robot, **params, dt=dt)
     raise ValueError(f"unknown observation type {name!r}; known: {', '.join(OBSERVATION_TYPES)}")
 
 
 class LearningObservation(gym.ObservationWrapper[Any, Any, Any]):
-    """Wraps the env so that it returns an observation type's transform of its raw observation.
+    """Wraps the env so that it returns an observation type's transform of its raw observation, carrying the
+    type's memory (a tracked grid's obstacle tracks) over the episode's observations.
 
     Args:
         env: the dovs_gym env (any wrapper of it).
@@ -206,9 +276,17 @@ class LearningObservation(gym.ObservationWrapper[Any, Any, Any]):
 
     def __init__(self, env: gym.Env[Any, Any], name: str, params: Mapping[str, Any] | None = None) -> None:
         super().__init__(env)
-        self.kind = make_observation(name, env.unwrapped.robot, params)  # type: ignore[attr-defined]
+        unwrapped: Any = env.unwrapped
+        self.kind = make_observation(name, unwrapped.robot, params, unwrapped.dt)
         self.observation_space = self.kind.space(env.observation_space)
+        self._memory = self.kind.new_memory()
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        """Reset the env and the observation type's memory."""
+        self._memory = self.kind.new_memory()
+        return super().reset(seed=seed, options=options)
 
     def observation(self, observation: Any) -> Any:
         """Return the transformed observation."""
-        return self.kind.observe(observation)
+        features, self._memory = self.kind.observe_step(observation, self._memory)
+        return features

@@ -149,7 +149,7 @@ def train(settings: RunSettings) -> Path:
     probe = gym.make(ENV_ID, **env_kwargs)  # a bad env argument fails here, with the env's message
     unwrapped: Any = probe.unwrapped
     env_kwargs["n_obstacles"] = unwrapped.config.n_moving
-    observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"))
+    observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"), unwrapped.dt)
     shield = _shield_config(settings, probe)
     stacked_space(observation.space(probe.observation_space), frame_stack)  # only flat observations stack
     cloning = _pretrain_settings(section, normalize)

@@ -29,6 +29,8 @@ crossing-dovs: &dagger
     dagger_episodes: 40
     dagger_epochs: 15
 
-# The same recipe on the arcs family (pass --scenario arcs --n-obstacles 12): obstacles on circular arcs, the planner
-# and the shield tracking their turn rates.
-arcs-dovs: *dagger
+# The same recipe on the arcs family (pass --scenario arcs --n-obstacles 12): obstacles on circular arcs, whose turn
+# rates the grid tracks as the planner and the shield do.
+arcs-dovs:
+  <<: *dagger
+  observation_kwargs: {horizon: 5.0, n_v: 20, n_w: 40, margin: 0.03, encoding: time, track_obstacles: true}
