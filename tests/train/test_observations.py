@@ -10,6 +10,7 @@ import pytest
 
 import dovs_gym
 from planners.dovs.model import compute_dovs
+from train.agent import Agent
 from train.observations import DOVSGridObservation, LearningObservation, RawObservation, make_observation
 
 
@@ -101,3 +102,82 @@ def test_make_observation_rejects_unknown_names_and_parameters(env: gym.Env) -> 
         make_observation("dovs", robot, {"cells": 5})
     with pytest.raises(ValueError, match="horizon"):
         make_observation("dovs", robot, {"horizon": -1.0})
+
+
+def arcs_observations(n: int, seed: int = 3) -> list[dict[str, np.ndarray]]:
+    """Return the first ``n`` observations of an episode of arcs-6 (turning discs), with their true turn rates,
+    the robot driving a slight left turn."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="arcs", n_obstacles=6, observe_turn_rates=True)
+    observation, _ = env.reset(seed=seed)
+    observations = [observation]
+    for _ in range(n - 1):
+        observation, *_ = env.step(np.array([0.2, 0.1], np.float32))
+        observations.append(observation)
+    return observations
+
+
+def test_a_tracked_grid_predicts_the_obstacles_on_their_arcs() -> None:
+    """Without the true turn rates, the tracked grid comes far nearer the grid of the true arcs than the grid of
+    lines does, once the tracker has seen a second of each disc's headings."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="arcs", n_obstacles=6)
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt
+    params = {"n_v": 10, "n_w": 20, "horizon": 3.0, "encoding": "time"}
+    tracking = make_observation("dovs", robot, {**params, "track_obstacles": True}, dt)
+    grid = make_observation("dovs", robot, params, dt)
+    memory, tracked_miss, line_miss = tracking.new_memory(), 0.0, 0.0
+    for step, observation in enumerate(arcs_observations(60)):
+        truth = grid.observe(observation)
+        blind = {key: value for key, value in observation.items() if key != "obstacle_turn_rates"}
+        features, memory = tracking.observe_step(blind, memory)
+        if step >= 10:
+            tracked_miss += float(np.abs(features - truth).sum())
+            line_miss += float(np.abs(grid.observe(blind) - truth).sum())
+        np.testing.assert_array_equal(tracking.observe(observation), truth)  # observed turn rates are kept
+    assert line_miss > 100.0  # the discs turn enough to matter
+    assert tracked_miss < 0.1 * line_miss
+
+
+def test_tracking_needs_the_control_period_and_a_bool() -> None:
+    robot = gym.make(dovs_gym.ENV_ID).unwrapped.robot
+    with pytest.raises(ValueError, match="dt"):
+        make_observation("dovs", robot, {"track_obstacles": True})
+    with pytest.raises(ValueError, match="track_obstacles"):
+        make_observation("dovs", robot, {"track_obstacles": 1}, 0.2)
+    assert make_observation("dovs", robot, {"track_obstacles": True}, 0.2).params()["track_obstacles"] is True
+
+
+class Counting:
+    """An observation type whose memory counts the observations of the episode so far (its feature)."""
+
+    def new_memory(self) -> int:
+        return 0
+
+    def observe_step(self, observation: dict[str, np.ndarray], memory: int) -> tuple[np.ndarray, int]:
+        return np.array([memory, 0.0], np.float32), memory + 1
+
+
+class Echo:
+    """A model whose action is its input."""
+
+    def predict(
+        self, features: np.ndarray, state: object = None, episode_start: object = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, object]:
+        return np.asarray(features), state
+
+
+def test_the_wrapper_and_the_agent_carry_the_memory_over_each_episode() -> None:
+    """The training wrapper starts the observation type's memory again at every reset, and a batched agent keeps
+    one per env, restarted by ``episode_start``."""
+    env = LearningObservation(gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6), "dovs")
+    env.kind = Counting()  # type: ignore[assignment]
+    for seed in (3, 4):
+        assert env.reset(seed=seed)[0][0] == 0.0
+        assert [env.step(np.zeros(2, np.float32))[0][0] for _ in range(3)] == [1.0, 2.0, 3.0]
+    agent = Agent(Echo(), Counting())  # type: ignore[arg-type]
+    observation = crossing_observations(1)[0]
+    batch = {key: np.stack([value] * 3) for key, value in observation.items()}
+    starts = [[True, True, True], [False, False, False], [False, True, False], [False, False, True]]
+    counts = [agent.predict(batch, episode_start=np.array(start))[0][:, 0].tolist() for start in starts]
+    assert counts == [[0, 0, 0], [1, 1, 1], [2, 0, 2], [3, 1, 0]]
+    alone = Agent(Echo(), Counting())  # type: ignore[arg-type]
+    assert [alone.predict(observation, episode_start=np.array([k == 0]))[0][0] for k in range(3)] == [0, 1, 2]
