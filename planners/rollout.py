@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numba
@@ -211,13 +211,18 @@ def prediction_spread(velocity_error: FloatArray, dt: float) -> FloatArray:
     return np.asarray(velocity_error, dtype=np.float64) / math.sqrt(3.0 * dt)
 
 
+@lru_cache(maxsize=1024)
 def clearance_times(until: float, horizon: float, period: float = 0.1, beyond: float = 0.5) -> FloatArray:
     """Return the times [s] at which a plan's clearance is checked, up to ``until``: every ``period`` within the
     ``horizon``, every ``beyond`` after it. Only static obstacles are checked past the horizon, and that part of the
-    plan is checked every ``period`` again once it comes within the horizon."""
+    plan is checked every ``period`` again once it comes within the horizon.
+
+    The array is read-only and shared: a planner asks for the same times many times a period."""
     near = np.arange(period, min(until, horizon) + 1e-9, period)
     far = np.arange(horizon + beyond, until + 1e-9, beyond) if until > horizon else np.zeros(0)
-    return np.concatenate([near, far])
+    times = np.concatenate([near, far])
+    times.setflags(write=False)
+    return times
 
 
 def rollout_gaps(

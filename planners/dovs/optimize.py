@@ -111,6 +111,7 @@ class _Constraints:
         self.safety = safety
         k = family.dv.shape[1]
         self.steps = _STEP * np.eye(k)
+        self.variants = np.empty((k + 1, k))  # x, then x + _STEP e_j
         self.key = b""
         self.values: tuple[FloatArray, FloatArray] = (np.zeros(0), np.zeros(0))
         self.derivatives: tuple[FloatArray, FloatArray] | None = None
@@ -120,7 +121,9 @@ class _Constraints:
         steps."""
         key = x.tobytes()
         if key != self.key:
-            self.values = self._evaluate(np.vstack([x, x + self.steps]))
+            self.variants[0] = x
+            np.add(x, self.steps, out=self.variants[1:])
+            self.values = self._evaluate(self.variants)
             self.key, self.derivatives = key, None
         return self.values
 

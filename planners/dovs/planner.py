@@ -550,8 +550,7 @@ class DOVSPlanner(Planner):
         moving, standing = obstacles.moving_and_static
         # The moving obstacles' sample times are the first of the static ones'.
         times = clearance_times(until if len(standing) else min(until, self.horizon), self.horizon)
-        x, y, *_ = trajectory.evaluate(times)
-        points = np.stack([x, y], axis=-1)
+        points = trajectory.positions(times)
         within = int(np.searchsorted(times, self.horizon + 1e-9))
         for subset, count in ((moving, within), (standing, len(times))):
             if not len(subset):
@@ -628,8 +627,7 @@ class DOVSPlanner(Planner):
                 dv, dw = (v - state[3]) / ramp, (w - state[4]) / ramp
                 stretches.insert(0, Stretch(StretchKind.ARC_ACCELERATED, dv, dw, ramp))
             trajectory = Trajectory(state, stretches)
-            x, y, *_ = trajectory.evaluate(times)
-            points[i] = np.stack([x, y], axis=-1)
+            points[i] = trajectory.positions(times)
             commands.append(_command(trajectory, self.dt))
         gaps = rollout_gaps(points, times, obstacles, robot.radius, cap=1.0)
         contact = first_contact_time(gaps, times)

@@ -78,9 +78,11 @@ class Stretch:
     def __post_init__(self) -> None:
         if not isinstance(self.kind, StretchKind):
             raise ValueError(f"Stretch.kind must be a StretchKind, got {self.kind!r}")
-        if not (math.isfinite(self.dv) and math.isfinite(self.dw) and math.isfinite(self.duration)):
-            name = next(name for name in ("dv", "dw", "duration") if not math.isfinite(getattr(self, name)))
-            raise ValueError(f"Stretch.{name} must be finite, got {getattr(self, name)!r}")
+        # One sum is finite when all three are (a planner builds dozens of stretches a period); else find which.
+        if not math.isfinite(self.dv + self.dw + self.duration):
+            for name in ("dv", "dw", "duration"):
+                if not math.isfinite(getattr(self, name)):
+                    raise ValueError(f"Stretch.{name} must be finite, got {getattr(self, name)!r}")
         if self.duration < 0.0:
             raise ValueError(f"Stretch.duration must be >= 0 [s], got {self.duration!r}")
         no_dv, no_dw = _HELD_AT_ZERO[self.kind]
@@ -171,7 +173,7 @@ class Trajectory:
     @property
     def end_state(self) -> State:
         """The state (x [m], y [m], theta [rad], v [m/s], w [rad/s]) at the end of the last stretch."""
-        x, y, theta, v, w = (float(value) for value in self._states[-1])
+        x, y, theta, v, w = self._states[-1].tolist()
         return x, y, theta, v, w
 
     def evaluate(self, t: ArrayLike) -> StateArrays:
@@ -189,6 +191,10 @@ class Trajectory:
             v.reshape(times.shape),
             w.reshape(times.shape),
         )
+
+    def positions(self, times: FloatArray) -> FloatArray:
+        """Return the positions (x, y) [m] at ``times`` (T,) [s], shape (T, 2), clamped as in `evaluate`."""
+        return np.ascontiguousarray(evaluate_table(self._lookup_table(), np.asarray(times, dtype=np.float64))[:2].T)
 
     def curvature(self, t: ArrayLike) -> FloatArray:
         """Return the curvature w / v [1/m] at times ``t`` [s] (clamped as in `evaluate`).
