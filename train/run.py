@@ -233,10 +233,12 @@ def train(settings: RunSettings) -> Path:
     )
     write_config(out / "config.yml", config)
     title = f"{settings.algo} on {settings.obs} observations, {settings.scenario}-{env_kwargs['n_obstacles']}"
-    if (out / "evaluations.csv").is_file():
-        plot_learning_curve(out / "evaluations.csv", out / "learning_curve.png", title)
-    elif config.get("pretrained", {}).get("dagger"):
-        plot_imitation_curve(config["pretrained"]["dagger"], out / "learning_curve.png", f"{title}, imitation")
+    evaluations, rounds = out / "evaluations.csv", config.get("pretrained", {}).get("dagger")
+    # An imitation alone draws its DAgger rounds (its one evaluation, at step 0, is no curve); RL its evaluations.
+    if rounds and (not model.num_timesteps or not evaluations.is_file()):
+        plot_imitation_curve(rounds, out / "learning_curve.png", f"{title}, imitation")
+    elif evaluations.is_file():
+        plot_learning_curve(evaluations, out / "learning_curve.png", title)
     return out / "model.zip"
 
 
