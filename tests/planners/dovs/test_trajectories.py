@@ -109,6 +109,8 @@ def test_evaluate_at_the_boundaries_and_clamps(build: type[Trajectory]) -> None:
     assert trajectory.total_duration == pytest.approx(sum(s.duration for s in trajectory.stretches), abs=1e-15)
     t = np.linspace(-1.0, trajectory.total_duration + 1.0, 12).reshape(3, 4)
     assert all(part.shape == (3, 4) for part in trajectory.evaluate(t))
+    x, y, *_ = trajectory.evaluate(t.ravel())
+    np.testing.assert_array_equal(trajectory.positions(t.ravel()), np.stack([x, y], axis=-1))
 
 
 def test_s1_curvature_is_continuous_and_ends_straight() -> None:
@@ -164,12 +166,18 @@ def test_zero_duration_stretches_are_skipped() -> None:
         (Kind.STRAIGHT, 0.1, 0.0, 1.0),
         (Kind.ARC_ACCELERATED, 0.1, 1.0, -1.0),
         (Kind.ARC_ACCELERATED, np.nan, 1.0, 1.0),
+        (Kind.ARC_ACCELERATED, 0.1, np.inf, 1.0),
+        (Kind.ARC_ACCELERATED, 0.1, 1.0, np.inf),
         ("Cl", 0.0, 1.0, 1.0),
     ],
 )
 def test_stretch_validation(kind: StretchKind, dv: float, dw: float, duration: float) -> None:
     with pytest.raises(ValueError, match=r"[Ss]tretch"):
         Stretch(kind, dv, dw, duration)
+
+
+def test_stretch_accepts_finite_numbers_whose_sum_overflows() -> None:
+    assert Stretch(Kind.ARC_ACCELERATED, 1e308, 1e308, 1.0).dv == 1e308
 
 
 def test_trajectory_validation() -> None:
