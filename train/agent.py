@@ -86,7 +86,7 @@ class Agent:
             observed.append(features_i)
         features = _stack(observed)
         if self.frame_stack > 1:
-            features = self._stacked(features, episode_start)
+            features = self._stacked(features, starts)
         if self.normalizer is not None:
             features = self.normalizer.normalize_obs(features)
         with torch.no_grad():
@@ -94,15 +94,15 @@ class Agent:
         actions = np.asarray(actions, dtype=np.float32)
         return (actions if batch else actions[0]), state
 
-    def _stacked(self, features: NDArray[np.float32], episode_start: Any) -> NDArray[np.float32]:
-        """Return the batch's features (batch, n) with the earlier frames before them (batch, frame_stack * n)."""
+    def _stacked(self, features: NDArray[np.float32], starts: NDArray[np.bool_]) -> NDArray[np.float32]:
+        """Return the batch's features (batch, n) with the earlier frames before them (batch, frame_stack * n), the
+        frames of the envs whose episode ``starts`` (batch,) zeroed first."""
         if features.ndim != 2:
             raise ValueError("frame_stack stacks flat observations (the DOVS grid), not the raw Dict")
         batch, size = features.shape
         if self._frames is None or self._frames.shape[0] != batch:
             self._frames = np.zeros((batch, self.frame_stack * size), dtype=features.dtype)
-        if episode_start is not None:
-            self._frames[np.asarray(episode_start, dtype=bool).reshape(-1)[:batch]] = 0.0
+        self._frames[starts] = 0.0
         self._frames = np.roll(self._frames, -size, axis=1)
         self._frames[:, -size:] = features
         return self._frames.copy()
