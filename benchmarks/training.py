@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from dovs_gym import ENV_ID
 from planners.shield import ShieldWrapper
+from train.callbacks import UpdateThreads, available_cores
 from train.config import algorithm, algorithm_kwargs, load_hyperparams
 from train.observations import make_observation
 from train.run import make_venv
@@ -34,8 +35,11 @@ from train.run import make_venv
 _SHIELD = {"options": {}, "penalty": 0.0}  # the shield of ``python -m train --shield``
 
 
-def throughput(algo: str, obs: str, kind: str, n_envs: int, iterations: int, n_obstacles: int, shield: bool) -> float:
-    """Return the env steps per second of ``algo`` on crossing with ``n_envs`` envs of ``kind``."""
+def throughput(
+    algo: str, obs: str, kind: str, n_envs: int, iterations: int, n_obstacles: int, shield: bool, threads: int | None
+) -> float:
+    """Return the env steps per second of ``algo`` on crossing with ``n_envs`` envs of ``kind``, torch's updates on
+    ``threads`` threads (None: every core, as ``python -m train``)."""
     _, section = load_hyperparams(algo, "crossing", obs)
     env_kwargs = {**section.get("env_kwargs", {}), "scenario": "crossing", "n_obstacles": n_obstacles}
     robot = gym.make(ENV_ID, **env_kwargs).unwrapped.robot  # type: ignore[attr-defined]
@@ -48,9 +52,9 @@ def throughput(algo: str, obs: str, kind: str, n_envs: int, iterations: int, n_o
     per_iteration = n_envs * (model.n_steps if algo == "ppo" else 256)
     warm_up = per_iteration + (model.learning_starts if algo != "ppo" else 0)
     try:
-        model.learn(warm_up)  # worker start, first resets, torch's first calls
+        model.learn(warm_up, callback=UpdateThreads(update=threads))  # worker start, first resets, torch's first calls
         start = time.perf_counter()
-        model.learn(per_iteration * iterations, reset_num_timesteps=False)
+        model.learn(per_iteration * iterations, callback=UpdateThreads(update=threads), reset_num_timesteps=False)
         return per_iteration * iterations / (time.perf_counter() - start)
     finally:
         env.close()
@@ -82,16 +86,23 @@ def main() -> None:
     parser.add_argument("--algos", nargs="+", default=["ppo"], choices=("ppo", "sac"))
     parser.add_argument("--n-obstacles", type=int, default=6)
     parser.add_argument("--shield", action="store_true", help="also time each row behind the DOVS shield")
+    parser.add_argument(
+        "--update-threads", type=int, default=None, help="torch's threads for the updates (default: every core)"
+    )
     args = parser.parse_args()
-    torch.set_num_threads(1)  # as python -m train does
-    print(f"crossing-{args.n_obstacles}, {args.n_envs} envs, env steps per second (best of {args.repeats})")
+    torch.set_num_threads(1)  # as python -m train does while it collects rollouts
+    threads = args.update_threads or available_cores()
+    print(
+        f"crossing-{args.n_obstacles}, {args.n_envs} envs, updates on {threads} torch threads, env steps per second"
+        f" (best of {args.repeats})"
+    )
     print(f"{'algo':5s} {'observation':12s} {'shield':7s} {'vec env':10s} {'steps/s':>10s}")
     for algo in args.algos:
         for obs in args.obs:
             for shield in (False, True) if args.shield else (False,):
                 for kind in ("subproc", "dummy"):
                     rate = max(
-                        throughput(algo, obs, kind, args.n_envs, args.iterations, args.n_obstacles, shield)
+                        throughput(algo, obs, kind, args.n_envs, args.iterations, args.n_obstacles, shield, threads)
                         for _ in range(args.repeats)
                     )
                     print(f"{algo:5s} {obs:12s} {'yes' if shield else 'no':7s} {kind:10s} {rate:10.0f}")

@@ -1,18 +1,22 @@
-"""The evaluation callback: the harness's success, collision and timeout rates during training, to TensorBoard."""
+"""The training callbacks: the harness's success, collision and timeout rates during training, to TensorBoard, and
+torch's threads for the updates."""
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Mapping
+import os
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from dovs_gym.evaluation import evaluate
 from train.agent import Agent
 
-__all__ = ["EVALUATION_FIELDS", "HarnessEvalCallback"]
+__all__ = ["EVALUATION_FIELDS", "HarnessEvalCallback", "UpdateThreads", "available_cores", "torch_threads"]
 
 EVALUATION_FIELDS = ("timesteps", "success_rate", "collision_rate", "timeout_rate", "time_to_goal")
 """The columns of ``evaluations.csv``."""
@@ -101,3 +105,57 @@ class HarnessEvalCallback(BaseCallback):
         if self.verbose:
             print(f"eval at {self.num_timesteps}: {metrics['success_rate']:.0%} success")
         return metrics
+
+
+def available_cores() -> int:
+    """Return the number of CPU cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+@contextmanager
+def torch_threads(threads: int) -> Iterator[None]:
+    """Run the block with torch on ``threads`` threads, and give back the number it had."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+class UpdateThreads(BaseCallback):
+    """Runs torch on ``collect`` threads while the algorithm collects its rollouts and on ``update`` while it updates.
+
+    While a rollout is collected the envs need the cores (the workers of a subprocess vector env, or the one
+    process), and the networks' inference on a batch of a few observations gains nothing from more threads; while
+    the algorithm updates, the envs wait, so its gradient steps can have every core. PPO's update on the DOVS grid
+    takes 0.61 s with 2 threads against 0.88 s with 1 (2,048 steps, 2 cores; `benchmarks/training.py`). The threads
+    are ``collect`` again when training ends.
+
+    Args:
+        collect: torch's threads while rollouts are collected [-].
+        update: torch's threads while the algorithm updates [-]; None: every core this process may use.
+    """
+
+    def __init__(self, collect: int = 1, update: int | None = None) -> None:
+        super().__init__()
+        self.collect = collect
+        self.update = available_cores() if update is None else update
+        for name in ("collect", "update"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"UpdateThreads.{name} must be >= 1, got {getattr(self, name)}")
+
+    def _on_training_start(self) -> None:
+        torch.set_num_threads(self.collect)
+
+    def _on_rollout_start(self) -> None:
+        torch.set_num_threads(self.collect)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        torch.set_num_threads(self.update)
+
+    def _on_training_end(self) -> None:
+        torch.set_num_threads(self.collect)

@@ -38,6 +38,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 
 from dovs_gym import ENV_ID
 from dovs_gym.evaluation import make_policy
+from train.callbacks import available_cores, torch_threads
 
 __all__ = ["PRETRAIN_DEFAULTS", "Demonstrations", "demonstrate", "imitate", "pretrain", "pretrain_settings"]
 
@@ -204,8 +205,15 @@ def _joined(first: Demonstrations, second: Demonstrations) -> Demonstrations:
 
 
 def pretrain(model: BaseAlgorithm, demonstrations: Demonstrations, settings: Mapping[str, Any]) -> dict[str, float]:
-    """Fit the model's policy to the demonstrations (see the module's docstring); return the last epoch's mean
-    losses (``action``, and ``value`` for PPO) and the teacher's success rate."""
+    """Fit the model's policy to the demonstrations (see the module's docstring), torch on every core (no env runs
+    meanwhile); return the last epoch's mean losses (``action``, and ``value`` for PPO) and the teacher's success
+    rate."""
+    with torch_threads(available_cores()):
+        return _fit(model, demonstrations, settings)
+
+
+def _fit(model: BaseAlgorithm, demonstrations: Demonstrations, settings: Mapping[str, Any]) -> dict[str, float]:
+    """`pretrain` on torch's threads as they are."""
     policy: Any = model.policy
     ppo = isinstance(policy, ActorCriticPolicy)
     actor: Any = policy if ppo else model.actor  # type: ignore[attr-defined]

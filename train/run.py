@@ -25,7 +25,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from dovs_gym import ENV_ID
 from dovs_gym.scenarios import SCENARIOS
 from train.agent import stacked_space
-from train.callbacks import HarnessEvalCallback
+from train.callbacks import HarnessEvalCallback, UpdateThreads
 from train.config import (
     algorithm,
     algorithm_kwargs,
@@ -177,7 +177,8 @@ def train(settings: RunSettings) -> Path:
     out = Path(settings.out)
     start = _prepare_folder(out, config, settings)
 
-    # One torch thread: the machines have 2 cores, which the env workers need more than the small MLP does.
+    # One torch thread while rollouts are collected: the machines have 2 cores, which the env workers need more than
+    # the small MLP does; the updates, while the envs wait, get every core (UpdateThreads).
     torch.set_num_threads(1)
     venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env, shield)
     if frame_stack > 1:
@@ -187,7 +188,7 @@ def train(settings: RunSettings) -> Path:
         if cloning is not None and start is None:
             wrap = None if shield is None else functools.partial(_wrap, observation=None, shield=shield)
             config["pretrained"] = imitate(model, env_kwargs, observation, cloning, wrap)
-        callbacks: list[BaseCallback] = []
+        callbacks: list[BaseCallback] = [UpdateThreads()]
         if settings.checkpoint_every:
             save_freq = max(settings.checkpoint_every // n_envs, 1)
             callbacks.append(CheckpointCallback(save_freq, str(out / "checkpoints"), "model", save_vecnormalize=True))

@@ -1,0 +1,62 @@
+"""torch's threads in training: one while rollouts are collected, more for the updates (`train.callbacks`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+
+import dovs_gym
+from train.callbacks import UpdateThreads, available_cores, torch_threads
+
+
+class _StepThreads(BaseCallback):
+    """Records torch's threads at every env step."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: set[int] = set()
+
+    def _on_step(self) -> bool:
+        self.seen.add(torch.get_num_threads())
+        return True
+
+
+def test_updates_run_on_more_threads_than_rollouts() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=2)
+    model = PPO("MultiInputPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    during_update: list[int] = []
+    train = model.train
+
+    def recorded_train(*args: Any, **kwargs: Any) -> None:
+        during_update.append(torch.get_num_threads())
+        train(*args, **kwargs)
+
+    model.train = recorded_train  # type: ignore[method-assign]
+    steps = _StepThreads()
+    with torch_threads(5):
+        model.learn(96, callback=[UpdateThreads(collect=1, update=3), steps])
+        after = torch.get_num_threads()
+    assert during_update == [3, 3, 3]
+    assert steps.seen == {1}
+    assert after == 1
+
+
+def test_update_threads_default_to_every_core_and_reject_none() -> None:
+    assert UpdateThreads().update == available_cores() >= 1
+    with pytest.raises(ValueError, match="collect"):
+        UpdateThreads(collect=0)
+    with pytest.raises(ValueError, match="update"):
+        UpdateThreads(update=0)
+
+
+def test_torch_threads_gives_back_the_number_it_had() -> None:
+    before = torch.get_num_threads()
+    with pytest.raises(RuntimeError), torch_threads(before + 1):
+        assert torch.get_num_threads() == before + 1
+        raise RuntimeError
+    assert torch.get_num_threads() == before
