@@ -359,10 +359,11 @@ circle crossing, 500 test cases): (method, success, collision, time to goal [s])
 for this setting."""
 
 
-def crowdnav_table(documents: dict[tuple[str, str], dict[str, Any]]) -> str:
+def crowdnav_table(documents: dict[tuple[str, str], dict[str, Any]], previous: str | None = None) -> str:
     """Return the markdown table of CrowdNav's protocol: each policy's ``circle_crossing`` run (success and
     collision with their Wilson 95 % intervals, time to goal over successes with its t interval, discomfort
-    frequency, episodes) beside the figures CrowdNav's paper reports."""
+    frequency, episodes), the rows of the ``previous`` table (the file this one replaces) that name no policy run
+    here (earlier versions of a planner, kept with their commits), and the figures CrowdNav's paper reports."""
     lines = [
         '`circle_crossing`, 5 ORCA humans that do not see the robot, `robot="crowdnav"`. CrowdNav\'s rows are its '
         "paper's Table I (500 test cases, a holonomic robot choosing among 80 velocities every 0.25 s); discomfort "
@@ -371,17 +372,31 @@ def crowdnav_table(documents: dict[tuple[str, str], dict[str, Any]]) -> str:
         "| policy | success | collision | time to goal [s] | discomfort | episodes |",
         "|---|---:|---:|---:|---:|---:|",
     ]
+    ran = set()
     for (policy, name), document in sorted(documents.items()):
         if name == "circle_crossing":
+            ran.add(policy)
             discomfort = document["metrics"].get("discomfort_frequency")
             lines.append(
                 f"| {policy} | {_rate_cell(document, 'success')} | {_rate_cell(document, 'collision')} | "
                 f"{_time_cell(document)} | {'-' if discomfort is None else f'{discomfort:.1%}'} | "
                 f"{document['episodes']} (seeds {document['seed']}..{document['seed'] + document['episodes'] - 1}) |"
             )
+    lines += [row for row in _kept_rows(previous) if row.split("|")[1].strip() not in ran]
     for method, success, collision, time in CROWDNAV_REPORTED:
-        lines.append(f"| {method} (CrowdNav's paper) | {success:.0%} | {collision:.0%} | {time:.2f} | - | 500 |")
+        lines.append(f"| {method} {_PAPER} | {success:.0%} | {collision:.0%} | {time:.2f} | - | 500 |")
     return "\n".join(lines) + "\n"
+
+
+_PAPER = "(CrowdNav's paper)"
+
+
+def _kept_rows(previous: str | None) -> list[str]:
+    """Return the policy rows of an earlier `crowdnav_table` (none for None), less CrowdNav's paper's."""
+    if previous is None:
+        return []
+    rows = [line for line in previous.splitlines() if line.startswith("| ") and line.count("|") >= 7]
+    return [row for row in rows if (label := row.split("|")[1].strip()) != "policy" and not label.endswith(_PAPER)]
 
 
 # --- plots --------------------------------------------------------------------------------------------------

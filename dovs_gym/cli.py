@@ -182,7 +182,8 @@ def benchmark(args: argparse.Namespace) -> None:
         plot_ladder(documents, out)
         written += ["ladder_time.png", "leaderboard.md"]
         if any(name == "circle_crossing" for _, name in documents):
-            (out / "crowdnav.md").write_text(crowdnav_table(documents))
+            crowdnav = out / "crowdnav.md"
+            crowdnav.write_text(crowdnav_table(documents, crowdnav.read_text() if crowdnav.is_file() else None))
             written.append("crowdnav.md")
     else:
         table, written = leaderboard(documents, args.episodes, args.seed), ["leaderboard.md"]
