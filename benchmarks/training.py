@@ -91,7 +91,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     torch.set_num_threads(1)  # as python -m train does while it collects rollouts
-    threads = args.update_threads or available_cores()
+    threads = available_cores() if args.update_threads is None else args.update_threads
     print(
         f"crossing-{args.n_obstacles}, {args.n_envs} envs, updates on {threads} torch threads, env steps per second"
         f" (best of {args.repeats})"

@@ -359,44 +359,53 @@ circle crossing, 500 test cases): (method, success, collision, time to goal [s])
 for this setting."""
 
 
+_CROWDNAV_HEADER = "| policy | success | collision | time to goal [s] | discomfort | episodes |"
+_PAPER = "(CrowdNav's paper)"
+
+
 def crowdnav_table(documents: dict[tuple[str, str], dict[str, Any]], previous: str | None = None) -> str:
     """Return the markdown table of CrowdNav's protocol: each policy's ``circle_crossing`` run (success and
     collision with their Wilson 95 % intervals, time to goal over successes with its t interval, discomfort
-    frequency, episodes), the rows of the ``previous`` table (the file this one replaces) that name no policy run
-    here (earlier versions of a planner, kept with their commits), and the figures CrowdNav's paper reports."""
+    frequency, episodes), the rows of the ``previous`` table (the file this one replaces) whose label names no
+    policy run here (rows of earlier planner versions, labelled by hand with their commits, and of policies this
+    run left out), sorted by label, then the figures CrowdNav's paper reports."""
+    rows: dict[str, str] = {}
+    for (policy, name), document in documents.items():
+        if name == "circle_crossing":
+            discomfort = document["metrics"].get("discomfort_frequency")
+            rows[policy] = (
+                f"| {policy} | {_rate_cell(document, 'success')} | {_rate_cell(document, 'collision')} | "
+                f"{_time_cell(document)} | {'-' if discomfort is None else f'{discomfort:.1%}'} | "
+                f"{document['episodes']} (seeds {document['seed']}..{document['seed'] + document['episodes'] - 1}) |"
+            )
+    for row in _kept_rows(previous):
+        rows.setdefault(_first_cell(row), row)
     lines = [
         '`circle_crossing`, 5 ORCA humans that do not see the robot, `robot="crowdnav"`. CrowdNav\'s rows are its '
         "paper's Table I (500 test cases, a holonomic robot choosing among 80 velocities every 0.25 s); discomfort "
         "is the share of steps that end closer than 0.2 m to a human.",
         "",
-        "| policy | success | collision | time to goal [s] | discomfort | episodes |",
+        _CROWDNAV_HEADER,
         "|---|---:|---:|---:|---:|---:|",
+        *(rows[label] for label in sorted(rows)),
     ]
-    ran = set()
-    for (policy, name), document in sorted(documents.items()):
-        if name == "circle_crossing":
-            ran.add(policy)
-            discomfort = document["metrics"].get("discomfort_frequency")
-            lines.append(
-                f"| {policy} | {_rate_cell(document, 'success')} | {_rate_cell(document, 'collision')} | "
-                f"{_time_cell(document)} | {'-' if discomfort is None else f'{discomfort:.1%}'} | "
-                f"{document['episodes']} (seeds {document['seed']}..{document['seed'] + document['episodes'] - 1}) |"
-            )
-    lines += [row for row in _kept_rows(previous) if row.split("|")[1].strip() not in ran]
     for method, success, collision, time in CROWDNAV_REPORTED:
         lines.append(f"| {method} {_PAPER} | {success:.0%} | {collision:.0%} | {time:.2f} | - | 500 |")
     return "\n".join(lines) + "\n"
 
 
-_PAPER = "(CrowdNav's paper)"
-
-
 def _kept_rows(previous: str | None) -> list[str]:
-    """Return the policy rows of an earlier `crowdnav_table` (none for None), less CrowdNav's paper's."""
+    """Return the policy rows of an earlier `crowdnav_table` (none for None): its table's rows, less the header
+    and CrowdNav's paper's."""
     if previous is None:
         return []
-    rows = [line for line in previous.splitlines() if line.startswith("| ") and line.count("|") >= 7]
-    return [row for row in rows if (label := row.split("|")[1].strip()) != "policy" and not label.endswith(_PAPER)]
+    rows = [line for line in previous.splitlines() if line.startswith("| ") and line != _CROWDNAV_HEADER]
+    return [row for row in rows if not _first_cell(row).endswith(_PAPER)]
+
+
+def _first_cell(row: str) -> str:
+    """Return the first cell of a markdown table row."""
+    return row.split("|")[1].strip()
 
 
 # --- plots --------------------------------------------------------------------------------------------------

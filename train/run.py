@@ -188,6 +188,7 @@ def train(settings: RunSettings) -> Path:
         if cloning is not None and start is None:
             wrap = None if shield is None else functools.partial(_wrap, observation=None, shield=shield)
             config["pretrained"] = imitate(model, env_kwargs, observation, cloning, wrap)
+        # First: the callbacks after it (the evaluation's last run at the training's end) then run on one thread.
         callbacks: list[BaseCallback] = [UpdateThreads()]
         if settings.checkpoint_every:
             save_freq = max(settings.checkpoint_every // n_envs, 1)

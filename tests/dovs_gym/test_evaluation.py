@@ -279,13 +279,15 @@ def test_the_ladder_runs_resumes_and_reruns_what_changed(tmp_path: Path) -> None
     assert document["source"] and document["scenario"] == "crowd" and document["n_obstacles"] == 3
     stamp = (out / "goal__crowd-3.json").stat().st_mtime_ns
     earlier = "| goal (an earlier version, 0000000) | 1% | 99% | 8.0 | - | 500 (seeds 0..499) |"
-    (out / "crowdnav.md").write_text(crowdnav.replace("| goal |", earlier + "\n| goal |"))
+    left_out = "| dwa | 73% | 26% | 12.4 | 500 |"  # a policy this run leaves out, in an older table's columns
+    (out / "crowdnav.md").write_text(crowdnav.replace("| goal |", f"{earlier}\n{left_out}\n| goal |"))
     main([*arguments, "--out", str(out), "--quiet", "--entries", *cells])
     assert (out / "goal__crowd-3.json").stat().st_mtime_ns == stamp  # read back, not run again
-    rows = (out / "crowdnav.md").read_text().splitlines()  # an earlier version's row is kept, the others rewritten
-    assert rows.count(earlier) == 1 and sum(r.startswith("| goal |") for r in rows) == 1
+    rows = (out / "crowdnav.md").read_text().splitlines()  # the rows of other policies are kept, the rest rewritten
+    assert rows.count(earlier) == rows.count(left_out) == 1 and sum(r.startswith("| goal |") for r in rows) == 1
+    assert rows.index(left_out) < [r.startswith("| goal |") for r in rows].index(True) < rows.index(earlier)
     assert sum(r.startswith("| SARL (CrowdNav's paper)") for r in rows) == 1
-    assert len(rows) == len(crowdnav.splitlines()) + 1
+    assert len(rows) == len(crowdnav.splitlines()) + 2
     document["source"] = "another"
     (out / "goal__crowd-3.json").write_text(json.dumps(document))
     main([*arguments, "--out", str(out), "--quiet", "--entries", "crowd-3"])

@@ -7,7 +7,7 @@ from typing import Any
 import gymnasium as gym
 import pytest
 import torch
-from stable_baselines3 import PPO
+from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 
 import dovs_gym
@@ -46,8 +46,28 @@ def test_updates_run_on_more_threads_than_rollouts() -> None:
     assert after == 1
 
 
-def test_update_threads_default_to_every_core_and_reject_none() -> None:
-    assert UpdateThreads().update == available_cores() >= 1
+def test_off_policy_gradient_steps_run_on_the_update_threads() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=2)
+    model = SAC("MultiInputPolicy", env, learning_starts=8, train_freq=8, batch_size=8, seed=0, device="cpu")
+    during_update: list[int] = []
+    train = model.train
+
+    def recorded_train(*args: Any, **kwargs: Any) -> None:
+        during_update.append(torch.get_num_threads())
+        train(*args, **kwargs)
+
+    model.train = recorded_train  # type: ignore[method-assign]
+    steps = _StepThreads()
+    with torch_threads(5):
+        model.learn(32, callback=[UpdateThreads(collect=1, update=3), steps])
+        after = torch.get_num_threads()
+    assert during_update and set(during_update) == {3}
+    assert steps.seen == {1}
+    assert after == 1
+
+
+def test_update_threads_default_to_every_core_and_reject_zero() -> None:
+    assert UpdateThreads().update == available_cores()
     with pytest.raises(ValueError, match="collect"):
         UpdateThreads(collect=0)
     with pytest.raises(ValueError, match="update"):
