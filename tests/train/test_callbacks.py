@@ -26,9 +26,9 @@ class _StepThreads(BaseCallback):
         return True
 
 
-def test_updates_run_on_more_threads_than_rollouts() -> None:
-    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=2)
-    model = PPO("MultiInputPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+def _threads_seen(model: Any, timesteps: int) -> tuple[list[int], set[int], int]:
+    """Return torch's threads at each of the model's updates, at its env steps and after it learned, behind
+    ``UpdateThreads(collect=1, update=3)`` (5 threads before)."""
     during_update: list[int] = []
     train = model.train
 
@@ -36,34 +36,26 @@ def test_updates_run_on_more_threads_than_rollouts() -> None:
         during_update.append(torch.get_num_threads())
         train(*args, **kwargs)
 
-    model.train = recorded_train  # type: ignore[method-assign]
+    model.train = recorded_train
     steps = _StepThreads()
     with torch_threads(5):
-        model.learn(96, callback=[UpdateThreads(collect=1, update=3), steps])
+        model.learn(timesteps, callback=[UpdateThreads(collect=1, update=3), steps])
         after = torch.get_num_threads()
-    assert during_update == [3, 3, 3]
-    assert steps.seen == {1}
-    assert after == 1
+    return during_update, steps.seen, after
+
+
+def test_updates_run_on_more_threads_than_rollouts() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=2)
+    model = PPO("MultiInputPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    assert _threads_seen(model, 96) == ([3, 3, 3], {1}, 1)
 
 
 def test_off_policy_gradient_steps_run_on_the_update_threads() -> None:
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=2)
     model = SAC("MultiInputPolicy", env, learning_starts=8, train_freq=8, batch_size=8, seed=0, device="cpu")
-    during_update: list[int] = []
-    train = model.train
-
-    def recorded_train(*args: Any, **kwargs: Any) -> None:
-        during_update.append(torch.get_num_threads())
-        train(*args, **kwargs)
-
-    model.train = recorded_train  # type: ignore[method-assign]
-    steps = _StepThreads()
-    with torch_threads(5):
-        model.learn(32, callback=[UpdateThreads(collect=1, update=3), steps])
-        after = torch.get_num_threads()
+    during_update, at_steps, after = _threads_seen(model, 32)
     assert during_update and set(during_update) == {3}
-    assert steps.seen == {1}
-    assert after == 1
+    assert (at_steps, after) == ({1}, 1)
 
 
 def test_update_threads_default_to_every_core_and_reject_zero() -> None:
