@@ -129,8 +129,8 @@ class UpdateThreads(BaseCallback):
     While a rollout is collected the envs need the cores (the workers of a subprocess vector env, or the one
     process), and the networks' inference on a batch of a few observations gains nothing from more threads; while
     the algorithm updates, the envs wait, so its gradient steps can have every core. PPO's update on the DOVS grid
-    takes 0.61 s with 2 threads against 0.88 s with 1 (one 2,048-step update of `benchmarks/training.py`'s PPO,
-    timed alone, 2 cores). The threads are ``collect`` again when training ends.
+    takes 0.61-0.80 s with 2 threads against 0.86-1.01 s with 1 (one 2,048-step update of
+    `benchmarks/training.py`'s PPO, timed alone, 2 cores). The threads are ``collect`` again when training ends.
 
     Args:
         collect: torch's threads while rollouts are collected [-].
