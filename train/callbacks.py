@@ -145,9 +145,6 @@ class UpdateThreads(BaseCallback):
             if getattr(self, name) < 1:
                 raise ValueError(f"UpdateThreads.{name} must be >= 1, got {getattr(self, name)}")
 
-    def _on_training_start(self) -> None:
-        torch.set_num_threads(self.collect)
-
     def _on_rollout_start(self) -> None:
         torch.set_num_threads(self.collect)
 
