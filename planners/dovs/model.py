@@ -492,18 +492,71 @@ def _occupancy(
         return lines
     obstacle, point, t_in, t_out, turn = _turn_occupancy(obstacles.turning, paths, horizon)
     if obstacles.turning.index.size > np.unique(obstacles.turning.index).size:
-        order = np.lexsort((t_in, point, obstacle))
+        order = _window_order(obstacle, point, t_in, paths.x.size)
         obstacle, point, t_in, t_out, turn = _join_windows(obstacle[order], point[order], t_in[order], t_out[order])
     obstacle = np.concatenate([lines[0], obstacle])
     point = np.concatenate([lines[1], point])
     turn = np.concatenate([np.zeros(lines[0].size, dtype=np.intp), turn])
-    order = np.lexsort((point, turn, obstacle))
+    order = _pass_order(obstacle, turn, point, paths.x.size)
     return (
         obstacle[order],
         point[order],
         np.concatenate([lines[2], t_in])[order],
         np.concatenate([lines[3], t_out])[order],
     )
+
+
+@numba.njit(cache=True)
+def _stably_by(order: IntArray, key: IntArray, size: int) -> IntArray:
+    """Return ``order`` re-sorted by ``key[order]`` (integers in [0, size)), stably: one counting pass."""
+    starts = np.zeros(size + 1, dtype=np.intp)
+    for i in order:
+        starts[key[i] + 1] += 1
+    for k in range(size):
+        starts[k + 1] += starts[k]
+    out = np.empty_like(order)
+    for i in order:
+        out[starts[key[i]]] = i
+        starts[key[i]] += 1
+    return out
+
+
+@numba.njit(cache=True)
+def _window_order(obstacle: IntArray, point: IntArray, t_in: FloatArray, points: int) -> IntArray:
+    """Return ``np.lexsort((t_in, point, obstacle))`` of pairs of ``points`` samples (the same permutation, ties
+    kept in their order), in linear time: counting passes by sample and by obstacle, then each run of one obstacle
+    and sample (a few passes of a few discs) sorted by ``t_in`` in place."""
+    order = np.arange(obstacle.size)
+    order = _stably_by(order, point, points)
+    order = _stably_by(order, obstacle, obstacle.max() + 1 if obstacle.size else 0)
+    start = 0
+    for end in range(1, obstacle.size + 1):
+        if (
+            end < obstacle.size
+            and obstacle[order[end]] == obstacle[order[start]]
+            and point[order[end]] == point[order[start]]
+        ):
+            continue
+        for i in range(start + 1, end):  # insertion, stable: only a later start moves past
+            j, moving = i, order[i]
+            while j > start and t_in[order[j - 1]] > t_in[moving]:
+                order[j] = order[j - 1]
+                j -= 1
+            order[j] = moving
+        start = end
+    return order
+
+
+@numba.njit(cache=True)
+def _pass_order(obstacle: IntArray, turn: IntArray, point: IntArray, points: int) -> IntArray:
+    """Return ``np.lexsort((point, turn, obstacle))`` of pairs of ``points`` samples (the same permutation), in
+    linear time: counting passes by sample, by pass and by obstacle."""
+    order = np.arange(obstacle.size)
+    if not obstacle.size:
+        return order
+    order = _stably_by(order, point, points)
+    order = _stably_by(order, turn, turn.max() + 1)
+    return _stably_by(order, obstacle, obstacle.max() + 1)
 
 
 @numba.njit(cache=True)

@@ -296,6 +296,18 @@ def test_the_windows_of_an_elongated_obstacles_discs_are_joined_where_they_overl
         np.testing.assert_array_equal(got, want)
 
 
+def test_the_pairs_compiled_orders_are_numpys_lexsorts() -> None:
+    """The counting sorts that order the turning obstacles' pairs give np.lexsort's permutation, ties included."""
+    from planners.dovs.model import _pass_order, _window_order
+
+    rng = np.random.default_rng(3)
+    for size in (0, 1, 2, 17, 400):
+        obstacle, point, turn = (rng.integers(0, k, size).astype(np.intp) for k in (5, 7, 3))
+        t_in = rng.integers(-1, 3, size).astype(np.float64) / 4.0  # few values: many ties
+        np.testing.assert_array_equal(_window_order(obstacle, point, t_in, 7), np.lexsort((t_in, point, obstacle)))
+        np.testing.assert_array_equal(_pass_order(obstacle, turn, point, 7), np.lexsort((point, turn, obstacle)))
+
+
 def test_a_zero_turn_rate_is_the_line_model_bit_for_bit() -> None:
     obs = random_scene(np.random.default_rng(5))
     lines = compute_dovs(obs, ROBOT, HORIZON)
