@@ -592,16 +592,28 @@ class DOVSPlanner(Planner):
     def _fallback(
         self, dovs: DOVS, goal: tuple[float, float], state: State, obstacles: ObstacleSet
     ) -> tuple[str, tuple[float, float]]:
-        """Return the fallback and its command: the free window velocity that brings the robot closest to the goal
-        over a second, else the evasion that meets an obstacle latest (`_evade`), else a brake."""
+        """Return the fallback and its command: of the window velocities that the DOVS calls free, the one that
+        brings the robot closest to the goal over a second, else the evasion that meets an obstacle latest
+        (`_evade`), else a brake.
+
+        The DOVS takes every obstacle on its line or arc; one whose predicted path is neither (a crowd agent, one
+        turning back: ``obstacles.on_path``) is checked by the rollouts instead: a window velocity is free of it
+        where, held over the horizon, it keeps the safety gap to its predicted path (the margins included)."""
         v, w, free = dovs.dynamic_window(state[3], state[4], self.dt)
         if not v.size:
             return "brake", (0.0, 0.0)
         if free.any():
-            x, y, _ = arc_rollout(v, w, np.array([_FALLBACK_LOOKAHEAD]))
-            distance = np.where(free, np.hypot(goal[0] - x[:, 0], goal[1] - y[:, 0]), np.inf)
-            best = int(np.argmin(distance))
-            return "window", (float(v[best]), float(w[best]))
+            v, w = v[free], w[free]
+            clear = np.ones(v.size, dtype=bool)
+            if obstacles.on_path.any():
+                targets = list(zip(v.tolist(), w.tolist(), strict=True))
+                gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.on_path))[2]
+                clear = gaps.min(axis=1, initial=np.inf) >= self.safety
+            if clear.any():
+                x, y, _ = arc_rollout(v, w, np.array([_FALLBACK_LOOKAHEAD]))
+                distance = np.where(clear, np.hypot(goal[0] - x[:, 0], goal[1] - y[:, 0]), np.inf)
+                best = int(np.argmin(distance))
+                return "window", (float(v[best]), float(w[best]))
         return "evade", self._evade(state, goal, obstacles)
 
     def _evade(self, state: State, goal: tuple[float, float], obstacles: ObstacleSet) -> tuple[float, float]:
@@ -616,11 +628,25 @@ class DOVSPlanner(Planner):
         vv, ww = np.meshgrid(np.linspace(0.0, robot.v_max, n_v), np.linspace(-robot.w_max, robot.w_max, n_w))
         keep = np.asarray(robot.outer_wheel_speed(vv, ww)) <= robot.v_max * (1.0 + 1e-9)
         targets = list(zip(vv[keep].tolist(), ww[keep].tolist(), strict=True))
+        commands, points, gaps = self._held_rollouts(state, targets, obstacles)
+        contact = first_contact_time(gaps, clearance_times(self.horizon, self.horizon))
+        touching = np.sum(gaps <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest
+        left = np.hypot(goal[0] - points[:, -1, 0], goal[1] - points[:, -1, 1])
+        best = int(np.lexsort((left, -gaps.min(axis=1), touching, -contact))[0])
+        return commands[best]
+
+    def _held_rollouts(
+        self, state: State, targets: list[tuple[float, float]], obstacles: ObstacleSet
+    ) -> tuple[list[tuple[float, float]], FloatArray, FloatArray]:
+        """Return, for each target velocity (v [m/s], w [rad/s]) reached from ``state`` as fast as the wheels allow
+        (one stretch of constant accelerations, using the whole of the wheels' acceleration) and then held to the
+        horizon: its first period's command, its positions at `clearance_times` (K, T, 2) [m] and its gaps to the
+        obstacles there (K, T) [m], by the rollouts (the obstacles' predicted motion and margins, capped at 1 m)."""
+        robot = self.robot
         times = clearance_times(self.horizon, self.horizon)
         points = np.empty((len(targets), len(times), 2))
         commands = []
         for i, (v, w) in enumerate(targets):
-            # One stretch of constant accelerations to (v, w), using the whole of the wheels' acceleration.
             ramp = abs(v - state[3]) / robot.a_v + abs(w - state[4]) / robot.a_w
             stretches = [Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, self.horizon)]
             if ramp > 1e-9:
@@ -629,12 +655,7 @@ class DOVSPlanner(Planner):
             trajectory = Trajectory(state, stretches)
             points[i] = trajectory.positions(times)
             commands.append(_command(trajectory, self.dt))
-        gaps = rollout_gaps(points, times, obstacles, robot.radius, cap=1.0)
-        contact = first_contact_time(gaps, times)
-        touching = np.sum(gaps <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest
-        left = np.hypot(goal[0] - points[:, -1, 0], goal[1] - points[:, -1, 1])
-        best = int(np.lexsort((left, -gaps.min(axis=1), touching, -contact))[0])
-        return commands[best]
+        return commands, points, rollout_gaps(points, times, obstacles, robot.radius, cap=1.0)
 
 
 def _crowd_model(predict_crowds: bool | None) -> bool:

@@ -387,6 +387,37 @@ def test_from_inside_an_obstacle_it_drives_out() -> None:
     assert plan.command[0] > 0.0 or abs(plan.command[1]) > 0.0
 
 
+def test_the_window_fallback_keeps_clear_of_an_obstacles_predicted_path() -> None:
+    """The DOVS takes an obstacle on its line; one that a crowd model predicts elsewhere (here a box that stands to
+    the left now and is predicted to cross in front of the robot at 1 m/s) is checked along its path: the window
+    velocity that heads straight for the goal is free in the DOVS but not of the path, and the fallback takes
+    one that keeps the safety gap to it."""
+    from planners.rollout import PredictedPaths
+
+    box = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]], np.float32) + np.float32([1.1, 1.5])
+    observation = {
+        "velocity": np.array([0.4, 0.0], np.float32),
+        "goal": np.array([6.0, 0.0], np.float32),
+        "obstacles": box[None],
+        "obstacle_velocities": np.zeros((1, 2), np.float32),
+        "obstacle_mask": np.ones(1, np.float32),
+    }
+    planner = DOVSPlanner(ROBOT, 0.2)
+    dovs = compute_dovs(observation, ROBOT, planner.horizon)
+    state, goal = (0.0, 0.0, 0.0, 0.4, 0.0), (6.0, 0.0)
+    obstacles = ObstacleSet.from_observation(observation)
+    times = PredictedPaths.sample_times(planner.dt, planner.horizon)
+    path = PredictedPaths((times[:, None] * np.array([0.0, -1.0]))[None], planner.dt, np.ones(1, dtype=bool))
+    crossing = obstacles.along(path)
+
+    kind, straight = planner._fallback(dovs, goal, state, obstacles)
+    assert kind == "window" and straight[1] == 0.0  # free of the box where it stands: straight on to the goal
+    kind, command = planner._fallback(dovs, goal, state, crossing)
+    assert kind == "window" and command != straight
+    gaps = planner._held_rollouts(state, [straight, command], crossing)[2].min(axis=1)
+    assert gaps[0] < planner.safety <= gaps[1]
+
+
 def test_plan_is_pure_and_batched_predict_is_one_planner_per_env() -> None:
     """`plan(observation, memory)` leaves the memory it is given as it was and returns the next; a batch of envs
     through one planner's `predict` acts as one planner per env, each resetting at its own episode's start."""
