@@ -394,14 +394,9 @@ def test_the_window_fallback_keeps_clear_of_an_obstacles_predicted_path() -> Non
     one that keeps the safety gap to it."""
     from planners.rollout import PredictedPaths
 
-    box = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]], np.float32) + np.float32([1.1, 1.5])
-    observation = {
-        "velocity": np.array([0.4, 0.0], np.float32),
-        "goal": np.array([6.0, 0.0], np.float32),
-        "obstacles": box[None],
-        "obstacle_velocities": np.zeros((1, 2), np.float32),
-        "obstacle_mask": np.ones(1, np.float32),
-    }
+    box = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
+    scene = Scene((0.0, 0.0, 0.0), (6.0, 0.0), (Obstacle(box, np.array([1.1, 1.5]), np.zeros(2)),))
+    observation = dict(observation_of(scene), velocity=np.array([0.4, 0.0], np.float32))
     planner = DOVSPlanner(ROBOT, 0.2)
     dovs = compute_dovs(observation, ROBOT, planner.horizon)
     state, goal = (0.0, 0.0, 0.0, 0.4, 0.0), (6.0, 0.0)
