@@ -82,7 +82,7 @@ def main() -> None:
     for label, names in STEPS.items():
         for name in (names,) if isinstance(names, str) else names:
             setattr(planner_module, name, timed(spent, label, getattr(planner_module, name)))
-    DOVSPlanner._keeps_clear = timed(spent, "clearance checks", DOVSPlanner._keeps_clear)  # type: ignore[method-assign]
+    DOVSPlanner._conflict_time = timed(spent, "clearance checks", DOVSPlanner._conflict_time)  # type: ignore[method-assign]
 
     columns = " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"])
     print(f"| obstacles | decisions | median ms | p95 ms | {columns} |")

@@ -29,7 +29,7 @@ from __future__ import annotations
 import copy
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -446,8 +446,7 @@ class DOVSPlanner(Planner):
             situation = Situation.S1 if target.upper else Situation.S2
             # The shortest hold that keeps clear reaches the goal soonest: the first clear seed is the target's.
             candidates = generate_traj(state, target, situation, goal, self.robot, self._holds)
-            seeds = (self._clear_part(seed, obstacles) for seed in candidates)
-            clear_seed = next((seed for seed in seeds if seed is not None), None)
+            clear_seed = self._first_clear(candidates, obstacles)
             if clear_seed is None:
                 continue
             clear += 1
@@ -527,26 +526,46 @@ class DOVSPlanner(Planner):
             + turn / self.robot.w_max
         )
 
-    def _clear_part(self, seed: Seed, obstacles: ObstacleSet) -> Seed | None:
+    def _first_clear(self, candidates: Iterator[Seed], obstacles: ObstacleSet) -> Seed | None:
+        """Return the first of a target's seeds (`generate_traj`'s, in increasing hold) that keeps clear, or its hold
+        alone (`_clear_part`); None if none does.
+
+        Every seed of a target drives the same approach and hold up to where its own hold ends, so one that comes
+        within the safety gap before its hold ends (at a sample where every longer hold is, bit for bit, where it
+        is) leaves no later seed clear: the search stops there."""
+        for seed in candidates:
+            clear, conflict = self._clear_part(seed, obstacles)
+            if clear is not None:
+                return clear
+            if conflict < seed.committed - 1e-9:
+                return None
+        return None
+
+    def _clear_part(self, seed: Seed, obstacles: ObstacleSet) -> tuple[Seed | None, float]:
         """Return the seed if it keeps clear; else, for a seed that holds its target to the horizon and keeps
-        clear only until then (a static obstacle on its way to the goal), the hold alone; else None."""
-        if self._keeps_clear(seed.trajectory, obstacles):
-            return seed
+        clear only until then (a static obstacle on its way to the goal), the hold alone; else None. And the time
+        [s] of the seed's first conflict (`_conflict_time`; inf if it keeps clear)."""
+        conflict = self._conflict_time(seed.trajectory, obstacles)
+        if conflict == math.inf:
+            return seed, conflict
         held = seed.held() if seed.committed >= self.horizon - 1e-9 else None
-        return held if held is not None and self._keeps_clear(held.trajectory, obstacles) else None
+        return (held if held is not None and self._keeps_clear(held.trajectory, obstacles) else None), conflict
 
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
         """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
         every static one all along, more sparsely past the horizon (a trajectory that does not reach the goal is
         checked up to the horizon); a trajectory that reaches the goal is checked only until it does."""
+        return self._conflict_time(trajectory, obstacles) == math.inf
+
+    def _conflict_time(self, trajectory: Trajectory, obstacles: ObstacleSet) -> float:
+        """Return when the trajectory first fails `_keeps_clear` [s]: the first sample of `clearance_times` within
+        the safety gap of a moving obstacle (within the horizon), else of a static one; inf where it keeps clear.
+        A trajectory that neither reaches the goal nor lasts the horizon commits to nothing after it: it fails at
+        its end."""
         ends_at_goal = reaches_goal(trajectory)
         if not ends_at_goal and trajectory.total_duration < self.horizon - 1e-9:
-            return False  # a plan that stops short of the horizon commits to nothing after it
-        return self._clear_until(trajectory, obstacles, trajectory.total_duration if ends_at_goal else self.horizon)
-
-    def _clear_until(self, trajectory: Trajectory, obstacles: ObstacleSet, until: float) -> bool:
-        """Return whether the trajectory keeps the safety gap, at the samples of `clearance_times` up to ``until``
-        [s], to every static obstacle, and to every moving one within the horizon."""
+            return trajectory.total_duration
+        until = trajectory.total_duration if ends_at_goal else self.horizon
         moving, standing = obstacles.moving_and_static
         # The moving obstacles' sample times are the first of the static ones'.
         times = clearance_times(until if len(standing) else min(until, self.horizon), self.horizon)
@@ -555,10 +574,10 @@ class DOVSPlanner(Planner):
         for subset, count in ((moving, within), (standing, len(times))):
             if not len(subset):
                 continue
-            gaps = rollout_gaps(points[:count], times[:count], subset, self.robot.radius, cap=1.0)
-            if gaps.min(initial=np.inf) < self.safety:
-                return False
-        return True
+            close = rollout_gaps(points[:count], times[:count], subset, self.robot.radius, cap=1.0) < self.safety
+            if close.any():
+                return float(times[int(np.argmax(close))])
+        return math.inf
 
     def _optimized(
         self,

@@ -387,6 +387,36 @@ def test_from_inside_an_obstacle_it_drives_out() -> None:
     assert plan.command[0] > 0.0 or abs(plan.command[1]) > 0.0
 
 
+def test_the_search_for_a_targets_clear_seed_stops_only_where_no_later_seed_is_clear() -> None:
+    """`_first_clear` stops at a seed that conflicts within its hold: on the targets of real crossing-12 periods it
+    returns what checking every seed in turn returns, and it skips some seeds."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
+    planner = DOVSPlanner.from_env(env)
+    observation, _ = env.reset(seed=3)
+    generated, consumed = 0, 0
+    for _ in range(30):
+        obstacles = ObstacleSet.from_observation(observation)
+        state = (0.0, 0.0, 0.0, max(float(observation["velocity"][0]), 0.0), float(observation["velocity"][1]))
+        goal = (float(observation["goal"][0]), float(observation["goal"][1]))
+        dovs = compute_dovs(observation, planner.robot, planner.horizon)
+        alpha_goal = planner_module._goal_alpha(goal, goal_map(goal))
+        for target in upper_velocities(dovs, alpha_goal)[:4]:
+            for situation in (Situation.S1, Situation.S2):
+                seeds = list(generate_traj(state, target, situation, goal, planner.robot, planner._holds))
+                every = next((c for c in (planner._clear_part(s, obstacles)[0] for s in seeds) if c is not None), None)
+                rest = iter(seeds)
+                first = planner._first_clear(rest, obstacles)
+                assert (first is None) == (every is None)
+                if first is not None and every is not None:
+                    assert first.trajectory.stretches == every.trajectory.stretches
+                generated += len(seeds)
+                consumed += len(seeds) - len(list(rest))
+        observation, _, terminated, truncated, _ = env.step(planner.act(observation))
+        if terminated or truncated:
+            break
+    assert generated > 100 and consumed < generated
+
+
 def test_the_window_fallback_keeps_clear_of_an_obstacles_predicted_path() -> None:
     """The DOVS takes an obstacle on its line; one that a crowd model predicts elsewhere (here a box that stands to
     the left now and is predicted to cross in front of the robot at 1 m/s) is checked along its path: the window
