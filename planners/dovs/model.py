@@ -524,8 +524,8 @@ def _stably_by(order: IntArray, key: IntArray, size: int) -> IntArray:
 @numba.njit(cache=True)
 def _window_order(obstacle: IntArray, point: IntArray, t_in: FloatArray, points: int) -> IntArray:
     """Return ``np.lexsort((t_in, point, obstacle))`` of pairs of ``points`` samples (the same permutation, ties
-    kept in their order), in linear time: counting passes by sample and by obstacle, then each run of one obstacle
-    and sample (a few passes of a few discs) sorted by ``t_in`` in place."""
+    kept in their order): counting passes by sample and by obstacle, then each run of one obstacle and sample (a
+    few passes of a few discs) sorted by ``t_in`` in place, by insertion."""
     order = np.arange(obstacle.size)
     order = _stably_by(order, point, points)
     order = _stably_by(order, obstacle, obstacle.max() + 1 if obstacle.size else 0)

@@ -558,10 +558,10 @@ class DOVSPlanner(Planner):
         return self._conflict_time(trajectory, obstacles) == math.inf
 
     def _conflict_time(self, trajectory: Trajectory, obstacles: ObstacleSet) -> float:
-        """Return when the trajectory first fails `_keeps_clear` [s]: the first sample of `clearance_times` within
-        the safety gap of a moving obstacle (within the horizon), else of a static one; inf where it keeps clear.
-        A trajectory that neither reaches the goal nor lasts the horizon commits to nothing after it: it fails at
-        its end."""
+        """Return when the trajectory fails `_keeps_clear` [s]: the first sample of `clearance_times` within the
+        safety gap of a moving obstacle (within the horizon), or where it keeps clear of those, of a static one (a
+        static conflict before a moving one is not looked for); inf where it keeps clear. A trajectory that neither
+        reaches the goal nor lasts the horizon commits to nothing after it: it fails at its end."""
         ends_at_goal = reaches_goal(trajectory)
         if not ends_at_goal and trajectory.total_duration < self.horizon - 1e-9:
             return trajectory.total_duration
@@ -616,7 +616,7 @@ class DOVSPlanner(Planner):
         (`_evade`), else a brake.
 
         The DOVS takes every obstacle on its line or arc; one whose predicted path is neither (a crowd agent, one
-        turning back: ``obstacles.on_path``) is checked by the rollouts instead: a window velocity is free of it
+        turning back: ``obstacles.on_path``) is checked by the rollouts as well: a window velocity is free of it
         where, held over the horizon, it keeps the safety gap to its predicted path (the margins included)."""
         v, w, free = dovs.dynamic_window(state[3], state[4], self.dt)
         if not v.size:
