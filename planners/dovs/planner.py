@@ -61,6 +61,7 @@ __all__ = ["DOVSPlanner", "Plan"]
 FloatArray = NDArray[np.float64]
 
 _FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
+_WINDOW_MARGIN = 0.5  # [s] what the window fallback's check of predicted paths adds to the stopping time
 _EVASION_GRID = (5, 9)  # the evasion's target velocities: speeds x turn rates over the admissible set
 _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
@@ -617,7 +618,8 @@ class DOVSPlanner(Planner):
 
         The DOVS takes every obstacle on its line or arc; one whose predicted path is neither (a crowd agent, one
         turning back: ``obstacles.on_path``) is checked by the rollouts as well: a window velocity is free of it
-        where, held over the horizon, it keeps the safety gap to its predicted path (the margins included)."""
+        where, held for the robot's stopping time from full speed and `_WINDOW_MARGIN` more (the shield's default
+        horizon; within the planner's), it keeps the safety gap to its predicted path (the margins included)."""
         v, w, free = dovs.dynamic_window(state[3], state[4], self.dt)
         if not v.size:
             return "brake", (0.0, 0.0)
@@ -627,7 +629,9 @@ class DOVSPlanner(Planner):
             if obstacles.on_path.any():
                 targets = list(zip(v.tolist(), w.tolist(), strict=True))
                 gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.on_path))[2]
-                clear = gaps.min(axis=1, initial=np.inf) >= self.safety
+                until = min(self.robot.v_max / self.robot.a_v + _WINDOW_MARGIN, self.horizon)
+                within = int(np.searchsorted(clearance_times(self.horizon, self.horizon), until + 1e-9))
+                clear = gaps[:, :within].min(axis=1, initial=np.inf) >= self.safety
             if clear.any():
                 x, y, _ = arc_rollout(v, w, np.array([_FALLBACK_LOOKAHEAD]))
                 distance = np.where(clear, np.hypot(goal[0] - x[:, 0], goal[1] - y[:, 0]), np.inf)
