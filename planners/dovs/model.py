@@ -527,8 +527,10 @@ def _window_order(obstacle: IntArray, point: IntArray, t_in: FloatArray, points:
     kept in their order): counting passes by sample and by obstacle, then each run of one obstacle and sample (a
     few passes of a few discs) sorted by ``t_in`` in place, by insertion."""
     order = np.arange(obstacle.size)
+    if not obstacle.size:
+        return order
     order = _stably_by(order, point, points)
-    order = _stably_by(order, obstacle, obstacle.max() + 1 if obstacle.size else 0)
+    order = _stably_by(order, obstacle, obstacle.max() + 1)
     start = 0
     for end in range(1, obstacle.size + 1):
         if (

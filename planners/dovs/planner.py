@@ -628,10 +628,10 @@ class DOVSPlanner(Planner):
             clear = np.ones(v.size, dtype=bool)
             if obstacles.on_path.any():
                 targets = list(zip(v.tolist(), w.tolist(), strict=True))
-                gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.on_path))[2]
                 until = min(self.robot.v_max / self.robot.a_v + _WINDOW_MARGIN, self.horizon)
-                within = int(np.searchsorted(clearance_times(self.horizon, self.horizon), until + 1e-9))
-                clear = gaps[:, :within].min(axis=1, initial=np.inf) >= self.safety
+                times = clearance_times(until, self.horizon)
+                gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.on_path), times)[2]
+                clear = gaps.min(axis=1, initial=np.inf) >= self.safety
             if clear.any():
                 x, y, _ = arc_rollout(v, w, np.array([_FALLBACK_LOOKAHEAD]))
                 distance = np.where(clear, np.hypot(goal[0] - x[:, 0], goal[1] - y[:, 0]), np.inf)
@@ -651,22 +651,22 @@ class DOVSPlanner(Planner):
         vv, ww = np.meshgrid(np.linspace(0.0, robot.v_max, n_v), np.linspace(-robot.w_max, robot.w_max, n_w))
         keep = np.asarray(robot.outer_wheel_speed(vv, ww)) <= robot.v_max * (1.0 + 1e-9)
         targets = list(zip(vv[keep].tolist(), ww[keep].tolist(), strict=True))
-        commands, points, gaps = self._held_rollouts(state, targets, obstacles)
-        contact = first_contact_time(gaps, clearance_times(self.horizon, self.horizon))
+        times = clearance_times(self.horizon, self.horizon)
+        commands, points, gaps = self._held_rollouts(state, targets, obstacles, times)
+        contact = first_contact_time(gaps, times)
         touching = np.sum(gaps <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest
         left = np.hypot(goal[0] - points[:, -1, 0], goal[1] - points[:, -1, 1])
         best = int(np.lexsort((left, -gaps.min(axis=1), touching, -contact))[0])
         return commands[best]
 
     def _held_rollouts(
-        self, state: State, targets: list[tuple[float, float]], obstacles: ObstacleSet
+        self, state: State, targets: list[tuple[float, float]], obstacles: ObstacleSet, times: FloatArray
     ) -> tuple[list[tuple[float, float]], FloatArray, FloatArray]:
         """Return, for each target velocity (v [m/s], w [rad/s]) reached from ``state`` as fast as the wheels allow
         (one stretch of constant accelerations, using the whole of the wheels' acceleration) and then held to the
-        horizon: its first period's command, its positions at `clearance_times` (K, T, 2) [m] and its gaps to the
-        obstacles there (K, T) [m], by the rollouts (the obstacles' predicted motion and margins, capped at 1 m)."""
+        horizon: its first period's command, its positions at ``times`` (K, T, 2) [m] and its gaps to the obstacles
+        then (K, T) [m], by the rollouts (the obstacles' predicted motion and margins, capped at 1 m)."""
         robot = self.robot
-        times = clearance_times(self.horizon, self.horizon)
         points = np.empty((len(targets), len(times), 2))
         commands = []
         for i, (v, w) in enumerate(targets):

@@ -422,7 +422,7 @@ def test_the_window_fallback_keeps_clear_of_an_obstacles_predicted_path() -> Non
     the left now and is predicted to cross in front of the robot at 1 m/s) is checked along its path: the window
     velocity that heads straight for the goal is free in the DOVS but not of the path, and the fallback takes
     one that keeps the safety gap to it."""
-    from planners.rollout import PredictedPaths
+    from planners.rollout import PredictedPaths, clearance_times
 
     box = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
     scene = Scene((0.0, 0.0, 0.0), (6.0, 0.0), (Obstacle(box, np.array([1.1, 1.5]), np.zeros(2)),))
@@ -439,7 +439,8 @@ def test_the_window_fallback_keeps_clear_of_an_obstacles_predicted_path() -> Non
     assert kind == "window" and straight[1] == 0.0  # free of the box where it stands: straight on to the goal
     kind, command = planner._fallback(dovs, goal, state, crossing)
     assert kind == "window" and command != straight
-    gaps = planner._held_rollouts(state, [straight, command], crossing)[2].min(axis=1)
+    times = clearance_times(planner.horizon, planner.horizon)
+    gaps = planner._held_rollouts(state, [straight, command], crossing, times)[2].min(axis=1)
     assert gaps[0] < planner.safety <= gaps[1]
 
 
