@@ -9,8 +9,12 @@ On `circle_crossing` (CrowdNav's protocol: 5 ORCA humans, ``robot="crowdnav"``),
    walks free (its velocity within 5 cm/s of its preferred one), and where ORCA holds it off its way (a step that
    many preferred velocities give alike, so the estimate is a guess among them);
 2. by the planner given, as every human's predicted path, its true future (the probe world of
-   `benchmarks/oracle.py`: the humans move as they would whatever the robot does). Its success bounds what any
-   better prediction of the crowd could give this planner.
+   `benchmarks/oracle.py`: the humans move as they would whatever the robot does). Its success shows what a better
+   prediction of the crowd could add; it is not a bound (the DOVS still takes the humans on lines, the margins that
+   the tracker's velocity errors set are still kept, and seeds are saved and lost alike as the plans change).
+
+It prints both runs' success and collisions, the seeds whose outcome differs between them, and the estimates'
+errors (of the humans the tracker takes as reactive).
 
     python benchmarks/crowd_prediction.py [--episodes 100] [--seed 63000]
 """
@@ -31,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import dovs_gym
 from benchmarks.oracle import Futures, futures
 from planners import DOVSPlanner
+from planners.base import checked
 from planners.dovs.planner import Memory
 from planners.rollout import ObstacleSet, PredictedPaths
 from planners.tracking import Estimates, tracked
@@ -59,8 +64,9 @@ class KnowingPlanner(DOVSPlanner):
         world = _in_world(obstacles.centres, self.pose)
         agent = _nearest(world, ahead[0])
         to_robot = _to_robot(self.pose[2])
-        displacements = np.stack([(ahead[:, a] - ahead[0, a]) @ to_robot for a in agent])
+        displacements = (ahead[:, agent] - ahead[0, agent]).transpose(1, 0, 2) @ to_robot
         on_path = np.hypot(*(world - ahead[0, agent]).T) < 1e-3
+        assert on_path.all(), "an obstacle in view is no human of the probe world"
         return PredictedPaths(displacements, self.dt, on_path)
 
 
@@ -84,7 +90,7 @@ def estimate_errors(
 ) -> list[tuple[float, bool]]:
     """Return (error [m/s], held) of each reactive human's estimated preferred velocity this decision."""
     world = env.unwrapped.world  # type: ignore[attr-defined]
-    _, _, estimates = tracked(memory.tracker, observation, memory.last, planner.robot)
+    _, _, estimates = tracked(memory.tracker, checked(observation), memory.last, planner.robot)  # as `plan` does
     crowd = world.drivers[0]
     to_goal = crowd.current_goals - crowd.positions
     distance = np.hypot(*to_goal.T)
@@ -153,6 +159,13 @@ def main() -> None:
         name = "their true future" if knowing else "the planner's crowd model"
         share = {k: 100.0 * outcomes.count(k) / len(outcomes) for k in ("success", "collision")}
         print(f"| {name} | {share['success']:.1f} % | {share['collision']:.1f} % |")
+    won = {
+        knowing: {seed for seed, outcome in zip(seeds, outcomes, strict=True) if outcome == "success"}
+        for knowing, outcomes in rows.items()
+    }
+    print()
+    print("seeds that succeed knowing the future only:", sorted(won[True] - won[False]))
+    print("seeds that succeed with the crowd model only:", sorted(won[False] - won[True]))
     print()
     print("| reactive humans, each decision | samples | preferred velocity's error, median / p90 / p99 [m/s] |")
     print("|---|---:|---:|")
