@@ -22,7 +22,6 @@ errors (of the humans the tracker takes as reactive).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -34,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import dovs_gym
 from benchmarks.oracle import Futures, futures
+from dovs_gym.geometry import rotate
 from planners import DOVSPlanner
 from planners.base import checked
 from planners.dovs.planner import Memory
@@ -63,21 +63,15 @@ class KnowingPlanner(DOVSPlanner):
         ahead = self.future.positions[np.minimum(self.period + np.arange(len(times)), last)]  # (S, M, 2), world
         world = _in_world(obstacles.centres, self.pose)
         agent = _nearest(world, ahead[0])
-        to_robot = _to_robot(self.pose[2])
-        displacements = (ahead[:, agent] - ahead[0, agent]).transpose(1, 0, 2) @ to_robot
+        displacements = rotate((ahead[:, agent] - ahead[0, agent]).transpose(1, 0, 2), -self.pose[2])
         on_path = np.hypot(*(world - ahead[0, agent]).T) < 1e-3
         assert on_path.all(), "an obstacle in view is no human of the probe world"
         return PredictedPaths(displacements, self.dt, on_path)
 
 
-def _to_robot(theta: float) -> FloatArray:
-    """Return the matrix that turns world row vectors into the robot frame's."""
-    return np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
-
-
 def _in_world(points: FloatArray, pose: tuple[float, float, float]) -> FloatArray:
     """Return robot-frame points (N, 2) [m] in the world frame, the robot at ``pose`` (x, y, theta)."""
-    return points @ _to_robot(pose[2]).T + np.array(pose[:2])
+    return rotate(points, pose[2]) + np.array(pose[:2])
 
 
 def _nearest(points: FloatArray, agents: FloatArray) -> NDArray[np.intp]:
@@ -101,8 +95,7 @@ def estimate_errors(
     polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
     centres = _in_world(0.5 * (polygons.min(axis=1) + polygons.max(axis=1)), pose)  # type: ignore[arg-type]
     agent = _nearest(centres, crowd.positions)
-    to_world = _to_robot(pose[2]).T
-    found = estimates.preferred_velocities[real] @ to_world
+    found = rotate(estimates.preferred_velocities[real], pose[2])
     held = np.hypot(*(crowd.velocities[agent] - truth[agent]).T) > HELD
     return list(zip(np.hypot(*(found - truth[agent]).T).tolist(), held.tolist(), strict=True))
 
