@@ -5,7 +5,11 @@ comes from timing the planner's own functions (the model, the strategy, the seed
 optimisation) with a wrapper around each. Times are the thread's CPU time (``--clock cpu``, the default), which
 other load on the machine does not inflate, or wall-clock time (``--clock wall``).
 
-    python benchmarks/dovs_planner.py [--episodes 5] [--motion unicycle] [--counts 12]
+The planner weighs new seeds once in ``reseed_every`` periods (3 by default: `DOVSPlanner`); ``--reseed-every 1``
+times Table I as the paper has it, new seeds every period. The ``seeded`` column is the share of decisions that
+built the DOVS and seeds.
+
+    python benchmarks/dovs_planner.py [--episodes 5] [--motion unicycle] [--counts 12] [--reseed-every 1]
 """
 
 from __future__ import annotations
@@ -75,6 +79,9 @@ def main() -> None:
         help="the obstacles' motion: straight lines, or turning at up to 0.52 rad/s (tracked, not observed)",
     )
     parser.add_argument("--counts", type=int, nargs="+", default=[5, 12, 25], help="obstacle counts")
+    parser.add_argument(
+        "--reseed-every", type=int, default=None, help="the planner's reseed_every (default: the planner's own)"
+    )
     args = parser.parse_args()
     global clock
     clock = CLOCKS[args.clock]
@@ -85,13 +92,16 @@ def main() -> None:
     DOVSPlanner._conflict_time = timed(spent, "clearance checks", DOVSPlanner._conflict_time)  # type: ignore[method-assign]
 
     columns = " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"])
-    print(f"| obstacles | decisions | median ms | p95 ms | {columns} |")
-    print("|---:|---:|---:|---:|" + "---:|" * (len(STEPS) + 1))
+    print(f"| obstacles | decisions | seeded | median ms | p95 ms | {columns} |")
+    print("|---:|---:|---:|---:|---:|" + "---:|" * (len(STEPS) + 1))
+    options = {} if args.reseed_every is None else {"reseed_every": args.reseed_every}
     for n in args.counts:
         env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n, obstacle_motion=args.motion)
-        planner = DOVSPlanner.from_env(env)
+        planner = DOVSPlanner.from_env(env, **options)
+        assert isinstance(planner, DOVSPlanner)
         spent.clear()
         decisions = []
+        seeded = 0
         for seed in range(args.episodes):
             observation, _ = env.reset(seed=seed)
             planner.reset()
@@ -99,12 +109,14 @@ def main() -> None:
                 start = clock()
                 action = planner.act(observation)
                 decisions.append(clock() - start)
+                seeded += planner.last_plan is not None and planner.last_plan.dovs is not None
                 observation, _, terminated, truncated, _ = env.step(action)
                 if terminated or truncated:
                     break
         ms = 1e3 * np.array(decisions)
         shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
-        print(f"| {n} | {len(ms)} | {np.median(ms):.1f} | {np.percentile(ms, 95):.1f} | {shares} |")
+        share = f"{100 * seeded / len(ms):.0f} %"
+        print(f"| {n} | {len(ms)} | {share} | {np.median(ms):.1f} | {np.percentile(ms, 95):.1f} | {shares} |")
 
 
 if __name__ == "__main__":

@@ -223,6 +223,7 @@ def render(args: argparse.Namespace) -> None:
 def plot_dovs(args: argparse.Namespace) -> None:
     """Run the DOVS planner for some periods, then draw the model and the plan of the next one."""
     from planners import DOVSPlanner
+    from planners.dovs import compute_dovs
     from planners.dovs.plot import plot_dovs as draw
 
     kwargs = _json_object("plot-dovs", "--env-kwargs", args.env_kwargs)
@@ -240,15 +241,16 @@ def plot_dovs(args: argparse.Namespace) -> None:
             raise SystemExit(f"dovs-gym plot-dovs: the episode ended at t = {info['time']:.1f} s, before --step")
     planner.predict(observation)
     plan = planner.last_plan  # type: ignore[attr-defined]
-    if plan is None or plan.dovs is None:
+    if plan is None or plan.situation is None:
         raise SystemExit("dovs-gym plot-dovs: the robot is at the goal, there is no model to draw")
     if plan.turn_rates is not None:  # the model's obstacles turn at the rates the planner tracked
         observation = {**observation, "obstacle_turn_rates": plan.turn_rates}
     unwrapped = env.unwrapped
+    # A period that drove the kept plan on computed no model (the planner's reseed_every): draw the period's.
+    dovs = plan.dovs if plan.dovs is not None else compute_dovs(observation, unwrapped.robot, planner.horizon)  # type: ignore[attr-defined]
     title = f"DOVS of {args.scenario}, seed {args.seed}, t = {info['time']:.1f} s"
-    if plan.situation is not None:
-        title += f": situation {plan.situation.name}"
-    draw(observation, unwrapped.robot, plan.dovs, args.out, plan, title, dt=unwrapped.dt)  # type: ignore[attr-defined]
+    title += f": situation {plan.situation.name}"
+    draw(observation, unwrapped.robot, dovs, args.out, plan, title, dt=unwrapped.dt)  # type: ignore[attr-defined]
     print(f"wrote {args.out}")
 
 

@@ -27,6 +27,7 @@ else on the window's velocity with the latest collision, else it brakes.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import warnings
 from collections.abc import Iterator, Sequence
@@ -75,7 +76,8 @@ class Plan:
     """What the planner decided in one period, for pictures and debugging.
 
     Attributes:
-        dovs: the model of the period.
+        dovs: the model of the period (None where the period drove the kept plan on without new seeds:
+            ``reseed_every``; `compute_dovs` of the observation, its obstacles turning at ``turn_rates``, gives it).
         R_goal: the goal's circle [m].
         situation: S1 or S2 (None when the goal is reached).
         target: the chosen target velocity and its circle (None on a fallback).
@@ -145,11 +147,14 @@ class _Route:
 
 @dataclass
 class _WarmStart:
-    """The previous period's optimised plan, one period on: its target, its stretches and their durations left."""
+    """The previous period's optimised plan, one period on: its target, its stretches and their durations left, and
+    how many periods it has been driven on since new seeds were last weighed against it (0: the last period weighed
+    them)."""
 
     stretches: tuple[Stretch, ...] = ()
     durations: FloatArray = field(default_factory=lambda: np.zeros(0))
     target: Target | None = None
+    unseeded: int = 0
 
     @cached_property
     def signature(self) -> tuple[tuple[StretchKind, float, float], ...]:
@@ -202,6 +207,12 @@ class DOVSPlanner(Planner):
         safety: the least gap the planned trajectory keeps to every obstacle [m].
         optimize_trajectory: solve Section VI's problem (else apply the seed).
         max_candidates: the most target velocities tried per situation each period.
+        reseed_every: new seeds are generated and weighed against the kept plan (the last period's, driven on) once
+            in this many periods [-]. In the periods between, while every obstacle moves as predicted (no velocity
+            error, none on a crowd's or a U-turn's path), the kept plan is the plan wherever the optimiser still
+            finds it feasible (or it keeps clear), and neither the DOVS nor seeds are computed. 1: every period, as
+            Table I does. A better plan found a period or two late costs crossing-12 about 1 % of its time to the
+            goal; the default of 3 makes two decisions in three a third as long (docs/performance.md).
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
         switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
         holds: the times a target may be held before S1 resumes toward the goal, besides the horizon [s]: each
@@ -227,6 +238,7 @@ class DOVSPlanner(Planner):
         safety: float = 0.03,
         optimize_trajectory: bool = True,
         max_candidates: int = 8,
+        reseed_every: int = 3,
         spread: float = math.radians(10.0),
         switch_penalty: float = 1.0,
         holds: Sequence[float] = (1.0, 2.0, 3.0),
@@ -241,11 +253,14 @@ class DOVSPlanner(Planner):
         check_number("DOVSPlanner", "safety", safety, minimum=0.0, inclusive=True)
         if max_candidates < 1:
             raise ValueError(f"max_candidates must be >= 1, got {max_candidates}")
+        if isinstance(reseed_every, bool) or not isinstance(reseed_every, int) or reseed_every < 1:
+            raise ValueError(f"reseed_every must be an integer >= 1, got {reseed_every!r}")
         self.horizon = horizon
         self._holds = (*sorted(h for h in holds if h < horizon), horizon)
         self.safety = safety
         self.optimize_trajectory = optimize_trajectory
         self.max_candidates = max_candidates
+        self.reseed_every = reseed_every
         self.spread = spread
         self.switch_penalty = switch_penalty
         self.subgoals = tuple((float(x), float(y)) for x, y in subgoals)
@@ -347,7 +362,6 @@ class DOVSPlanner(Planner):
         r_goal = goal_map(goal)
         if math.hypot(*goal) <= self.goal_tolerance:
             return Plan(dovs=None, R_goal=r_goal, situation=None, command=(0.0, 0.0)), warm, turn
-        dovs = compute_dovs(observation, self.robot, self.horizon)
         turn_rates = observation.get("obstacle_turn_rates")
         obstacles = ObstacleSet.from_observation(observation, spread)
         paths = self._predicted_paths(observation, obstacles, estimates) if estimates is not None else None
@@ -361,48 +375,60 @@ class DOVSPlanner(Planner):
                 (np.asarray(observation["obstacle_mask"]) > 0.5) & ~np.any(observation["obstacle_velocities"], axis=-1)
             ).tolist()
         )
-        upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
-        situation = detect_obj(upper, alpha_goal, self.spread)
-        # Each situation's best clear seed (the detected one's first) and the last plan, driven on, are optimised;
-        # the one that then reaches the goal soonest is the plan.
-        order = (upper, under) if situation is Situation.S1 else (under, upper)
         kept = self._kept_plan(state, goal, warm)
         kept_clear = kept is not None and self._keeps_clear(kept[2].trajectory, obstacles)
-        options = []
-        if not (kept is not None and kept_clear and kept[0] <= self._least_time(state, goal) + _NEAR_BEST):
-            # No new plan can be much faster than a clear kept plan within _NEAR_BEST of the least time.
+        dovs: DOVS | None = None
+        best: tuple[Target, Seed, Trajectory, bool, _WarmStart] | None = None
+        weighed: tuple[tuple[float, Trajectory], ...] = ()
+        # No new plan can be much faster than a clear kept plan within _NEAR_BEST of the least time; and between
+        # the periods that seed, while every obstacle moves as predicted, the kept plan is driven on wherever the
+        # optimiser still finds it feasible.
+        near_best = kept_clear and kept is not None and kept[0] <= self._least_time(state, goal) + _NEAR_BEST
+        exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any())
+        if kept is not None and (near_best or (exact and warm.unseeded + 1 < self.reseed_every)):
+            best, weighed = self._fastest([], kept, kept_clear, goal, obstacles, warm, turn)
+            if best is None:
+                kept = None  # neither clear nor feasible: it would be left out again
+        if best is None:
+            # Each situation's best clear seed (the detected one's first) and the kept plan are optimised; the one
+            # that then reaches the goal soonest is the plan.
+            dovs = compute_dovs(observation, self.robot, self.horizon)
+            upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
+            situation = detect_obj(upper, alpha_goal, self.spread)
+            order = (upper, under) if situation is Situation.S1 else (under, upper)
             options = [
                 option
                 for targets in order
                 if (option := self._choose(state, self._ranked(targets, goal), goal, obstacles, turn))
             ]
-        best, weighed = self._fastest(options, kept, kept_clear, goal, obstacles, warm, turn)
-        if best is not None:
-            target, seed, trajectory, optimized, warm_next = best
-            strategy = Situation.S1 if target.upper else Situation.S2
-            plan = Plan(
-                dovs=dovs,
-                R_goal=r_goal,
-                situation=strategy,
-                target=target,
-                seed=seed.trajectory,
-                trajectory=trajectory,
-                optimized=optimized,
-                command=_command(trajectory, self.dt),
-                turn_rates=turn_rates,
-                weighed=weighed,
-            )
-            return plan, warm_next, _turn_side(target.w)
-        fallback, command = self._fallback(dovs, goal, state, obstacles)
+            best, weighed = self._fastest(options, kept, kept_clear, goal, obstacles, warm, turn)
+            if best is None:
+                fallback, command = self._fallback(dovs, goal, state, obstacles)
+                plan = Plan(
+                    dovs=dovs,
+                    R_goal=r_goal,
+                    situation=situation,
+                    fallback=fallback,
+                    command=command,
+                    turn_rates=turn_rates,
+                )
+                return plan, _WarmStart(), turn
+        target, seed, trajectory, optimized, warm_next = best
+        if dovs is None:  # the kept plan, driven on without new seeds
+            warm_next = dataclasses.replace(warm_next, unseeded=warm.unseeded + 1)
         plan = Plan(
             dovs=dovs,
             R_goal=r_goal,
-            situation=situation,
-            fallback=fallback,
-            command=command,
+            situation=Situation.S1 if target.upper else Situation.S2,
+            target=target,
+            seed=seed.trajectory,
+            trajectory=trajectory,
+            optimized=optimized,
+            command=_command(trajectory, self.dt),
             turn_rates=turn_rates,
+            weighed=weighed,
         )
-        return plan, _WarmStart(), turn
+        return plan, warm_next, _turn_side(target.w)
 
     def _predicted_paths(
         self, observation: Observation, obstacles: ObstacleSet, estimates: Estimates

@@ -341,6 +341,47 @@ def test_the_plan_is_the_option_that_reaches_the_goal_soonest_once_optimised() -
     assert not_first > 0
 
 
+def test_new_seeds_are_weighed_once_in_reseed_every_periods() -> None:
+    """Between the periods that seed, the plan is the kept plan driven on (its stretches left, the only option
+    weighed) and no model is computed; no more than ``reseed_every - 1`` such periods follow one another, and with
+    ``reseed_every=1`` only a kept plan within a tenth of a second of the least time to the goal skips them."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
+    for every in (3, 1):
+        planner = DOVSPlanner.from_env(env, reseed_every=every)
+        observation, _ = env.reset(seed=5)
+        memory = planner.new_memory()
+        unseeded, run, longest, periods = 0, 0, 0, 0
+        while periods < 250:
+            periods += 1
+            plan, next_memory = planner.plan(observation, memory)
+            if plan.situation is not None and plan.dovs is None:
+                unseeded += 1
+                run += 1
+                assert plan.trajectory is not None and len(plan.weighed) == 1
+                assert plan.weighed[0][1] is plan.trajectory
+                kept_kinds = [
+                    s.kind for s, t in zip(memory.warm.stretches, memory.warm.durations, strict=True) if t > 1e-9
+                ]
+                assert [s.kind for s in plan.trajectory.stretches] == kept_kinds
+                assert next_memory.warm.unseeded == memory.warm.unseeded + 1
+                if every == 1:
+                    v, w = (float(c) for c in observation["velocity"])
+                    least = planner._least_time((0.0, 0.0, 0.0, v, w), tuple(observation["goal"]))
+                    assert plan.weighed[0][0] <= least + planner_module._NEAR_BEST + 1e-9
+            else:
+                run = 0
+            longest = max(longest, run)
+            memory = next_memory
+            observation, _, terminated, truncated, _ = env.step(planner.robot.command_to_action(*plan.command))
+            if terminated or truncated:
+                break
+        if every == 3:
+            assert longest == 2 and unseeded > 0.5 * periods
+    for wrong in (0, 1.5, True):
+        with pytest.raises(ValueError, match="reseed_every"):
+            DOVSPlanner(ROBOT, 0.2, reseed_every=wrong)  # type: ignore[arg-type]
+
+
 def test_a_kept_plan_no_longer_clear_is_moved_clear_by_the_optimiser() -> None:
     """The last plan, driven on, meets an obstacle that was not there when it was planned: it is still an option,
     moved clear by the optimiser, and none without the optimiser."""
