@@ -20,6 +20,10 @@ Every control period, from the observation alone:
    being far from what the obstacles need);
 7. apply the velocity the trajectory has one period ahead, and plan again next period.
 
+Steps 1-5 run once in ``reseed_every`` periods (3 by default; 1 is Table I as the paper has it): in the periods
+between, while every obstacle moves as predicted, the last period's plan, driven on and optimised again (step 6
+alone), is the plan wherever the optimiser still finds it feasible.
+
 When no candidate keeps clear, it falls back on the free velocity of the dynamic window that best faces the goal,
 else on the window's velocity with the latest collision, else it brakes.
 """
