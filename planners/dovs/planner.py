@@ -215,8 +215,9 @@ class DOVSPlanner(Planner):
             in this many periods [-]. In the periods between, while every obstacle moves as predicted (no velocity
             error, none on a crowd's or a U-turn's path), the kept plan is the plan wherever the optimiser still
             finds it feasible (or it keeps clear), and neither the DOVS nor seeds are computed. 1: every period, as
-            Table I does. A better plan found a period or two late costs crossing-12 about 1 % of its time to the
-            goal; the default of 3 makes two decisions in three a third as long (docs/performance.md).
+            Table I does. A better plan found a period or two late costs crossing-12 1-2.5 % of its time to the goal
+            (three sets of 500 episodes); the default of 3 makes the median decision a third as long
+            (docs/performance.md).
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
         switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
         holds: the times a target may be held before S1 resumes toward the goal, besides the horizon [s]: each
