@@ -22,7 +22,8 @@ Every control period, from the observation alone:
 
 Steps 1-5 run once in ``reseed_every`` periods (3 by default; 1 is Table I as the paper has it): in the periods
 between, while every obstacle moves as predicted, the last period's plan, driven on and optimised again (step 6
-alone), is the plan wherever the optimiser still finds it feasible.
+alone), is the plan wherever the optimiser still finds it feasible; a seed that the optimiser did not take is driven
+on while it keeps clear.
 
 When no candidate keeps clear, it falls back on the free velocity of the dynamic window that best faces the goal,
 else on the window's velocity with the latest collision, else it brakes.
@@ -151,14 +152,16 @@ class _Route:
 
 @dataclass
 class _WarmStart:
-    """The previous period's optimised plan, one period on: its target, its stretches and their durations left, and
-    how many periods it has been driven on since new seeds were last weighed against it (0: the last period weighed
-    them)."""
+    """The previous period's plan, one period on: its target, its stretches and their durations left, how many
+    periods it has been driven on since new seeds were last weighed against it (0: the last period weighed them),
+    and whether it is a seed that the optimiser did not take (``seed_only``: no warm start for the optimiser, and
+    no kept plan for Table I; it is driven on only between seedings)."""
 
     stretches: tuple[Stretch, ...] = ()
     durations: FloatArray = field(default_factory=lambda: np.zeros(0))
     target: Target | None = None
     unseeded: int = 0
+    seed_only: bool = False
 
     @cached_property
     def signature(self) -> tuple[tuple[StretchKind, float, float], ...]:
@@ -168,6 +171,8 @@ class _WarmStart:
     def matching(self, seed: Trajectory) -> FloatArray | None:
         """Return the durations to optimise the seed from when it has the same stretches, else None (the seed's
         own)."""
+        if self.seed_only:
+            return None
         return self.durations if self.signature and _signature(seed.stretches) == self.signature else None
 
     def continued(self, state: State) -> Trajectory | None:
@@ -214,10 +219,10 @@ class DOVSPlanner(Planner):
         reseed_every: new seeds are generated and weighed against the kept plan (the last period's, driven on) once
             in this many periods [-]. In the periods between, while every obstacle moves as predicted (no velocity
             error, none on a crowd's or a U-turn's path), the kept plan is the plan wherever the optimiser still
-            finds it feasible (or it keeps clear), and neither the DOVS nor seeds are computed. 1: every period, as
-            Table I does. A better plan found a period or two late costs crossing-12 1-2.5 % of its time to the goal
-            (three sets of 500 episodes); the default of 3 makes the median decision a third as long
-            (docs/performance.md).
+            finds it feasible (or it keeps clear), and a seed the optimiser did not take is driven on while it keeps
+            clear; neither the DOVS nor seeds are computed. 1: every period, as Table I does. A better plan found a
+            period or two late costs crossing-12 1-2.5 % of its time to the goal (three sets of 500 episodes); the
+            default of 3 makes the median decision a third as long (docs/performance.md).
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
         switch_penalty: what changing the side the robot turns to costs a candidate [s] (no dithering).
         holds: the times a target may be held before S1 resumes toward the goal, besides the horizon [s]: each
@@ -390,10 +395,13 @@ class DOVSPlanner(Planner):
         # optimiser still finds it feasible.
         near_best = kept_clear and kept is not None and kept[0] <= self._least_time(state, goal) + _NEAR_BEST
         exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any())
-        if kept is not None and (near_best or (exact and warm.unseeded + 1 < self.reseed_every)):
+        unseeded = exact and warm.unseeded + 1 < self.reseed_every
+        if kept is not None and (near_best or unseeded):
             best, weighed = self._fastest([], kept, kept_clear, goal, obstacles, warm, turn)
             if best is None:
                 kept = None  # neither clear nor feasible: it would be left out again
+        elif unseeded and warm.seed_only and warm.target is not None:
+            best, weighed = self._seed_driven_on(state, goal, obstacles, warm)
         if best is None:
             # Each situation's best clear seed (the detected one's first) and the kept plan are optimised; the one
             # that then reaches the goal soonest is the plan.
@@ -525,13 +533,25 @@ class DOVSPlanner(Planner):
                 best = (cost, target, seed, trajectory, optimized, warm_next)
         return (best[1:] if best is not None else None), tuple(weighed)
 
+    def _seed_driven_on(
+        self, state: State, goal: tuple[float, float], obstacles: ObstacleSet, warm: _WarmStart
+    ) -> tuple[tuple[Target, Seed, Trajectory, bool, _WarmStart] | None, tuple[tuple[float, Trajectory], ...]]:
+        """Return the last period's seed (one the optimiser did not take, ``warm``), driven on from the current
+        state, as the option weighed, where it still keeps clear; else (None, ())."""
+        trajectory = warm.continued(state)
+        if trajectory is None or warm.target is None or not self._keeps_clear(trajectory, obstacles):
+            return None, ()
+        seed = Seed(trajectory, trajectory.total_duration)
+        best = (warm.target, seed, trajectory, False, self._one_period_on(trajectory, warm.target, seed_only=True))
+        return best, ((self._time_to_goal(trajectory, goal), trajectory),)
+
     def _kept_plan(
         self, state: State, goal: tuple[float, float], warm: _WarmStart
     ) -> tuple[float, Target, Seed] | None:
         """Return the last period's optimised plan (``warm``) driven on from the current state, with its time to
         the goal [s] and its target, when it still ends within ``_PLAN_MISS`` of the goal; else None."""
         trajectory = warm.continued(state)
-        if trajectory is None or warm.target is None or not reaches_goal(trajectory):
+        if warm.seed_only or trajectory is None or warm.target is None or not reaches_goal(trajectory):
             return None
         x, y, *_ = trajectory.end_state
         if math.hypot(x - goal[0], y - goal[1]) > _PLAN_MISS:
@@ -623,7 +643,7 @@ class DOVSPlanner(Planner):
         succeeds (from ``warm_start``'s durations, if any), else the seed; whether it is the optimiser's; and the
         warm start it leaves the next period (none for the seed)."""
         if not (self.optimize_trajectory and seed.reaches_goal):
-            return seed.trajectory, False, _WarmStart()
+            return seed.trajectory, False, self._one_period_on(seed.trajectory, target, seed_only=True)
         result = optimize(
             seed.trajectory,
             goal,
@@ -634,11 +654,15 @@ class DOVSPlanner(Planner):
             warm_start=warm_start,
         )
         if not result.success:
-            return seed.trajectory, False, _WarmStart()
-        # Next period starts dt later: the first stretches are dt shorter.
-        durations = _durations(result.trajectory)
+            return seed.trajectory, False, self._one_period_on(seed.trajectory, target, seed_only=True)
+        return result.trajectory, True, self._one_period_on(result.trajectory, target, seed_only=False)
+
+    def _one_period_on(self, trajectory: Trajectory, target: Target, seed_only: bool) -> _WarmStart:
+        """Return the plan ``trajectory`` (of ``target``) one period on, the next period starting dt later: its
+        first stretches dt shorter."""
+        durations = _durations(trajectory)
         elapsed = np.clip(self.dt - np.concatenate(([0.0], np.cumsum(durations)[:-1])), 0.0, durations)
-        return result.trajectory, True, _WarmStart(result.trajectory.stretches, durations - elapsed, target)
+        return _WarmStart(trajectory.stretches, durations - elapsed, target, seed_only=seed_only)
 
     def _fallback(
         self, dovs: DOVS, goal: tuple[float, float], state: State, obstacles: ObstacleSet

@@ -342,9 +342,10 @@ def test_the_plan_is_the_option_that_reaches_the_goal_soonest_once_optimised() -
 
 
 def test_new_seeds_are_weighed_once_in_reseed_every_periods() -> None:
-    """Between the periods that seed, the plan is the kept plan driven on (its stretches left, the only option
-    weighed) and no model is computed; no more than ``reseed_every - 1`` such periods follow one another, and with
-    ``reseed_every=1`` only a kept plan within a tenth of a second of the least time to the goal skips them."""
+    """Between the periods that seed, the plan is the kept plan (or a seed the optimiser did not take) driven on
+    (its stretches left, the only option weighed) and no model is computed; no more than ``reseed_every - 1`` such
+    periods follow one another, and with ``reseed_every=1`` only a kept plan within a tenth of a second of the least
+    time to the goal skips them."""
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
     for every in (3, 1):
         planner = DOVSPlanner.from_env(env, reseed_every=every)
