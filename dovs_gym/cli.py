@@ -246,7 +246,7 @@ def plot_dovs(args: argparse.Namespace) -> None:
     if plan.turn_rates is not None:  # the model's obstacles turn at the rates the planner tracked
         observation = {**observation, "obstacle_turn_rates": plan.turn_rates}
     unwrapped = env.unwrapped
-    # A period that drove the kept plan on computed no model (the planner's reseed_every): draw the period's.
+    # A period that drove the last plan on computed no model (the planner's reseed_every): draw the period's.
     dovs = plan.dovs if plan.dovs is not None else compute_dovs(observation, unwrapped.robot, planner.horizon)  # type: ignore[attr-defined]
     title = f"DOVS of {args.scenario}, seed {args.seed}, t = {info['time']:.1f} s"
     title += f": situation {plan.situation.name}"

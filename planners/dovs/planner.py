@@ -81,7 +81,7 @@ class Plan:
     """What the planner decided in one period, for pictures and debugging.
 
     Attributes:
-        dovs: the model of the period (None where the period drove the kept plan on without new seeds:
+        dovs: the model of the period (None where the period drove the last plan on without new seeds:
             ``reseed_every``; `compute_dovs` of the observation, its obstacles turning at ``turn_rates``, gives it).
         R_goal: the goal's circle [m].
         situation: S1 or S2 (None when the goal is reached).
@@ -192,7 +192,8 @@ class Memory:
     """What the DOVS planner carries from one period to the next, for one env (`DOVSPlanner.plan`).
 
     Attributes:
-        warm: the last period's optimised plan, one period on (the optimiser's warm start and the kept plan).
+        warm: the last period's plan, one period on (the optimiser's warm start and the kept plan where it was
+            optimised; a seed driven on between seedings where it was not).
         turn: the side the last plan turned to (+1 left, -1 right, 0 straight), for the switch penalty.
         route: the progress along the subgoals.
         tracker: the obstacles' tracks (`planners.tracking.ObstacleTracker`).
@@ -391,8 +392,8 @@ class DOVSPlanner(Planner):
         best: tuple[Target, Seed, Trajectory, bool, _WarmStart] | None = None
         weighed: tuple[tuple[float, Trajectory], ...] = ()
         # No new plan can be much faster than a clear kept plan within _NEAR_BEST of the least time; and between
-        # the periods that seed, while every obstacle moves as predicted, the kept plan is driven on wherever the
-        # optimiser still finds it feasible.
+        # the periods that seed, while every obstacle moves as predicted, the last plan is driven on: the kept plan
+        # wherever the optimiser still finds it feasible, a seed the optimiser did not take while it keeps clear.
         near_best = kept_clear and kept is not None and kept[0] <= self._least_time(state, goal) + _NEAR_BEST
         exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any())
         unseeded = exact and warm.unseeded + 1 < self.reseed_every
@@ -400,7 +401,7 @@ class DOVSPlanner(Planner):
             best, weighed = self._fastest([], kept, kept_clear, goal, obstacles, warm, turn)
             if best is None:
                 kept = None  # neither clear nor feasible: it would be left out again
-        elif unseeded and warm.seed_only and warm.target is not None:
+        elif unseeded and warm.seed_only:
             best, weighed = self._seed_driven_on(state, goal, obstacles, warm)
         if best is None:
             # Each situation's best clear seed (the detected one's first) and the kept plan are optimised; the one
@@ -427,7 +428,7 @@ class DOVSPlanner(Planner):
                 )
                 return plan, _WarmStart(), turn
         target, seed, trajectory, optimized, warm_next = best
-        if dovs is None:  # the kept plan, driven on without new seeds
+        if dovs is None:  # the last plan, driven on without new seeds
             warm_next = dataclasses.replace(warm_next, unseeded=warm.unseeded + 1)
         plan = Plan(
             dovs=dovs,
@@ -641,7 +642,7 @@ class DOVSPlanner(Planner):
     ) -> tuple[Trajectory, bool, _WarmStart]:
         """Return the optimised trajectory when the seed (of ``target``) reaches the goal and the optimiser
         succeeds (from ``warm_start``'s durations, if any), else the seed; whether it is the optimiser's; and the
-        warm start it leaves the next period (none for the seed)."""
+        plan one period on that it leaves the next period (for the seed, marked ``seed_only``)."""
         if not (self.optimize_trajectory and seed.reaches_goal):
             return seed.trajectory, False, self._one_period_on(seed.trajectory, target, seed_only=True)
         result = optimize(
