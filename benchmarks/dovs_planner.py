@@ -1,6 +1,7 @@
 """Time per decision of the DOVS planner at 5, 12 and 25 obstacles, and the time spent in each step of Table I.
 
-Decisions are timed on the observations of real crossing episodes driven by the planner itself. Each step's share
+Decisions are timed on the observations of real crossing episodes driven by the planner itself, after one
+episode that is not timed (the first calls of the compiled kernels load them). Each step's share
 comes from timing the planner's own functions (the model, the strategy, the seeds and their clearance checks, the
 optimisation) with a wrapper around each. Times are the thread's CPU time (``--clock cpu``, the default), which
 other load on the machine does not inflate, or wall-clock time (``--clock wall``).
@@ -34,6 +35,18 @@ STEPS = {
     "generate_traj (seeds)": "generate_traj",
     "optimize": "optimize",
 }
+
+
+_WARM_UP_SEED = 10_000
+
+
+def run_episode(env: gym.Env[Any, Any], planner: DOVSPlanner, seed: int) -> None:
+    """Drive one episode of ``env`` (seed ``seed``) with the planner."""
+    observation, _ = env.reset(seed=seed)
+    planner.reset()
+    terminated = truncated = False
+    while not (terminated or truncated):
+        observation, _, terminated, truncated, _ = env.step(planner.act(observation))
 
 
 CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
@@ -99,6 +112,7 @@ def main() -> None:
         env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n, obstacle_motion=args.motion)
         planner = DOVSPlanner.from_env(env, **options)
         assert isinstance(planner, DOVSPlanner)
+        run_episode(env, planner, seed=_WARM_UP_SEED)  # numba loads its compiled code on first use: not timed
         spent.clear()
         decisions = []
         seeded = 0

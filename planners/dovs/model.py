@@ -62,6 +62,7 @@ _CREEP = 1e-9  # the speed a static obstacle is given [m/s], so that it needs no
 _BLOCK = 8  # path samples per block, the unit of the first, coarse test against each obstacle
 _QUERY_POINTS = 2_000_000  # obstacle x path-sample points evaluated at once by the queries
 _SLACK = 1e-9  # [m], [rad] what the blocks' coarse tests allow for rounding
+_GROUP = 4  # blocks of one circle that a turning disc's coarse test (`_near_blocks`) first takes as one
 
 
 @dataclass(frozen=True)
@@ -637,22 +638,11 @@ def _turn_pairs(
     """`_turn_occupancy`'s loops, over the `_Paths` fields and the `_Turning` fields: each disc against the blocks
     that it may cover (`_may_cover`; every block unless ``prune``), then against their samples."""
     blocks = path.size
-    near = np.ones((index.size, blocks), dtype=np.bool_)
-    for block in range(blocks if prune else 0):
-        mid = block * _BLOCK + _BLOCK // 2
-        reach = _BLOCK * half_step[path[block]]
-        for disc in range(index.size):
-            near[disc, block] = _may_cover(
-                x[mid] - position[disc, 0],
-                y[mid] - position[disc, 1],
-                reach,
-                axis[disc],
-                orbit[disc],
-                radius[disc],
-                turn_rate[disc],
-                speed[disc],
-                horizon,
-            )
+    near = (
+        _near_blocks(x, y, path, half_step, position, axis, orbit, turn_rate, speed, radius, horizon)
+        if prune
+        else np.ones((index.size, blocks), dtype=np.bool_)
+    )
     rate_max = 0.0
     for disc in range(index.size):
         if near[disc].any():
@@ -693,6 +683,56 @@ def _turn_pairs(
                         )
                         kept += 1
     return obstacle[:kept], point[:kept], t_in[:kept], t_out[:kept], turn[:kept]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _near_blocks(
+    x: FloatArray,
+    y: FloatArray,
+    path: IntArray,
+    half_step: FloatArray,
+    position: FloatArray,
+    axis: FloatArray,
+    orbit: FloatArray,
+    turn_rate: FloatArray,
+    speed: FloatArray,
+    radius: FloatArray,
+    horizon: float,
+) -> NDArray[np.bool_]:
+    """Return which blocks (of `_Paths` ``path``) each turning disc may cover (`_may_cover`), testing first each
+    run of `_GROUP` blocks of one circle as one block: its samples lie within ``n _BLOCK`` half steps of its middle
+    sample (n its blocks), so a disc that cannot cover the run covers none of its blocks."""
+    blocks = path.size
+    near = np.zeros((position.shape[0], blocks), dtype=np.bool_)
+    first = 0
+    while first < blocks:
+        end = first + 1
+        while end < blocks and end - first < _GROUP and path[end] == path[first]:
+            end += 1
+        step = half_step[path[first]]
+        mid = (first * _BLOCK + end * _BLOCK) // 2
+        for disc in range(position.shape[0]):
+            dx, dy = x[mid] - position[disc, 0], y[mid] - position[disc, 1]
+            reach = (end - first) * _BLOCK * step
+            if end - first > 1 and not _may_cover(
+                dx, dy, reach, axis[disc], orbit[disc], radius[disc], turn_rate[disc], speed[disc], horizon
+            ):
+                continue
+            for block in range(first, end):
+                middle = block * _BLOCK + _BLOCK // 2
+                near[disc, block] = _may_cover(
+                    x[middle] - position[disc, 0],
+                    y[middle] - position[disc, 1],
+                    _BLOCK * step,
+                    axis[disc],
+                    orbit[disc],
+                    radius[disc],
+                    turn_rate[disc],
+                    speed[disc],
+                    horizon,
+                )
+        first = end
+    return near
 
 
 @numba.njit(cache=True, error_model="numpy")
