@@ -183,10 +183,13 @@ def _excess(centres: FloatArray, radii: FloatArray, directions: FloatArray, supp
     """Return how far [m] discs (centres (k, 2), radii (k,) [m]) that hold a convex polygon reach past it, at
     most over ``directions`` (d, 2): the largest excess of their support function over the polygon's
     (``support`` (d,), max over its vertices of p . u)."""
-    reach = np.full(support.size, -np.inf)
-    for j in range(radii.size):
-        reach = np.maximum(reach, centres[j, 0] * directions[:, 0] + centres[j, 1] * directions[:, 1] + radii[j])
-    return (reach - support).max()
+    excess = -np.inf
+    for u in range(support.size):
+        reach = -np.inf
+        for j in range(radii.size):
+            reach = max(reach, centres[j, 0] * directions[u, 0] + centres[j, 1] * directions[u, 1] + radii[j])
+        excess = max(excess, reach - support[u])
+    return excess
 
 
 @numba.njit(cache=True)
@@ -214,13 +217,15 @@ def _cover(
     for i in range(m):
         polygon = polygons[i]
         support = np.full(_COVER_DIRECTIONS, -np.inf)
-        for vertex in polygon:
-            support = np.maximum(support, vertex[0] * directions[:, 0] + vertex[1] * directions[:, 1])
+        for u in range(_COVER_DIRECTIONS):
+            for vertex in polygon:
+                support[u] = max(support[u], vertex[0] * directions[u, 0] + vertex[1] * directions[u, 1])
         best = 0  # the polygon's own disc
         best_excess = _excess(position[i : i + 1], disc[i : i + 1], directions, support)
         best_centres, best_radii = np.empty((0, 2)), np.empty(0)
+        d, a, b = _slab_axes(polygon)
         for k in range(1, _COVER_DISCS + 1):
-            centres, radii = _slab_discs(polygon, k)
+            centres, radii = _slab_discs(d, a, b, k)
             excess = _excess(centres, radii, directions, support)
             if excess < _COVER_SHRINK * best_excess:
                 best, best_excess, best_centres, best_radii = k, excess, centres, radii
@@ -235,12 +240,11 @@ def _cover(
 
 
 @numba.njit(cache=True)
-def _slab_discs(polygon: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
-    """Return the centres (k, 2) [m] and radii (k,) [m] of the discs that hold the pieces of the convex polygon
-    (V, 2) [m] in k slabs of equal length along its length (a along the edge across which it is narrowest, b
-    across): each the piece's smallest enclosing disc (`_enclosing_circle`)."""
+def _slab_axes(polygon: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Return the unit vector d (2,) along the convex polygon (V, 2) [m] (along the edge across which it is
+    narrowest: the least width of a convex polygon is across an edge) and its vertices' coordinates a along d and b
+    across it (V,) [m], for `_slab_discs`."""
     V = polygon.shape[0]
-    # Along the edge across which the polygon is narrowest (the least width of a convex polygon is across an edge).
     d, narrowest = np.array([1.0, 0.0]), np.inf
     for p in range(V):
         edge = polygon[(p + 1) % V] - polygon[p]
@@ -252,22 +256,32 @@ def _slab_discs(polygon: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
             d, narrowest = edge / length, across.max() - across.min()
     a = polygon[:, 0] * d[0] + polygon[:, 1] * d[1]
     b = polygon[:, 1] * d[0] - polygon[:, 0] * d[1]
+    return d, a, b
+
+
+@numba.njit(cache=True)
+def _slab_discs(d: FloatArray, a: FloatArray, b: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
+    """Return the centres (k, 2) [m] and radii (k,) [m] of the discs that hold the pieces of a convex polygon in k
+    slabs of equal length along it (its `_slab_axes`: the unit vector d along it, its vertices' a along d and b
+    across, (V,) [m]): each the piece's smallest enclosing disc (`_enclosing_circle`)."""
+    V = a.size
     start, step = a.min(), (a.max() - a.min()) / k
     centres, radii = np.empty((k, 2)), np.empty(k)
+    pa, pb = np.empty(3 * V), np.empty(3 * V)  # a piece has at most the V vertices and two crossings per edge
     for j in range(k):
         lo, hi = start + j * step, a.max() if j == k - 1 else start + (j + 1) * step
         # The piece: the vertices within the slab and the edges' crossings of its two sides.
-        pa, pb = [], []
+        count = 0
         for p in range(V):
             q = (p + 1) % V
             if lo <= a[p] <= hi:
-                pa.append(a[p])
-                pb.append(b[p])
+                pa[count], pb[count] = a[p], b[p]
+                count += 1
             for side in (lo, hi):
                 if (a[p] - side) * (a[q] - side) < 0.0:
-                    pa.append(side)
-                    pb.append(b[p] + (side - a[p]) / (a[q] - a[p]) * (b[q] - b[p]))
-        ca, cb, radii[j] = _enclosing_circle(np.array(pa), np.array(pb))
+                    pa[count], pb[count] = side, b[p] + (side - a[p]) / (a[q] - a[p]) * (b[q] - b[p])
+                    count += 1
+        ca, cb, radii[j] = _enclosing_circle(pa[:count], pb[:count])
         centres[j, 0], centres[j, 1] = ca * d[0] - cb * d[1], ca * d[1] + cb * d[0]
     return centres, radii
 
