@@ -25,9 +25,8 @@ reactive each obstacle whose velocity error has passed the steady error within t
 obstacles are and how they moved last period, gives the velocity observed (`crowd_prediction.preferred_velocities`),
 at its top speed or at a walking pace. It then stays reactive for as long as that crowd model predicts its velocity
 (from last period's estimate) about as well as its arc does, or better: a crowd agent does, a disc that only turns back
-at a wall does not. One that the crowd model did not explain is not tried again until its velocity error passes the
-steady error anew (a disc that turned back at a wall moves on its arc again). An obstacle that does not react is
-taken to prefer its velocity, and one that stands (at its goal, say) to stay.
+at a wall does not. An obstacle that does not react is taken to prefer its velocity, and one that stands (at its
+goal, say) to stay.
 """
 
 from __future__ import annotations
@@ -71,8 +70,7 @@ class Estimates(NamedTuple):
             within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive), and,
             with ``preferences``, the crowd model predicts its velocity about as well as its arc does or better (the
             root mean squares of their velocity errors over the last ``history`` periods, within the steady
-            error); one that the crowd model failed to, not again before its velocity error passes the steady
-            error anew.
+            error).
     """
 
     turn_rates: FloatArray
@@ -102,8 +100,6 @@ class _Track:
         model_errors: the crowd model's velocity errors of its last periods [m/s], oldest first
             (`crowd_prediction.Preferences.expected`).
         reactive: whether it is taken to react to others (`Estimates.reactive`).
-        dismissed: whether the crowd model failed to explain it since its velocity error last passed the steady
-            error (it is not tried again before that happens anew).
     """
 
     centre: FloatArray
@@ -120,7 +116,6 @@ class _Track:
     unsteady: int | None = None
     model_errors: list[float] = field(default_factory=list)
     reactive: bool = False
-    dismissed: bool = False
 
 
 class ObstacleTracker:
@@ -219,11 +214,10 @@ class ObstacleTracker:
             estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
             estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
             track.model_errors = old.model_errors if old is not None else []
-            track.dismissed = old is not None and old.dismissed and track.unsteady != 0
-            # Unexplained by its arc of late (and not since by the crowd model), or last period explained by the
-            # crowd model as well.
-            unexplained = track.unsteady is not None and track.unsteady < self.reactive_memory and not track.dismissed
-            track.reactive = unexplained or (self.preferences and old is not None and old.reactive)
+            # Unexplained by its arc of late, or last period explained by the crowd model as well.
+            track.reactive = (track.unsteady is not None and track.unsteady < self.reactive_memory) or (
+                self.preferences and old is not None and old.reactive
+            )
             self._tracks.append(track)
         if self.preferences:
             self._prefer(polygons)
@@ -283,7 +277,6 @@ class ObstacleTracker:
             track.model_errors = [*track.model_errors, miss][-self.history :]
             track.preferred = preferences.velocities[k]
             track.reactive = _rms(track.model_errors) <= _rms(track.errors) + self.steady_error
-            track.dismissed = not track.reactive
 
     def _moved(self, ego_motion: tuple[float, float, float]) -> list[_Track]:
         """Return the tracks in this period's frame, each predicted one period on along its arc."""
