@@ -127,7 +127,13 @@ def _vertex_offset(cost: FloatArray, best: NDArray[np.intp]) -> FloatArray:
 
 
 class _OrcaStep:
-    """One ORCA step of agents from where they are and how they last moved, for preferred velocities of some."""
+    """One ORCA step of agents from where they are and how they last moved, for preferred velocities of some.
+
+    Only the ``rows`` agents' steps are wanted, so the others look for no neighbours and prefer to stand: each
+    comes out of a step where it was, at zero velocity, and only its velocity is set again before the next. What
+    the rows' step reads of them (where they are, how they last moved) is the same, so the rows' velocities are
+    those of a step of every agent.
+    """
 
     def __init__(
         self,
@@ -141,23 +147,31 @@ class _OrcaStep:
     ) -> None:
         settings = settings if settings is not None else OrcaSettings()
         self._sim = new_simulator(settings, dt)
-        self._agents = [
+        agents = [
             add_agent(self._sim, settings, c, r, s, u)
             for c, r, s, u in zip(centres, radii, max_speeds, last_velocities, strict=True)
         ]
-        self._positions, self._lasts, self._rows = centres.tolist(), last_velocities.tolist(), rows.tolist()
+        others = np.setdiff1d(np.arange(len(agents)), rows).tolist()
+        for k in others:
+            self._sim.set_agent_max_neighbors(agents[k], 0)
+        self._rows, self._others = [agents[k] for k in rows.tolist()], [agents[k] for k in others]
+        self._row_positions, self._row_lasts = centres[rows].tolist(), last_velocities[rows].tolist()
+        self._other_lasts = last_velocities[others].tolist()
 
     def __call__(self, preferred: FloatArray) -> FloatArray:
         """Return ``(R, 2)`` the new velocities [m/s] of the agents ``rows`` when they prefer ``preferred``
-        ``(R, 2)`` [m/s] (the others prefer nothing: what they prefer does not change the rows' step)."""
+        ``(R, 2)`` [m/s] (the others prefer to stand: what they prefer does not change the rows' step)."""
         sim = self._sim
-        for agent, position, last in zip(self._agents, self._positions, self._lasts, strict=True):
+        for agent, last in zip(self._others, self._other_lasts, strict=True):
+            sim.set_agent_velocity(agent, last)
+        for agent, position, last, velocity in zip(
+            self._rows, self._row_positions, self._row_lasts, preferred.tolist(), strict=True
+        ):
             sim.set_agent_position(agent, position)
             sim.set_agent_velocity(agent, last)
-        for k, velocity in zip(self._rows, preferred.tolist(), strict=True):
-            sim.set_agent_pref_velocity(self._agents[k], velocity)
+            sim.set_agent_pref_velocity(agent, velocity)
         sim.do_step()
-        return np.array([sim.get_agent_velocity(self._agents[k]).to_tuple() for k in self._rows])
+        return np.array([sim.get_agent_velocity(agent).to_tuple() for agent in self._rows])
 
 
 def held_paths(obstacles: ObstacleSet, times: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -146,6 +146,31 @@ def test_the_crowd_simulation_with_the_true_preferences_is_the_envs_crowd() -> N
     assert np.hypot(*(lines - moved.transpose(1, 0, 2)).T).max() > 0.05
 
 
+def test_the_backward_steps_are_steps_of_every_agent() -> None:
+    """`preferred_velocities` steps only the agents it estimates, again and again from the same start (the others
+    look for no neighbours): each step gives them, bit for bit, what a fresh RVO2 step of every agent gives."""
+    from dovs_gym.crowd import OrcaSettings, add_agent, new_simulator
+    from planners.crowd_prediction import _OrcaStep
+
+    rng = np.random.default_rng(5)
+    settings, dt = OrcaSettings(), 0.25
+    for _ in range(20):
+        n = int(rng.integers(2, 13))
+        centres, radii = rng.uniform(-2.0, 2.0, (n, 2)), rng.uniform(0.2, 0.4, n)
+        lasts, top = rng.normal(0.0, 0.6, (n, 2)), rng.uniform(0.5, 1.5, n)
+        rows = np.flatnonzero(rng.uniform(size=n) < 0.5)
+        step = _OrcaStep(centres, radii, top, lasts, rows, dt, settings)
+        for _ in range(3):
+            preferred = rng.normal(0.0, 0.8, (len(rows), 2))
+            sim = new_simulator(settings, dt)
+            agents = [add_agent(sim, settings, *row) for row in zip(centres, radii, top, lasts, strict=True)]
+            for k, velocity in zip(rows.tolist(), preferred, strict=True):
+                sim.set_agent_pref_velocity(agents[k], tuple(velocity))
+            sim.do_step()
+            fresh = np.array([sim.get_agent_velocity(agents[k]).to_tuple() for k in rows.tolist()])
+            assert np.array_equal(step(preferred), fresh.reshape(-1, 2))
+
+
 def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
     """The tracker's preferred velocities (ORCA's step run backwards) point to the humans' goals, where their
     velocities, turned aside for each other, do not."""
