@@ -10,7 +10,10 @@ The planner weighs new seeds once in ``reseed_every`` periods (3 by default: `DO
 times Table I as the paper has it, new seeds every period. The ``seeded`` column is the share of decisions that
 built the DOVS and seeds.
 
-    python benchmarks/dovs_planner.py [--episodes 5] [--motion unicycle] [--counts 12] [--reseed-every 1]
+The same episodes are the same decisions, so ``--repeats N`` times them N times over: a row per run, then the
+median of the runs' medians and p95s, since a machine's speed can drift from one run to the next.
+
+    python benchmarks/dovs_planner.py [--episodes 5] [--motion unicycle] [--counts 12] [--reseed-every 1] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -95,6 +98,7 @@ def main() -> None:
     parser.add_argument(
         "--reseed-every", type=int, default=None, help="the planner's reseed_every (default: the planner's own)"
     )
+    parser.add_argument("--repeats", type=int, default=1, help="times to time the same episodes over")
     args = parser.parse_args()
     global clock
     clock = CLOCKS[args.clock]
@@ -113,24 +117,36 @@ def main() -> None:
         planner = DOVSPlanner.from_env(env, **options)
         assert isinstance(planner, DOVSPlanner)
         run_episode(env, planner, seed=_WARM_UP_SEED)  # numba loads its compiled code on first use: not timed
-        spent.clear()
-        decisions = []
-        seeded = 0
-        for seed in range(args.episodes):
-            observation, _ = env.reset(seed=seed)
-            planner.reset()
-            while True:
-                start = clock()
-                action = planner.act(observation)
-                decisions.append(clock() - start)
-                seeded += planner.last_plan is not None and planner.last_plan.dovs is not None
-                observation, _, terminated, truncated, _ = env.step(action)
-                if terminated or truncated:
-                    break
-        ms = 1e3 * np.array(decisions)
-        shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
-        share = f"{100 * seeded / len(ms):.0f} %"
-        print(f"| {n} | {len(ms)} | {share} | {np.median(ms):.1f} | {np.percentile(ms, 95):.1f} | {shares} |")
+        runs = []
+        for _ in range(args.repeats):
+            spent.clear()
+            ms, seeded = timed_decisions(env, planner, args.episodes)
+            runs.append((np.median(ms), np.percentile(ms, 95)))
+            shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
+            share = f"{100 * seeded / len(ms):.0f} %"
+            print(f"| {n} | {len(ms)} | {share} | {runs[-1][0]:.1f} | {runs[-1][1]:.1f} | {shares} |")
+        if args.repeats > 1:
+            median, p95 = np.median(runs, axis=0)
+            print(f"| {n}, median of {args.repeats} runs | | | {median:.1f} | {p95:.1f} |" + " |" * (len(STEPS) + 1))
+
+
+def timed_decisions(env: gym.Env[Any, Any], planner: DOVSPlanner, episodes: int) -> tuple[np.ndarray, int]:
+    """Return the time of each decision [ms] of the planner over episodes 0 .. ``episodes`` - 1 of ``env``, and how
+    many of the decisions built the DOVS and seeds."""
+    decisions = []
+    seeded = 0
+    for seed in range(episodes):
+        observation, _ = env.reset(seed=seed)
+        planner.reset()
+        while True:
+            start = clock()
+            action = planner.act(observation)
+            decisions.append(clock() - start)
+            seeded += planner.last_plan is not None and planner.last_plan.dovs is not None
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    return 1e3 * np.array(decisions), seeded
 
 
 if __name__ == "__main__":
