@@ -21,11 +21,12 @@ from __future__ import annotations
 import argparse
 import time
 from collections import defaultdict
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from numpy.typing import NDArray
 
 import dovs_gym
 import planners.dovs.planner as planner_module
@@ -41,15 +42,6 @@ STEPS = {
 
 
 _WARM_UP_SEED = 10_000
-
-
-def run_episode(env: gym.Env[Any, Any], planner: DOVSPlanner, seed: int) -> None:
-    """Drive one episode of ``env`` (seed ``seed``) with the planner."""
-    observation, _ = env.reset(seed=seed)
-    planner.reset()
-    terminated = truncated = False
-    while not (terminated or truncated):
-        observation, _, terminated, truncated, _ = env.step(planner.act(observation))
 
 
 CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
@@ -116,11 +108,11 @@ def main() -> None:
         env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n, obstacle_motion=args.motion)
         planner = DOVSPlanner.from_env(env, **options)
         assert isinstance(planner, DOVSPlanner)
-        run_episode(env, planner, seed=_WARM_UP_SEED)  # numba loads its compiled code on first use: not timed
+        timed_decisions(env, planner, [_WARM_UP_SEED])  # numba loads its compiled code on first use: not timed
         runs = []
         for _ in range(args.repeats):
             spent.clear()
-            ms, seeded = timed_decisions(env, planner, args.episodes)
+            ms, seeded = timed_decisions(env, planner, range(args.episodes))
             runs.append((np.median(ms), np.percentile(ms, 95)))
             shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
             share = f"{100 * seeded / len(ms):.0f} %"
@@ -130,12 +122,14 @@ def main() -> None:
             print(f"| {n}, median of {args.repeats} runs | | | {median:.1f} | {p95:.1f} |" + " |" * (len(STEPS) + 1))
 
 
-def timed_decisions(env: gym.Env[Any, Any], planner: DOVSPlanner, episodes: int) -> tuple[np.ndarray, int]:
-    """Return the time of each decision [ms] of the planner over episodes 0 .. ``episodes`` - 1 of ``env``, and how
-    many of the decisions built the DOVS and seeds."""
+def timed_decisions(
+    env: gym.Env[Any, Any], planner: DOVSPlanner, seeds: Sequence[int]
+) -> tuple[NDArray[np.float64], int]:
+    """Return the time of each decision [ms] of the planner over the episodes of ``env`` reset with ``seeds``, and
+    how many of the decisions built the DOVS and seeds."""
     decisions = []
     seeded = 0
-    for seed in range(episodes):
+    for seed in seeds:
         observation, _ = env.reset(seed=seed)
         planner.reset()
         while True:

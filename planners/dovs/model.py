@@ -725,11 +725,18 @@ def _near_blocks(
             end += 1
         step = half_step[path[first]]
         mid = (first * _BLOCK + end * _BLOCK) // 2
+        reach = (end - first) * _BLOCK * step
         for disc in range(position.shape[0]):
-            dx, dy = x[mid] - position[disc, 0], y[mid] - position[disc, 1]
-            reach = (end - first) * _BLOCK * step
             if end - first > 1 and not _may_cover(
-                dx, dy, reach, axis[disc], orbit[disc], radius[disc], turn_rate[disc], speed[disc], horizon
+                x[mid] - position[disc, 0],
+                y[mid] - position[disc, 1],
+                reach,
+                axis[disc],
+                orbit[disc],
+                radius[disc],
+                turn_rate[disc],
+                speed[disc],
+                horizon,
             ):
                 continue
             for block in range(first, end):

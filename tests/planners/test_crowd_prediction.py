@@ -158,7 +158,7 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
         n = int(rng.integers(2, 13))
         centres, radii = rng.uniform(-2.0, 2.0, (n, 2)), rng.uniform(0.2, 0.4, n)
         lasts, top = rng.normal(0.0, 0.6, (n, 2)), rng.uniform(0.5, 1.5, n)
-        rows = np.flatnonzero(rng.uniform(size=n) < 0.5)
+        rows = np.sort(rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False))
         step = _OrcaStep(centres, radii, top, lasts, rows, dt, settings)
         for _ in range(3):
             preferred = rng.normal(0.0, 0.8, (len(rows), 2))
@@ -168,7 +168,7 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
                 sim.set_agent_pref_velocity(agents[k], tuple(velocity))
             sim.do_step()
             fresh = np.array([sim.get_agent_velocity(agents[k]).to_tuple() for k in rows.tolist()])
-            assert np.array_equal(step(preferred), fresh.reshape(-1, 2))
+            assert np.array_equal(step(preferred), fresh)
 
 
 def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
