@@ -20,6 +20,7 @@ __all__ = [
     "pad_polygons",
     "point_polygon_distance",
     "point_turned_polygon_distances",
+    "polygon_centroids",
     "polygons_overlap",
     "rotate",
     "to_frame",
@@ -39,6 +40,24 @@ def pad_polygons(polygons: list[FloatArray], n_vertices: int) -> FloatArray:
         out[i, :k] = polygon
         out[i, k:] = polygon[-1]
     return out
+
+
+def polygon_centroids(polygons: FloatArray) -> FloatArray:
+    """Return the centroids ``(..., 2)`` [m] of ``(..., V, 2)`` polygons: the centres of their areas (the shoelace
+    sums; padding adds nothing), or for a polygon of no area (a point or a segment) its bounding box's centre.
+
+    A polygon's centroid is a point of its body: it moves with it as it turns, and stays where it is in a frame that
+    turns, where the centre of its bounding box does neither."""
+    x, y = polygons[..., 0], polygons[..., 1]
+    x_next, y_next = np.roll(x, -1, axis=-1), np.roll(y, -1, axis=-1)
+    cross = x * y_next - x_next * y
+    area = 0.5 * cross.sum(axis=-1)
+    box = 0.5 * (polygons.min(axis=-2) + polygons.max(axis=-2))
+    # Below this area [m^2] (a millimetre square) the sums lose their digits: the polygon is a point or a segment.
+    solid = np.abs(area) > 1e-6
+    safe = np.where(solid, 6.0 * area, 1.0)
+    centroid = np.stack([((x + x_next) * cross).sum(axis=-1), ((y + y_next) * cross).sum(axis=-1)], axis=-1)
+    return np.where(solid[..., None], centroid / safe[..., None], box)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,10 @@ An obstacle that stops and turns on the spot (its polygon turns while it stands:
 a wall) is taken to be turning back: once it has turned by pi, at the rate it turns, it drives off on the arc it
 came on, turned back, at the speed it had (`Estimates.departures`, `departure_paths`).
 
-The velocities themselves are the env's (exact, the velocity of each polygon's bounding-box centre); the tracker
+A track's place is its polygon's centroid, a point of the obstacle's body: it moves as the obstacle does however the
+polygon and the robot's frame turn (the centre of a polygon's bounding box moves as either turns, by up to a
+fifth of its width, which paired crossing obstacles wrongly while the robot turned). The velocities themselves are
+the env's (exact, the velocity of each obstacle's reference point); the tracker
 estimates only what the observation lacks: the turn rates, and how far each obstacle's velocity departs from that
 prediction, its velocity error (the root mean square, over the last few periods, of the change of its velocity in a
 period that the turn does not explain: zero for lines and steady arcs, large for crowd agents that avoid each other
@@ -40,14 +43,22 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from dovs_gym.geometry import rotate, to_frame
+from dovs_gym.geometry import polygon_centroids, rotate, to_frame
 from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
 from planners.crowd_prediction import preferred_velocities
 from planners.rollout import PredictedPaths
 
-__all__ = ["Estimates", "LastPeriod", "ObstacleTracker", "departure_paths", "ego_motion", "tracked"]
+__all__ = [
+    "Estimates",
+    "LastPeriod",
+    "ObstacleTracker",
+    "box_velocities",
+    "departure_paths",
+    "ego_motion",
+    "tracked",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -71,6 +82,9 @@ class Estimates(NamedTuple):
             with ``preferences``, the crowd model predicts its velocity about as well as its arc does or better (the
             root mean squares of their velocity errors over the last ``history`` periods, within the steady
             error).
+        centroids: (N, 2) its polygon's centroid now [m] (`polygon_centroids`), and ``last_centroids`` its centroid
+            at the last observation, in this frame (NaN for a new track): how it moved over the period
+            (`box_velocities`).
     """
 
     turn_rates: FloatArray
@@ -78,6 +92,8 @@ class Estimates(NamedTuple):
     preferred_velocities: FloatArray
     reactive: NDArray[np.bool_]
     departures: FloatArray
+    centroids: FloatArray
+    last_centroids: FloatArray
 
 
 @dataclass
@@ -85,7 +101,9 @@ class _Track:
     """One obstacle's recent history, in the current robot frame.
 
     Attributes:
-        centre: its bounding box's centre [m]; ``velocity`` its velocity [m/s].
+        centre: its polygon's centroid [m] (`polygon_centroids`); ``velocity`` its velocity [m/s]. Moved into the
+            next period's frame (`ObstacleTracker._moved`), both are predicted one period on, and ``seen`` is the
+            centroid as it was observed.
         headings: its velocity's headings [rad] at the periods it moved, unwrapped, oldest first, and ``times``
             their times [s] (the current period's time 0, the earlier ones negative).
         turn_rate: the estimate [rad/s].
@@ -104,6 +122,7 @@ class _Track:
 
     centre: FloatArray
     velocity: FloatArray
+    seen: FloatArray | None = None
     headings: list[float] = field(default_factory=list)
     times: list[float] = field(default_factory=list)
     turn_rate: float = 0.0
@@ -180,7 +199,7 @@ class ObstacleTracker:
         real = np.flatnonzero(np.asarray(observation["obstacle_mask"]) > 0.5)
         polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
         velocities = np.asarray(observation["obstacle_velocities"], dtype=np.float64)[real]
-        centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+        centres = polygon_centroids(polygons)
         previous = self._moved(ego_motion) if ego_motion is not None else []
         pairs = self._pairs(previous, centres)
         self._tracks = []
@@ -191,11 +210,15 @@ class ObstacleTracker:
             np.zeros((slots, 2)),
             np.zeros(slots, dtype=bool),
             np.full((slots, 4), np.nan),
+            np.zeros((slots, 2)),
+            np.full((slots, 2), np.nan),
         )
         for j, (centre, velocity) in enumerate(zip(centres, velocities, strict=True)):
             track = _Track(centre, velocity)
             old = previous[pairs[j]] if j in pairs else None
+            estimates.centroids[real[j]] = centre
             if old is not None:
+                estimates.last_centroids[real[j]] = old.seen
                 track.headings, track.times = old.headings, [t - self.dt for t in old.times]
                 # The change of velocity the old estimate did not foresee (``old.velocity`` is its prediction).
                 track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
@@ -290,6 +313,7 @@ class ObstacleTracker:
         straight = np.abs(turn) < 1e-9
         chord = np.where(straight, 1.0, np.sin(0.5 * turn) / np.where(straight, 1.0, 0.5 * turn))
         ahead = centres + (chord * self.dt)[:, None] * rotate(velocities, 0.5 * turn)
+        seen = to_frame(centres, (dx, dy), dtheta)
         centres = to_frame(ahead, (dx, dy), dtheta)
         # The velocities turned on for a period: what the tracks expect now; and as they were, in this frame.
         predicted = to_frame(rotate(velocities, turn), (0.0, 0.0), dtheta)
@@ -300,14 +324,15 @@ class ObstacleTracker:
                 track,
                 centre=centre,
                 velocity=velocity,
+                seen=was,
                 headings=[h - dtheta for h in track.headings],
                 last_velocity=last,
                 orientation=track.orientation - dtheta,
                 u_turn=None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
                 preferred=prefer,
             )
-            for track, centre, velocity, last, prefer in zip(
-                self._tracks, centres, predicted, observed, preferred, strict=True
+            for track, centre, was, velocity, last, prefer in zip(
+                self._tracks, centres, seen, predicted, observed, preferred, strict=True
             )
         ]
 
@@ -401,7 +426,8 @@ def tracked(
     robot: DifferentialDriveRobot,
 ) -> tuple[ObstacleTracker, Observation, Estimates]:
     """Return the tracker updated with ``observation`` (a copy: ``tracker`` is not changed), the observation with
-    the estimated turn rates where it has no ``"obstacle_turn_rates"`` of its own, and the estimates.
+    the estimated turn rates where it has no ``"obstacle_turn_rates"`` of its own and, for the turning obstacles,
+    the velocities of their polygons' bounding-box centres (`box_velocities`), and the estimates.
 
     ``last`` is the robot's velocity at the last observation and the command it ran (None: the episode's first
     observation), from which the robot's own motion over the period is found (`ego_motion`).
@@ -410,6 +436,55 @@ def tracked(
     velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
     moved = ego_motion(robot, tracker.dt, *last, velocity) if last is not None else None
     estimates = tracker.update(observation, moved)
-    if "obstacle_turn_rates" not in observation:
-        observation = {**observation, "obstacle_turn_rates": estimates.turn_rates.astype(np.float32)}
+    turn_rates = observation.get("obstacle_turn_rates", estimates.turn_rates.astype(np.float32))
+    velocities = box_velocities(
+        np.asarray(observation["obstacles"], dtype=np.float64),
+        np.asarray(observation["obstacle_velocities"], dtype=np.float64),
+        np.asarray(turn_rates, dtype=np.float64),
+        estimates.centroids,
+        estimates.last_centroids,
+        tracker.dt,
+    )
+    observation = {**observation, "obstacle_turn_rates": turn_rates, "obstacle_velocities": velocities}
     return tracker, observation, estimates
+
+
+def box_velocities(
+    polygons: FloatArray,
+    velocities: FloatArray,
+    turn_rates: FloatArray,
+    centroids: FloatArray,
+    last_centroids: FloatArray,
+    dt: float,
+) -> NDArray[np.float32]:
+    """Return the velocities (N, 2) [m/s] of the centres of the ``polygons``' (N, V, 2) bounding boxes: what the
+    DOVS model and the planner's rollouts take a turning obstacle's velocity to be (they turn its polygon about
+    the pivot ``c + n |u| / w`` of its box's centre c, `planners.rollout.turning_pivots`).
+
+    The env's ``velocities`` are those of each obstacle's reference point, which the observation does not show:
+    for a turning polygon, the pivot found from the box's centre and that velocity is off by the distance between
+    the two points (among crossing-12's turning polygons, 3.6 cm median and up to 21 cm), and so is every place
+    predicted along the turn. The pivot P is the one point that the turn leaves in place: over the last period, at
+    the turn rate w, the polygon's centroid (a point of its body) went from c0 to c1 = P + R(w dt) (c0 - P), so
+    ``P = (b + cot(w dt / 2) n(b)) / 2`` with ``b = c1 - R(w dt) c0`` and n(b) the vector b turned a quarter to
+    the left, and the box's centre moves at ``w n(c - P)``. The env's velocity is kept where the obstacle does not
+    turn (``turn_rates``) or turns on the spot (no velocity), was not seen last period (``last_centroids`` NaN), or
+    where the pivot found is farther
+    from the one the env's velocity gives than the polygon reaches from its box's centre (it turns otherwise than
+    rigidly)."""
+    boxes = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+    turn = turn_rates * dt
+    moving = np.any(velocities != 0.0, axis=1)  # one that turns on the spot stays where it is
+    turning = (np.abs(turn) > 1e-9) & np.isfinite(last_centroids[:, 0]) & moving
+    result = velocities.astype(np.float32)
+    if not turning.any():
+        return result
+    turn, rates, box = turn[turning], turn_rates[turning][:, None], boxes[turning]
+    b = centroids[turning] - rotate(last_centroids[turning], turn)
+    pivots = 0.5 * (b + (1.0 / np.tan(0.5 * turn))[:, None] * rotate(b, 0.5 * math.pi))
+    from_env = box + rotate(velocities[turning], 0.5 * math.pi) / rates
+    reach = np.linalg.norm(polygons[turning] - box[:, None, :], axis=-1).max(axis=1)
+    rigid = np.linalg.norm(pivots - from_env, axis=1) <= reach
+    moved = rates * rotate(box - pivots, 0.5 * math.pi)
+    result[np.flatnonzero(turning)[rigid]] = moved[rigid]
+    return result

@@ -11,7 +11,9 @@ from dovs_gym.geometry import (
     first_contact_fraction,
     pad_polygons,
     point_polygon_distance,
+    polygon_centroids,
     polygons_overlap,
+    rotate,
     to_frame,
 )
 from dovs_gym.scenarios import ScenarioConfig, random_polygon
@@ -64,3 +66,24 @@ def test_polygons_overlap_with_gap() -> None:
 def test_to_frame() -> None:
     points = np.array([[1.0, 1.0], [2.0, 1.0]])
     np.testing.assert_allclose(to_frame(points, (1.0, 1.0), np.pi / 2), [[0.0, 0.0], [0.0, -1.0]], atol=1e-15)
+
+
+def test_polygon_centroids_are_points_of_the_body() -> None:
+    """The centroid is pymunk's centre of area, unmoved by padding, and turns with its polygon; a segment's and a
+    point's are their bounding boxes' centres."""
+    rng = np.random.default_rng(1)
+    polygons = [random_polygon(rng, CONFIG) + rng.uniform(-2, 2, 2) for _ in range(50)]
+    padded = pad_polygons(polygons, 8)
+    centroids = polygon_centroids(padded)
+    for polygon, centroid in zip(polygons, centroids, strict=True):
+        np.testing.assert_allclose(centroid, pymunk.Poly(None, polygon.tolist()).center_of_gravity, atol=1e-12)
+    angle = 0.7
+    turned = rotate(padded, angle)  # about the origin
+    np.testing.assert_allclose(polygon_centroids(turned), rotate(centroids, angle), atol=1e-12)
+
+    def boxes(polygons: np.ndarray) -> np.ndarray:
+        return 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+
+    assert np.abs(boxes(turned) - rotate(boxes(padded), angle)).max() > 0.01
+    degenerate = np.array([[[0.0, 0.0], [2.0, 1.0], [2.0, 1.0]], [[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]]])
+    np.testing.assert_allclose(polygon_centroids(degenerate), [[1.0, 0.5], [1.0, 1.0]])

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import dovs_gym
-from planners.tracking import ObstacleTracker, ego_motion
+from planners.rollout import turning_pivots
+from planners.tracking import ObstacleTracker, box_velocities, ego_motion
 
 
 def tracked_errors(
@@ -114,6 +115,63 @@ def test_velocity_errors_vanish_on_lines_and_arcs_and_not_in_a_crowd() -> None:
             last = velocity
             observation, *_ = env.step(action)
         assert (np.max(errors[4:]) > 0.01) == crowd, kwargs
+
+
+def test_crossers_are_paired_right_while_the_robot_spins() -> None:
+    """Straight movers pass close by each other while the robot turns fast: every track keeps its own obstacle
+    (a swap would show as a velocity error), as it does only if its place is a point of the obstacle's body."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=30)
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.1, robot.w_max)
+    executed = robot.action_to_command(action)
+    errors = []
+    for seed in range(2):
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt), None
+        for _ in range(60):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            moved = ego_motion(robot, dt, last, executed, velocity) if last is not None else None
+            errors.append(tracker.update(observation, moved).velocity_errors)
+            last = velocity
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    assert len(errors) > 60 and np.max(errors) < 1e-3, np.max(errors)
+
+
+def test_box_velocities_turn_a_polygon_about_its_own_pivot() -> None:
+    """A triangle whose reference point (the one the velocity is of) is off its box's centre turns about a pivot:
+    the box centre's velocity found from its centroid's motion over a period gives that pivot back; the env's
+    velocity, put at the box's centre, does not."""
+    from dovs_gym.geometry import polygon_centroids, rotate
+
+    body = np.array([[0.0, 0.0], [0.6, 0.1], [0.1, 0.4]])  # around the reference point, at the origin
+    pivot, rate, dt, angle = np.array([1.0, 3.0]), 0.4, 0.2, 0.3
+
+    def at(turned: float) -> np.ndarray:  # the reference point on its circle about the pivot, the body turned alike
+        reference = pivot + rotate(np.array([0.0, -3.0]), turned)
+        return rotate(body, angle + turned) + reference
+
+    now, before = at(rate * dt), at(0.0)
+    velocity = rate * rotate(at(rate * dt)[0] - pivot, 0.5 * np.pi)  # the reference point's (vertex 0 here)
+    velocities = box_velocities(
+        now[None], velocity[None], np.array([rate]), polygon_centroids(now[None]), polygon_centroids(before[None]), dt
+    )
+    box = 0.5 * (now.min(axis=0) + now.max(axis=0))[None]
+    np.testing.assert_allclose(
+        turning_pivots(box, velocities.astype(np.float64), np.array([rate]))[0], pivot, atol=1e-5
+    )
+    assert np.linalg.norm(turning_pivots(box, velocity[None], np.array([rate]))[0] - pivot) > 0.05
+    # Not turning, not seen before, or turning on the spot: the env's velocity.
+    for rates, last, moved in ((np.zeros(1), before, velocity), ([rate], np.full((3, 2), np.nan), velocity)):
+        kept = box_velocities(
+            now[None], moved[None], np.asarray(rates), polygon_centroids(now[None]), polygon_centroids(last[None]), dt
+        )
+        np.testing.assert_array_equal(kept, moved[None].astype(np.float32))
+    standing = box_velocities(
+        now[None], np.zeros((1, 2)), np.array([rate]), polygon_centroids(now[None]), polygon_centroids(before[None]), dt
+    )
+    np.testing.assert_array_equal(standing, np.zeros((1, 2)))
 
 
 def test_the_spread_is_one_standard_deviation_of_a_random_walk_velocity() -> None:
