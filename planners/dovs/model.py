@@ -116,7 +116,8 @@ class _Obstacles:
 @dataclass(frozen=True)
 class _Turning:
     """The obstacles that turn (a nonzero turn rate and speed), as discs that hold their grown polygons, whose
-    centres run on circles: the velocity u, turning at w_o, is that of the centre c of the polygon's bounding box,
+    centres run on circles: the velocity u, turning at w_o, is that of the centre c of the polygon's bounding box
+    (the env's is its reference point's: the planner's tracked observation gives c's, `tracking.box_velocities`),
     so the pivot is ``c + (|u| / w_o) n_hat`` and c's orbit about it has the radius ``|u| / |w_o|``. The polygon
     turns with its heading about the same pivot, rigidly, so each of its points runs on its own circle about the
     pivot at w_o. A polygon is held by the disc about c, or, where that is much larger than the polygon is wide,

@@ -174,6 +174,55 @@ def test_box_velocities_turn_a_polygon_about_its_own_pivot() -> None:
     np.testing.assert_array_equal(standing, np.zeros((1, 2)))
 
 
+def test_turning_crossers_are_predicted_where_they_go() -> None:
+    """The tracked observation's turning polygons, turned about their pivots (`ObstacleSet`), are where the env's
+    turning crossers are 2 s later, the robot driving random commands; with the env's own velocities at their
+    boxes' centres they would be off by centimetres."""
+    from dovs_gym.geometry import rotate
+    from dovs_gym.scenarios import UnicycleMotion
+    from planners.rollout import ObstacleSet
+    from planners.tracking import tracked
+
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12, obstacle_motion="unicycle")
+    world_env = env.unwrapped
+    robot, dt, ahead = world_env.robot, world_env.dt, 2.0  # type: ignore[attr-defined]
+    rng = np.random.default_rng(0)
+    errors, before = [], []
+    for seed in range(3):
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt), None
+        for period in range(40):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            tracker, seen, _ = tracked(tracker, observation, last, robot)
+            world = world_env.world  # type: ignore[attr-defined]
+            x, y, theta, *_ = world.state
+            to_robot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+            distances = world.obstacle_distances(world.obstacle_positions())
+            real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
+            if period >= 6:
+                predicted, raw = (
+                    ObstacleSet.from_observation(seen),
+                    ObstacleSet.from_observation(observation | {"obstacle_turn_rates": seen["obstacle_turn_rates"]}),
+                )
+                for slot, index in zip(real, np.argsort(distances, kind="stable"), strict=False):
+                    obstacle = world.obstacles[index]
+                    if not isinstance(obstacle.model, UnicycleMotion) or predicted.turn_rates[slot] == 0.0:
+                        continue
+                    truth = (obstacle.polygon_at(world.time + ahead) - (x, y)) @ to_robot
+                    for obstacles, out in ((predicted, errors), (raw, before)):
+                        pivot, turn = obstacles.pivots[slot], obstacles.turn_rates[slot] * ahead
+                        polygon = rotate(obstacles.polygons[slot] - pivot, turn) + pivot
+                        out.append(np.abs(polygon[: len(truth)] - truth).max())
+            action = robot.command_to_action(float(rng.uniform(0.1, 0.6)), float(rng.uniform(-1.0, 1.0)))
+            last = (velocity, robot.action_to_command(action))
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    assert len(errors) > 200
+    assert np.percentile(errors, 90) < 1e-4 and max(errors) < 0.02, (np.percentile(errors, 90), max(errors))
+    assert np.percentile(before, 90) > 0.02
+
+
 def test_the_spread_is_one_standard_deviation_of_a_random_walk_velocity() -> None:
     from planners.rollout import prediction_spread
 
