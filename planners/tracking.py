@@ -110,7 +110,8 @@ class _Track:
             their times [s] (the current period's time 0, the earlier ones negative).
         turn_rate: the estimate [rad/s].
         errors: the unexplained velocity changes of its last periods [m/s], oldest first; ``on_arc`` whether each
-            was predicted along an arc (all but a new track's first, a line for want of a turn rate).
+            was predicted along an arc (from a turn rate: a new track's first prediction, or one's that has just set
+            off, is a line, for want of two headings).
         last_velocity: the velocity it had at the last observation, in the current frame [m/s] (None: a new track).
         top_speed: the highest speed its track has seen [m/s] (0 once it stands).
         orientation: the direction of its polygon's first vertex from its centre [rad].
@@ -227,8 +228,8 @@ class ObstacleTracker:
                 track.headings, track.times = old.headings, [t - self.dt for t in old.times]
                 # The change of velocity the old estimate did not foresee (``old.velocity`` is its prediction).
                 track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
-                # Whether that prediction knew the track's arc: all but a new track's first (it had no turn rate).
-                track.on_arc = [*old.on_arc, bool(old.errors)][-self.history :]
+                # Whether that prediction knew the track's arc (a turn rate needs two headings).
+                track.on_arc = [*old.on_arc, len(old.headings) >= 2][-self.history :]
                 track.last_velocity, track.preferred = old.last_velocity, old.preferred
             self._observe(track)
             error = _rms(track.errors)

@@ -246,10 +246,10 @@ def test_crowd_agents_are_reactive_and_turning_discs_and_lines_are_not() -> None
     assert reactive_share(range(3), scenario="crossing", n_obstacles=12) == 0.0
 
 
-def test_a_new_tracks_first_miss_starts_no_crowd_estimate(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A new track's first prediction is a line, for want of a turn rate: what it misses of the turn says nothing
-    of reaction, so turning crossers do not start the crowd model's estimates (its ORCA steps run backwards), where
-    humans do."""
+def test_what_an_arc_cannot_yet_know_starts_no_crowd_estimate(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A new track's first prediction, and one's that has just set off (a disc of `arcs` leaving a wall), is a line
+    for want of a turn rate: what it misses of the turn says nothing of reaction, so neither turning crossers nor
+    the discs of `arcs` start the crowd model's estimates (its ORCA steps run backwards), where humans do."""
     import planners.tracking
 
     estimates = []
@@ -260,6 +260,7 @@ def test_a_new_tracks_first_miss_starts_no_crowd_estimate(monkeypatch: pytest.Mo
 
     monkeypatch.setattr(planners.tracking, "preferred_velocities", counted)
     reactive_share(range(3), scenario="crossing", n_obstacles=12, obstacle_motion="unicycle")
+    reactive_share(range(3), scenario="arcs", n_obstacles=12)
     assert not estimates
     reactive_share(range(1), scenario="circle_crossing", robot="crowdnav")
     assert len(estimates) > 30
