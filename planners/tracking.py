@@ -23,9 +23,7 @@ period that the turn does not explain: zero for lines and steady arcs, large for
 and the robot), which sets the margin the planner keeps to it (`planners.rollout.prediction_spread`).
 
 For a crowd simulation of the obstacles that react (`planners.crowd_prediction`), the tracker also marks as
-reactive each obstacle whose velocity error has passed the steady error within the last few periods (where it was
-predicted along its arc: a new track's first prediction is a line, for want of a turn rate, and what it misses of a
-turn tells nothing of reaction), and, with
+reactive each obstacle whose velocity error has passed the steady error within the last few periods, and, with
 ``preferences``, estimates each reactive one's preferred velocity: the velocity that, put into ORCA with where the
 obstacles are and how they moved last period, gives the velocity observed (`crowd_prediction.preferred_velocities`),
 at its top speed or at a walking pace. It then stays reactive for as long as that crowd model predicts its velocity
@@ -79,11 +77,11 @@ class Estimates(NamedTuple):
         departures: (N, 4) for one that stopped and turns back on the spot (a disc at a wall), when it will drive
             off and how: (time [s], heading [rad], speed [m/s], turn rate [rad/s]), on the arc it came on turned
             back; NaN for the others.
-        reactive: (N,) whether it is taken to react to others: its velocity error, where it was predicted along
-            its arc, has passed the steady error within the last ``reactive_memory`` periods (or, with
-            ``preferences``, it has since been reactive), and, with ``preferences``, the crowd model predicts its
-            velocity about as well as its arc does or better (the root mean squares of their velocity errors over
-            the last ``history`` periods, within the steady error).
+        reactive: (N,) whether it is taken to react to others: its velocity error has passed the steady error
+            within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive), and,
+            with ``preferences``, the crowd model predicts its velocity about as well as its arc does or better (the
+            root mean squares of their velocity errors over the last ``history`` periods, within the steady
+            error).
         centroids: (N, 2) its polygon's centroid now [m] (`polygon_centroids`), and ``last_centroids`` its centroid
             at the last observation, in this frame (NaN for a new track): how it moved over the period
             (`box_velocities`).
@@ -109,17 +107,14 @@ class _Track:
         headings: its velocity's headings [rad] at the periods it moved, unwrapped, oldest first, and ``times``
             their times [s] (the current period's time 0, the earlier ones negative).
         turn_rate: the estimate [rad/s].
-        errors: the unexplained velocity changes of its last periods [m/s], oldest first; ``on_arc`` whether each
-            was predicted along an arc (from a turn rate: a new track's first prediction, or one's that has just set
-            off, is a line, for want of two headings).
+        errors: the unexplained velocity changes of its last periods [m/s], oldest first.
         last_velocity: the velocity it had at the last observation, in the current frame [m/s] (None: a new track).
         top_speed: the highest speed its track has seen [m/s] (0 once it stands).
         orientation: the direction of its polygon's first vertex from its centre [rad].
         u_turn: for one that stopped and turns on the spot, ``(heading, speed, turn_rate, turned)``: the heading it
             came on [rad], its speed [m/s] and turn rate [rad/s] then, and how far it has turned since [rad].
         preferred: its estimated preferred velocity [m/s] (`Estimates.preferred_velocities`).
-        unsteady: the periods since its velocity error, over the periods its arc was known (``on_arc``), last
-            passed the steady error (None: never).
+        unsteady: the periods since its velocity error last passed the steady error (None: never).
         model_errors: the crowd model's velocity errors of its last periods [m/s], oldest first
             (`crowd_prediction.Preferences.expected`).
         reactive: whether it is taken to react to others (`Estimates.reactive`).
@@ -132,7 +127,6 @@ class _Track:
     times: list[float] = field(default_factory=list)
     turn_rate: float = 0.0
     errors: list[float] = field(default_factory=list)
-    on_arc: list[bool] = field(default_factory=list)
     last_velocity: FloatArray | None = None
     top_speed: float = 0.0
     orientation: float = 0.0
@@ -228,8 +222,6 @@ class ObstacleTracker:
                 track.headings, track.times = old.headings, [t - self.dt for t in old.times]
                 # The change of velocity the old estimate did not foresee (``old.velocity`` is its prediction).
                 track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
-                # Whether that prediction knew the track's arc (a turn rate needs two headings).
-                track.on_arc = [*old.on_arc, len(old.headings) >= 2][-self.history :]
                 track.last_velocity, track.preferred = old.last_velocity, old.preferred
             self._observe(track)
             error = _rms(track.errors)
@@ -241,8 +233,7 @@ class ObstacleTracker:
             track.u_turn = self._u_turn(speed, turn, old)
             if track.u_turn is not None:
                 estimates.departures[real[j]] = self._departure(track.u_turn, turn)
-            arc_error = _rms([e for e, on_arc in zip(track.errors, track.on_arc, strict=True) if on_arc])
-            track.unsteady = 0 if arc_error > self.steady_error else (None if old is None else _later(old.unsteady))
+            track.unsteady = 0 if error > self.steady_error else (None if old is None else _later(old.unsteady))
             estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
             estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
             track.model_errors = old.model_errors if old is not None else []

@@ -11,7 +11,7 @@ import pytest
 
 import dovs_gym
 from dovs_gym.geometry import PolygonEdges, point_polygon_distance
-from planners.crowd_prediction import crowd_paths, held_paths, preferred_velocities
+from planners.crowd_prediction import crowd_paths, held_paths
 from planners.rollout import ObstacleSet, PredictedPaths, rollout_gaps
 from planners.tracking import ObstacleTracker, ego_motion
 
@@ -244,23 +244,3 @@ def test_crowd_agents_are_reactive_and_turning_discs_and_lines_are_not() -> None
     assert reactive_share(range(3), scenario="circle_crossing", robot="crowdnav") > 0.5
     assert reactive_share(range(3), scenario="arcs", n_obstacles=6) < 0.1
     assert reactive_share(range(3), scenario="crossing", n_obstacles=12) == 0.0
-
-
-def test_what_an_arc_cannot_yet_know_starts_no_crowd_estimate(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A new track's first prediction, and one's that has just set off (a disc of `arcs` leaving a wall), is a line
-    for want of a turn rate: what it misses of the turn says nothing of reaction, so neither turning crossers nor
-    the discs of `arcs` start the crowd model's estimates (its ORCA steps run backwards), where humans do."""
-    import planners.tracking
-
-    estimates = []
-
-    def counted(*args: object, **kwargs: object) -> object:
-        estimates.append(1)
-        return preferred_velocities(*args, **kwargs)
-
-    monkeypatch.setattr(planners.tracking, "preferred_velocities", counted)
-    reactive_share(range(3), scenario="crossing", n_obstacles=12, obstacle_motion="unicycle")
-    reactive_share(range(3), scenario="arcs", n_obstacles=12)
-    assert not estimates
-    reactive_share(range(1), scenario="circle_crossing", robot="crowdnav")
-    assert len(estimates) > 30
