@@ -469,9 +469,8 @@ def box_velocities(
     ``P = (b + cot(w dt / 2) n(b)) / 2`` with ``b = c1 - R(w dt) c0`` and n(b) the vector b turned a quarter to
     the left, and the box's centre moves at ``w n(c - P)``. The env's velocity is kept where the obstacle does not
     turn (``turn_rates``) or turns on the spot (no velocity), was not seen last period (``last_centroids`` NaN), or
-    where the pivot found is farther
-    from the one the env's velocity gives than the polygon reaches from its box's centre (it turns otherwise than
-    rigidly)."""
+    where the pivot found is farther from the one the env's velocity gives than the polygon reaches from its box's
+    centre (it does not turn rigidly)."""
     boxes = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
     turn = turn_rates * dt
     moving = np.any(velocities != 0.0, axis=1)  # one that turns on the spot stays where it is
