@@ -14,9 +14,9 @@ a wall) is taken to be turning back: once it has turned by pi, at the rate it tu
 came on, turned back, at the speed it had (`Estimates.departures`, `departure_paths`).
 
 A track's place is its polygon's centroid, a point of the obstacle's body: it moves as the obstacle does however the
-polygon and the robot's frame turn (the centre of a polygon's bounding box moves as either turns, by up to a
-fifth of its width, which paired crossing obstacles wrongly while the robot turned). The velocities themselves are
-the env's (exact, the velocity of each obstacle's reference point); the tracker
+polygon and the robot's frame turn (the centre of a polygon's bounding box moves as either turns, which paired
+crossing obstacles wrongly while the robot spun). The velocities themselves are the env's (exact, the velocity of
+each obstacle's reference point; `tracked` gives a turning polygon its box centre's, `box_velocities`); the tracker
 estimates only what the observation lacks: the turn rates, and how far each obstacle's velocity departs from that
 prediction, its velocity error (the root mean square, over the last few periods, of the change of its velocity in a
 period that the turn does not explain: zero for lines and steady arcs, large for crowd agents that avoid each other
