@@ -1,8 +1,8 @@
 """Time per decision of the DOVS planner at 5, 12 and 25 obstacles, and the time spent in each step of Table I.
 
 Decisions are timed on the observations of real crossing episodes driven by the planner itself, after one
-episode that is not timed (the first calls of the compiled kernels load them). Each step's share
-comes from timing the planner's own functions (the model, the strategy, the seeds and their clearance checks, the
+episode that is not timed (the first calls of the compiled kernels load them). Each step's share comes from timing
+the planner's own functions (the tracker, the model, the strategy, the seeds and their clearance checks, the
 optimisation) with a wrapper around each. Times are the thread's CPU time (``--clock cpu``, the default), which
 other load on the machine does not inflate, or wall-clock time (``--clock wall``).
 
@@ -33,6 +33,7 @@ import planners.dovs.planner as planner_module
 from planners import DOVSPlanner
 
 STEPS = {
+    "tracked (the obstacle tracker)": "tracked",
     "map_obj + merge_obj (compute_dovs)": "compute_dovs",
     "detect_obj": "detect_obj",
     "upper_velocities, new_goal": ("upper_velocities", "new_goal"),
