@@ -48,7 +48,7 @@ from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
 from planners.crowd_prediction import preferred_velocities
-from planners.rollout import PredictedPaths
+from planners.rollout import PredictedPaths, turning_pivots
 
 __all__ = [
     "Estimates",
@@ -481,7 +481,7 @@ def box_velocities(
     turn, rates, box = turn[turning], turn_rates[turning][:, None], boxes[turning]
     b = centroids[turning] - rotate(last_centroids[turning], turn)
     pivots = 0.5 * (b + (1.0 / np.tan(0.5 * turn))[:, None] * rotate(b, 0.5 * math.pi))
-    from_env = box + rotate(velocities[turning], 0.5 * math.pi) / rates
+    from_env = turning_pivots(box, velocities[turning], turn_rates[turning])
     reach = np.linalg.norm(polygons[turning] - box[:, None, :], axis=-1).max(axis=1)
     rigid = np.linalg.norm(pivots - from_env, axis=1) <= reach
     moved = rates * rotate(box - pivots, 0.5 * math.pi)
