@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.crowd import OrcaSettings, add_agent, add_polygons, distinct_vertices, new_simulator
 from dovs_gym.geometry import rotate
+from planners.orca_program import OrcaLines, orca_lines
 from planners.rollout import ObstacleSet, PredictedPaths
 
 __all__ = ["Preferences", "crowd_paths", "held_paths", "preferred_velocities"]
@@ -86,21 +87,27 @@ def preferred_velocities(
     comes nearest to its velocity now, where turning from its prior costs `PRIOR_WEIGHT` and falling short of the
     walking speed `SLOW_WEIGHT`.
 
-    The ORCA step of one agent does not depend on the others' preferred velocities, so one simulation per
-    candidate serves every agent. Agents that stand (zero last velocity and velocity) are in it like the others.
+    Of an agent's step, only its last part, a linear program over its ORCA lines, reads its preferred velocity: one
+    RVO2 step gives every agent's lines, and each candidate costs one program (`planners.orca_program`, RVO2's
+    own, bit for bit). Agents that stand (zero last velocity and velocity) are in the step like the others.
     """
     preferred, expected = np.array(velocities, dtype=np.float64), np.array(velocities, dtype=np.float64)
     rows = np.flatnonzero(estimate)
     if not rows.size:
         return Preferences(preferred, expected)
     walking = np.maximum(speeds, WALKING_SPEED)
-    step = _OrcaStep(centres, radii, np.maximum(walking, np.hypot(*velocities.T)), last_velocities, rows, dt, settings)
-    expected[rows] = step(priors[rows])
+    lines = _orca_lines(
+        centres, radii, np.maximum(walking, np.hypot(*velocities.T)), last_velocities, rows, dt, settings
+    )
+    agents = np.arange(len(rows))
+    expected[rows] = lines.velocities(agents, priors[rows])
     headings = np.arctan2(velocities[rows, 1], velocities[rows, 0])
     turns = headings[None, :] + CANDIDATE_TURNS[:, None]  # (J, R)
     levels = np.stack([speeds[rows], walking[rows], np.hypot(*velocities[rows].T)])  # (L, R)
     directions = np.stack([np.cos(turns), np.sin(turns)], axis=-1)  # (J, R, 2)
-    steps = np.array([[step(level[:, None] * direction) for level in levels] for direction in directions])
+    candidates = levels[None, :, :, None] * directions[:, None, :, :]  # (J, L, R, 2)
+    steps = lines.velocities(np.broadcast_to(agents, candidates.shape[:-1]).ravel(), candidates.reshape(-1, 2))
+    steps = steps.reshape(candidates.shape)
     miss = np.sum((steps - velocities[rows]) ** 2, axis=-1)  # (J, L, R)
     prior = np.arctan2(priors[rows, 1], priors[rows, 0])
     turn_from_prior = np.remainder(turns - prior + math.pi, 2.0 * math.pi) - math.pi  # (J, R)
@@ -126,52 +133,26 @@ def _vertex_offset(cost: FloatArray, best: NDArray[np.intp]) -> FloatArray:
     return np.clip(offset, -0.5, 0.5)
 
 
-class _OrcaStep:
-    """One ORCA step of agents from where they are and how they last moved, for preferred velocities of some.
-
-    Only the ``rows`` agents' steps are wanted, so the others look for no neighbours and prefer to stand: each
-    comes out of a step where it was, at zero velocity, and only its velocity is set again before the next. What
-    the rows' step reads of them (where they are, how they last moved) is the same, so the rows' velocities are
-    those of a step of every agent.
-    """
-
-    def __init__(
-        self,
-        centres: FloatArray,
-        radii: FloatArray,
-        max_speeds: FloatArray,
-        last_velocities: FloatArray,
-        rows: NDArray[np.intp],
-        dt: float,
-        settings: OrcaSettings | None,
-    ) -> None:
-        settings = settings if settings is not None else OrcaSettings()
-        self._sim = new_simulator(settings, dt)
-        agents = [
-            add_agent(self._sim, settings, c, r, s, u)
-            for c, r, s, u in zip(centres, radii, max_speeds, last_velocities, strict=True)
-        ]
-        others = np.setdiff1d(np.arange(len(agents)), rows).tolist()
-        for k in others:
-            self._sim.set_agent_max_neighbors(agents[k], 0)
-        self._rows, self._others = [agents[k] for k in rows.tolist()], [agents[k] for k in others]
-        self._row_positions, self._row_lasts = centres[rows].tolist(), last_velocities[rows].tolist()
-        self._other_lasts = last_velocities[others].tolist()
-
-    def __call__(self, preferred: FloatArray) -> FloatArray:
-        """Return ``(R, 2)`` the new velocities [m/s] of the agents ``rows`` when they prefer ``preferred``
-        ``(R, 2)`` [m/s] (the others prefer to stand: what they prefer does not change the rows' step)."""
-        sim = self._sim
-        for agent, last in zip(self._others, self._other_lasts, strict=True):
-            sim.set_agent_velocity(agent, last)
-        for agent, position, last, velocity in zip(
-            self._rows, self._row_positions, self._row_lasts, preferred.tolist(), strict=True
-        ):
-            sim.set_agent_position(agent, position)
-            sim.set_agent_velocity(agent, last)
-            sim.set_agent_pref_velocity(agent, velocity)
-        sim.do_step()
-        return np.array([sim.get_agent_velocity(agent).to_tuple() for agent in self._rows])
+def _orca_lines(
+    centres: FloatArray,
+    radii: FloatArray,
+    max_speeds: FloatArray,
+    last_velocities: FloatArray,
+    rows: NDArray[np.intp],
+    dt: float,
+    settings: OrcaSettings | None,
+) -> OrcaLines:
+    """Return the ORCA lines of the ``rows`` agents in a step of every agent from where they are (``centres`` [m],
+    ``radii`` [m]) and how they last moved (``last_velocities`` [m/s]), each at its top speed ``max_speeds`` [m/s]:
+    what fixes the rows' step for any preferred velocities (`planners.orca_program`)."""
+    settings = settings if settings is not None else OrcaSettings()
+    sim = new_simulator(settings, dt)
+    agents = [
+        add_agent(sim, settings, c, r, s, u)
+        for c, r, s, u in zip(centres, radii, max_speeds, last_velocities, strict=True)
+    ]
+    sim.do_step()
+    return orca_lines(sim, [agents[k] for k in rows.tolist()], max_speeds[rows].tolist())
 
 
 def held_paths(obstacles: ObstacleSet, times: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -147,10 +147,10 @@ def test_the_crowd_simulation_with_the_true_preferences_is_the_envs_crowd() -> N
 
 
 def test_the_backward_steps_are_steps_of_every_agent() -> None:
-    """`preferred_velocities` steps only the agents it estimates, again and again from the same start (the others
-    look for no neighbours): each step gives them, bit for bit, what a fresh RVO2 step of every agent gives."""
+    """`preferred_velocities` takes the lines of one RVO2 step and solves ORCA's program for each candidate: each
+    gives the agents it estimates, bit for bit, what a fresh RVO2 step of every agent gives."""
     from dovs_gym.crowd import OrcaSettings, add_agent, new_simulator
-    from planners.crowd_prediction import _OrcaStep
+    from planners.crowd_prediction import _orca_lines
 
     rng = np.random.default_rng(5)
     settings, dt = OrcaSettings(), 0.25
@@ -159,7 +159,7 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
         centres, radii = rng.uniform(-2.0, 2.0, (n, 2)), rng.uniform(0.2, 0.4, n)
         lasts, top = rng.normal(0.0, 0.6, (n, 2)), rng.uniform(0.5, 1.5, n)
         rows = np.sort(rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False))
-        step = _OrcaStep(centres, radii, top, lasts, rows, dt, settings)
+        lines = _orca_lines(centres, radii, top, lasts, rows, dt, settings)
         for _ in range(3):
             preferred = rng.normal(0.0, 0.8, (len(rows), 2))
             sim = new_simulator(settings, dt)
@@ -168,7 +168,7 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
                 sim.set_agent_pref_velocity(agents[k], tuple(velocity))
             sim.do_step()
             fresh = np.array([sim.get_agent_velocity(agents[k]).to_tuple() for k in rows.tolist()])
-            assert np.array_equal(step(preferred), fresh)
+            assert np.array_equal(lines.velocities(np.arange(len(rows)), preferred), fresh)
 
 
 def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
