@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -96,7 +96,7 @@ class Estimates(NamedTuple):
     last_centroids: FloatArray
 
 
-@dataclass
+@dataclass(slots=True)
 class _Track:
     """One obstacle's recent history, in the current robot frame.
 
@@ -200,6 +200,7 @@ class ObstacleTracker:
         polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
         velocities = np.asarray(observation["obstacle_velocities"], dtype=np.float64)[real]
         centres = polygon_centroids(polygons)
+        speeds = np.hypot(velocities[:, 0], velocities[:, 1]).tolist()
         previous = self._moved(ego_motion) if ego_motion is not None else []
         pairs = self._pairs(previous, centres)
         self._tracks = []
@@ -213,7 +214,7 @@ class ObstacleTracker:
             np.zeros((slots, 2)),
             np.full((slots, 2), np.nan),
         )
-        for j, (centre, velocity) in enumerate(zip(centres, velocities, strict=True)):
+        for j, (centre, velocity, speed) in enumerate(zip(centres, velocities, speeds, strict=True)):
             track = _Track(centre, velocity)
             old = previous[pairs[j]] if j in pairs else None
             estimates.centroids[real[j]] = centre
@@ -223,9 +224,8 @@ class ObstacleTracker:
                 # The change of velocity the old estimate did not foresee (``old.velocity`` is its prediction).
                 track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
                 track.last_velocity, track.preferred = old.last_velocity, old.preferred
-            self._observe(track)
+            self._observe(track, speed)
             error = _rms(track.errors)
-            speed = float(np.hypot(*velocity))
             track.top_speed = 0.0 if speed < self.min_speed else max(speed, old.top_speed if old else 0.0)
             track.orientation = math.atan2(polygons[j, 0, 1] - centre[1], polygons[j, 0, 0] - centre[0])
             # How far its polygon turned over the period (for one that stands: turning on the spot).
@@ -320,16 +320,22 @@ class ObstacleTracker:
         observed = to_frame(velocities, (0.0, 0.0), dtheta)
         preferred = to_frame(np.array([track.preferred for track in self._tracks]), (0.0, 0.0), dtheta)
         return [
-            replace(
-                track,
-                centre=centre,
-                velocity=velocity,
-                seen=was,
-                headings=[h - dtheta for h in track.headings],
-                last_velocity=last,
-                orientation=track.orientation - dtheta,
-                u_turn=None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
-                preferred=prefer,
+            _Track(
+                centre,
+                velocity,
+                was,
+                [h - dtheta for h in track.headings],
+                track.times,
+                track.turn_rate,
+                track.errors,
+                last,
+                track.top_speed,
+                track.orientation - dtheta,
+                None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
+                prefer,
+                track.unsteady,
+                track.model_errors,
+                track.reactive,
             )
             for track, centre, was, velocity, last, prefer in zip(
                 self._tracks, centres, seen, predicted, observed, preferred, strict=True
@@ -345,9 +351,9 @@ class ObstacleTracker:
         rows, cols = linear_sum_assignment(np.where(distance <= self.gate, distance, 1e6))
         return {int(j): int(k) for j, k in zip(rows, cols, strict=True) if distance[j, k] <= self.gate}
 
-    def _observe(self, track: _Track) -> None:
-        """Add the track's current heading (if it moves) and fit its turn rate over the last ``history`` ones."""
-        speed = float(np.hypot(*track.velocity))
+    def _observe(self, track: _Track, speed: float) -> None:
+        """Add the track's current heading (if it moves at ``speed`` [m/s]) and fit its turn rate over the last
+        ``history`` ones."""
         if speed < self.min_speed:
             track.headings, track.times, track.turn_rate = [], [], 0.0
             return
@@ -394,8 +400,11 @@ def _slope(x: list[float], y: list[float]) -> float:
     """Return the least-squares slope of y against x (at least two distinct x)."""
     n = len(x)
     mean_x, mean_y = sum(x) / n, sum(y) / n
-    spread = sum((a - mean_x) ** 2 for a in x)
-    return sum((a - mean_x) * (b - mean_y) for a, b in zip(x, y, strict=True)) / spread
+    spread = moment = 0.0
+    for a, b in zip(x, y, strict=True):
+        spread += (a - mean_x) * (a - mean_x)
+        moment += (a - mean_x) * (b - mean_y)
+    return moment / spread
 
 
 def ego_motion(
