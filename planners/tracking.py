@@ -36,14 +36,14 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
-from dovs_gym.geometry import polygon_centroids, rotate, to_frame
+from dovs_gym.geometry import polygon_centroids, rotate
 from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import Observation, check_number
@@ -61,6 +61,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 
 LastPeriod = tuple[tuple[float, float], tuple[float, float]]
 """The robot's velocity (v [m/s], w [rad/s]) at the last observation and the command it ran then, for `ego_motion`."""
@@ -96,45 +97,58 @@ class Estimates(NamedTuple):
     last_centroids: FloatArray
 
 
-@dataclass(slots=True)
-class _Track:
-    """One obstacle's recent history, in the current robot frame.
+class _Tracks(NamedTuple):
+    """The tracks' recent histories, a row per track, in the current robot frame.
 
     Attributes:
-        centre: its polygon's centroid [m] (`polygon_centroids`); ``velocity`` its velocity [m/s]. Moved into the
-            next period's frame (`ObstacleTracker._moved`), both are predicted one period on, and ``seen`` is the
-            centroid as it was observed.
-        headings: its velocity's headings [rad] at the periods it moved, unwrapped, oldest first, and ``times``
-            their times [s] (the current period's time 0, the earlier ones negative).
-        turn_rate: the estimate [rad/s].
-        errors: the unexplained velocity changes of its last periods [m/s], oldest first.
-        last_velocity: the velocity it had at the last observation, in the current frame [m/s] (None: a new track).
-        top_speed: the highest speed its track has seen [m/s] (0 once it stands).
-        orientation: the direction of its polygon's first vertex from its centre [rad].
-        u_turn: for one that stopped and turns on the spot, ``(heading, speed, turn_rate, turned)``: the heading it
-            came on [rad], its speed [m/s] and turn rate [rad/s] then, and how far it has turned since [rad].
-        preferred: its estimated preferred velocity [m/s] (`Estimates.preferred_velocities`).
-        unsteady: the periods since its velocity error last passed the steady error (None: never).
-        model_errors: the crowd model's velocity errors of its last periods [m/s], oldest first
-            (`crowd_prediction.Preferences.expected`).
-        reactive: whether it is taken to react to others (`Estimates.reactive`).
+        centre: (n, 2) each polygon's centroid [m] (`polygon_centroids`); ``velocity`` its velocity [m/s]. Moved
+            into the next period's frame (`ObstacleTracker._moved`), both are predicted one period on, and ``seen``
+            is the centroid as it was observed.
+        headings: (n, H) its velocity's headings [rad] at the last periods it moved, unwrapped, and ``times`` their
+            times [s] (the current period's time 0, the earlier ones negative): the last ``heading_count`` of each
+            row, oldest first (`_Window`s, as ``errors`` and ``model_errors``).
+        turn_rate: (n,) the estimate [rad/s].
+        errors: (n, H) the unexplained velocity changes of its last periods [m/s] (the last ``error_count``).
+        last_velocity: (n, 2) the velocity it had at the last observation, in the current frame [m/s] (NaN: a new
+            track).
+        top_speed: (n,) the highest speed its track has seen [m/s] (0 once it stands).
+        orientation: (n,) the direction of its polygon's first vertex from its centre [rad].
+        u_turn: (n, 4) for one that stopped and turns on the spot: the heading it came on [rad], its speed [m/s] and
+            turn rate [rad/s] then, and how far it has turned since [rad]; NaN for the others.
+        preferred: (n, 2) its estimated preferred velocity [m/s] (`Estimates.preferred_velocities`).
+        unsteady: (n,) the periods since its velocity error last passed the steady error (-1: never).
+        model_errors: (n, H) the crowd model's velocity errors of its last periods [m/s] (the last
+            ``model_count``; `crowd_prediction.Preferences.expected`).
+        reactive: (n,) whether it is taken to react to others (`Estimates.reactive`).
     """
 
     centre: FloatArray
     velocity: FloatArray
-    seen: FloatArray | None = None
-    headings: list[float] = field(default_factory=list)
-    times: list[float] = field(default_factory=list)
-    turn_rate: float = 0.0
-    errors: list[float] = field(default_factory=list)
-    last_velocity: FloatArray | None = None
-    top_speed: float = 0.0
-    orientation: float = 0.0
-    u_turn: tuple[float, float, float, float] | None = None
-    preferred: FloatArray = field(default_factory=lambda: np.zeros(2))
-    unsteady: int | None = None
-    model_errors: list[float] = field(default_factory=list)
-    reactive: bool = False
+    seen: FloatArray
+    headings: FloatArray
+    times: FloatArray
+    heading_count: IntArray
+    turn_rate: FloatArray
+    errors: FloatArray
+    error_count: IntArray
+    last_velocity: FloatArray
+    top_speed: FloatArray
+    orientation: FloatArray
+    u_turn: FloatArray
+    preferred: FloatArray
+    unsteady: IntArray
+    model_errors: FloatArray
+    model_count: IntArray
+    reactive: NDArray[np.bool_]
+
+    @staticmethod
+    def none(history: int) -> _Tracks:
+        """Return no tracks, with windows of ``history`` values."""
+        vectors, windows, counts = np.zeros((0, 2)), np.zeros((0, history)), np.zeros(0, dtype=np.intp)
+        return _Tracks(
+            vectors, vectors, vectors, windows, windows, counts, np.zeros(0), windows, counts, vectors, np.zeros(0),
+            np.zeros(0), np.zeros((0, 4)), vectors, counts, windows, counts, np.zeros(0, dtype=bool),
+        )  # fmt: skip
 
 
 class ObstacleTracker:
@@ -186,11 +200,11 @@ class ObstacleTracker:
             raise ValueError(f"ObstacleTracker reactive_memory must be >= 1 period, got {reactive_memory}")
         self.reactive_memory = reactive_memory
         self.preferences = preferences
-        self._tracks: list[_Track] = []
+        self._tracks = _Tracks.none(history)
 
     def reset(self) -> None:
         """Forget every track (a new episode)."""
-        self._tracks = []
+        self._tracks = _Tracks.none(self.history)
 
     def update(self, observation: Observation, ego_motion: tuple[float, float, float] | None) -> Estimates:
         """Return the estimates of each obstacle slot of ``observation`` (0 for masked slots), after pairing its
@@ -200,10 +214,8 @@ class ObstacleTracker:
         polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
         velocities = np.asarray(observation["obstacle_velocities"], dtype=np.float64)[real]
         centres = polygon_centroids(polygons)
-        speeds = np.hypot(velocities[:, 0], velocities[:, 1]).tolist()
-        previous = self._moved(ego_motion) if ego_motion is not None else []
-        pairs = self._pairs(previous, centres)
-        self._tracks = []
+        previous = self._moved(ego_motion) if ego_motion is not None else _Tracks.none(self.history)
+        old = self._pairs(previous.centre, centres)
         slots = len(np.asarray(observation["obstacle_mask"]))
         estimates = Estimates(
             np.zeros(slots),
@@ -214,159 +226,91 @@ class ObstacleTracker:
             np.zeros((slots, 2)),
             np.full((slots, 2), np.nan),
         )
-        for j, (centre, velocity, speed) in enumerate(zip(centres, velocities, speeds, strict=True)):
-            track = _Track(centre, velocity)
-            old = previous[pairs[j]] if j in pairs else None
-            estimates.centroids[real[j]] = centre
-            if old is not None:
-                estimates.last_centroids[real[j]] = old.seen
-                track.headings, track.times = old.headings, [t - self.dt for t in old.times]
-                # The change of velocity the old estimate did not foresee (``old.velocity`` is its prediction).
-                track.errors = [*old.errors, float(np.hypot(*(velocity - old.velocity)))][-self.history :]
-                track.last_velocity, track.preferred = old.last_velocity, old.preferred
-            self._observe(track, speed)
-            error = _rms(track.errors)
-            track.top_speed = 0.0 if speed < self.min_speed else max(speed, old.top_speed if old else 0.0)
-            track.orientation = math.atan2(polygons[j, 0, 1] - centre[1], polygons[j, 0, 0] - centre[0])
-            # How far its polygon turned over the period (for one that stands: turning on the spot).
-            turn = abs(math.remainder(track.orientation - old.orientation, 2.0 * math.pi)) if old else 0.0
-            track.u_turn = self._u_turn(speed, turn, old)
-            if track.u_turn is not None:
-                estimates.departures[real[j]] = self._departure(track.u_turn, turn)
-            track.unsteady = 0 if error > self.steady_error else (None if old is None else _later(old.unsteady))
-            estimates.velocity_errors[real[j]] = error if error >= self.min_velocity_error else 0.0
-            estimates.turn_rates[real[j]] = track.turn_rate if error <= self.steady_error else 0.0
-            track.model_errors = old.model_errors if old is not None else []
-            # Unexplained by its arc of late, or last period explained by the crowd model as well.
-            track.reactive = (track.unsteady is not None and track.unsteady < self.reactive_memory) or (
-                self.preferences and old is not None and old.reactive
-            )
-            self._tracks.append(track)
-        if self.preferences:
-            self._prefer(polygons)
-        for k, track in zip(real.tolist(), self._tracks, strict=True):
-            estimates.preferred_velocities[k] = track.preferred
-            estimates.reactive[k] = track.reactive
+        *continued, turn_rates, velocity_errors, departures, last_centroids, estimated = _continued(
+            *previous, old, np.ascontiguousarray(polygons[:, 0]), centres, velocities, *self._settings()
+        )
+        tracks = _Tracks(*continued)
+        if estimated.any():
+            tracks = self._prefer(tracks, polygons, estimated)
+        self._tracks = tracks
+        estimates.turn_rates[real] = turn_rates
+        estimates.velocity_errors[real] = velocity_errors
+        estimates.preferred_velocities[real] = tracks.preferred
+        estimates.reactive[real] = tracks.reactive
+        estimates.departures[real] = departures
+        estimates.centroids[real] = centres
+        estimates.last_centroids[real] = last_centroids
         return estimates
 
-    def _u_turn(self, speed: float, turn: float, old: _Track | None) -> tuple[float, float, float, float] | None:
-        """Return a track's U-turn (`_Track.u_turn`), from its speed now, its polygon's turn over the period [rad]
-        and its old track (in this frame)."""
-        if old is None or speed >= self.min_speed:
-            return None
-        if old.u_turn is not None:
-            heading, was, rate, turned = old.u_turn
-            return heading, was, rate, turned + turn
-        old_speed = float(np.hypot(*old.velocity))
-        if turn <= _SPIN or old_speed < self.min_speed:
-            return None
-        return math.atan2(old.velocity[1], old.velocity[0]), old_speed, old.turn_rate, turn
+    def _settings(self) -> tuple[float, float, float, float, float, int, bool]:
+        """The settings `_continued` reads."""
+        return (
+            self.dt,
+            self.min_speed,
+            self.min_turn_rate,
+            self.steady_error,
+            self.min_velocity_error,
+            self.reactive_memory,
+            self.preferences,
+        )
 
-    def _departure(self, u_turn: tuple[float, float, float, float], turn: float) -> FloatArray:
-        """Return when and how a turning-back obstacle drives off: (time [s], heading [rad], speed [m/s], turn rate
-        [rad/s]), once it has turned back by pi at the rate it turns now (``turn`` [rad] in the last period)."""
-        heading, speed, rate, turned = u_turn
-        spin = turn / self.dt
-        left = max(math.pi - turned, 0.0)
-        return np.array([left / spin if spin > 0.0 else math.inf, heading + math.pi, speed, rate])
-
-    def _prefer(self, polygons: FloatArray) -> None:
-        """Estimate the preferred velocities of the reactive tracks that move and were seen last period, from their
-        last estimates, and keep reactive those that the crowd model explains about as well as their arcs or better
-        (their velocity errors, within the steady error); set the others' to their velocities (zero for those that
-        stand)."""
-        tracks = self._tracks
-        estimated = np.array([t.reactive and t.last_velocity is not None and t.top_speed > 0.0 for t in tracks])
-        for track, estimate in zip(tracks, estimated, strict=True):
-            if not estimate:
-                track.preferred = track.velocity if track.top_speed > 0.0 else np.zeros(2)
-                track.reactive, track.model_errors = False, []
-        if not estimated.any():
-            return
-        centres = np.array([t.centre for t in tracks])
+    def _prefer(self, tracks: _Tracks, polygons: FloatArray, estimated: NDArray[np.bool_]) -> _Tracks:
+        """Return the tracks with the preferred velocities of the ``estimated`` ones (reactive, moving, seen last
+        period) estimated from their last estimates, and those that the crowd model explains about as well as their
+        arcs or better (their velocity errors, within the steady error) kept reactive (`_continued` has set the
+        others' preferred velocities to their velocities, zero for those that stand)."""
+        centres = tracks.centre
         preferences = preferred_velocities(
             centres,
             np.linalg.norm(polygons - centres[:, None, :], axis=-1).max(axis=1),
-            np.array([t.velocity if t.last_velocity is None else t.last_velocity for t in tracks]),
-            np.array([t.velocity for t in tracks]),
-            np.array([t.top_speed for t in tracks]),
-            np.array([t.preferred for t in tracks]),
+            np.where(np.isfinite(tracks.last_velocity), tracks.last_velocity, tracks.velocity),
+            tracks.velocity,
+            tracks.top_speed,
+            tracks.preferred,
             estimated,
             self.dt,
         )
+        model_errors, model_count = tracks.model_errors.copy(), tracks.model_count.copy()
+        preferred, reactive = tracks.preferred.copy(), tracks.reactive.copy()
         for k in np.flatnonzero(estimated).tolist():
-            track = tracks[k]
-            miss = float(np.hypot(*(track.velocity - preferences.expected[k])))
-            track.model_errors = [*track.model_errors, miss][-self.history :]
-            track.preferred = preferences.velocities[k]
-            track.reactive = _rms(track.model_errors) <= _rms(track.errors) + self.steady_error
+            miss = float(np.hypot(*(tracks.velocity[k] - preferences.expected[k])))
+            model_count[k] = _append(model_errors[k], model_count[k], miss)
+            preferred[k] = preferences.velocities[k]
+            reactive[k] = _rms(model_errors[k], model_count[k]) <= (
+                _rms(tracks.errors[k], tracks.error_count[k]) + self.steady_error
+            )
+        return tracks._replace(
+            preferred=preferred, reactive=reactive, model_errors=model_errors, model_count=model_count
+        )
 
-    def _moved(self, ego_motion: tuple[float, float, float]) -> list[_Track]:
+    def _moved(self, ego_motion: tuple[float, float, float]) -> _Tracks:
         """Return the tracks in this period's frame, each predicted one period on along its arc."""
-        if not self._tracks:
-            return []
-        dx, dy, dtheta = ego_motion
-        centres = np.array([track.centre for track in self._tracks])
-        velocities = np.array([track.velocity for track in self._tracks])
-        turn = np.array([track.turn_rate for track in self._tracks]) * self.dt
-        # Each centre's displacement over the period: the chord of its arc (a line at zero turn rate).
-        straight = np.abs(turn) < 1e-9
-        chord = np.where(straight, 1.0, np.sin(0.5 * turn) / np.where(straight, 1.0, 0.5 * turn))
-        ahead = centres + (chord * self.dt)[:, None] * rotate(velocities, 0.5 * turn)
-        seen = to_frame(centres, (dx, dy), dtheta)
-        centres = to_frame(ahead, (dx, dy), dtheta)
-        # The velocities turned on for a period: what the tracks expect now; and as they were, in this frame.
-        predicted = to_frame(rotate(velocities, turn), (0.0, 0.0), dtheta)
-        observed = to_frame(velocities, (0.0, 0.0), dtheta)
-        preferred = to_frame(np.array([track.preferred for track in self._tracks]), (0.0, 0.0), dtheta)
-        return [
-            _Track(
-                centre,
-                velocity,
-                was,
-                [h - dtheta for h in track.headings],
-                track.times,
-                track.turn_rate,
-                track.errors,
-                last,
-                track.top_speed,
-                track.orientation - dtheta,
-                None if track.u_turn is None else (track.u_turn[0] - dtheta, *track.u_turn[1:]),
-                prefer,
-                track.unsteady,
-                track.model_errors,
-                track.reactive,
-            )
-            for track, centre, was, velocity, last, prefer in zip(
-                self._tracks, centres, seen, predicted, observed, preferred, strict=True
-            )
-        ]
+        t = self._tracks
+        moved = _moved(t.centre, t.velocity, t.turn_rate, t.headings, t.heading_count, t.orientation, t.u_turn,
+                       t.preferred, self.dt, *ego_motion)  # fmt: skip
+        centre, velocity, seen, headings, last_velocity, orientation, u_turn, preferred = moved
+        return t._replace(
+            centre=centre,
+            velocity=velocity,
+            seen=seen,
+            headings=headings,
+            last_velocity=last_velocity,
+            orientation=orientation,
+            u_turn=u_turn,
+            preferred=preferred,
+        )
 
-    def _pairs(self, tracks: list[_Track], centres: FloatArray) -> dict[int, int]:
-        """Return the track paired with each obstacle (by index), least total distance within the gate."""
-        if not tracks or not len(centres):
-            return {}
-        predicted = np.array([t.centre for t in tracks])
+    def _pairs(self, predicted: FloatArray, centres: FloatArray) -> IntArray:
+        """Return the track (of those ``predicted``) paired with each obstacle at ``centres``, least total distance
+        within the gate (-1 where none)."""
+        old = np.full(len(centres), -1, dtype=np.intp)
+        if not len(predicted) or not len(centres):
+            return old
         distance = np.linalg.norm(centres[:, None, :] - predicted[None, :, :], axis=-1)
         rows, cols = linear_sum_assignment(np.where(distance <= self.gate, distance, 1e6))
-        return {int(j): int(k) for j, k in zip(rows, cols, strict=True) if distance[j, k] <= self.gate}
-
-    def _observe(self, track: _Track, speed: float) -> None:
-        """Add the track's current heading (if it moves at ``speed`` [m/s]) and fit its turn rate over the last
-        ``history`` ones."""
-        if speed < self.min_speed:
-            track.headings, track.times, track.turn_rate = [], [], 0.0
-            return
-        heading = math.atan2(track.velocity[1], track.velocity[0])
-        if track.headings:
-            heading = track.headings[-1] + math.remainder(heading - track.headings[-1], 2.0 * math.pi)
-        track.headings = [*track.headings, heading][-self.history :]
-        track.times = [*track.times, 0.0][-self.history :]
-        if len(track.headings) < 2:
-            track.turn_rate = 0.0
-            return
-        rate = _slope(track.times, track.headings)
-        track.turn_rate = rate if abs(rate) >= self.min_turn_rate else 0.0
+        near = distance[rows, cols] <= self.gate
+        old[rows[near]] = cols[near]
+        return old
 
 
 _SPIN = 1e-3
@@ -386,25 +330,221 @@ def departure_paths(centres: FloatArray, departures: FloatArray, dt: float, hori
     return PredictedPaths(np.where(on_path[:, None, None], np.stack([x, y], axis=-1), 0.0), dt, on_path)
 
 
-def _rms(values: list[float]) -> float:
-    """Return the root mean square of the values (0 for none)."""
-    return math.sqrt(sum(v * v for v in values) / len(values)) if values else 0.0
+_TAU = 2.0 * math.pi
 
 
-def _later(periods: int | None) -> int | None:
-    """Return a count of periods one period on (None stays None)."""
-    return None if periods is None else periods + 1
+@numba.njit(cache=True)
+def _remainder(angle: float) -> float:  # pragma: no cover - compiled
+    """Return ``angle`` [rad] wrapped into [-pi, pi]: `math.remainder` by 2 pi (``fmod`` is exact, and so is
+    the turn added or taken, the two being within a factor of 2 of each other)."""
+    wrapped = np.fmod(angle, _TAU)
+    if wrapped > 0.5 * _TAU:
+        return wrapped - _TAU
+    if wrapped < -0.5 * _TAU:
+        return wrapped + _TAU
+    return wrapped
 
 
-def _slope(x: list[float], y: list[float]) -> float:
-    """Return the least-squares slope of y against x (at least two distinct x)."""
-    n = len(x)
-    mean_x, mean_y = sum(x) / n, sum(y) / n
+@numba.njit(cache=True)
+def _append(window: FloatArray, count: int, value: float) -> int:  # pragma: no cover - compiled
+    """Add ``value`` to the end of a window (its last ``count`` entries are its values, oldest first, zeros
+    before them), dropping its oldest where it is full; return its new count."""
+    window[:-1] = window[1:].copy()
+    window[-1] = value
+    return min(count + 1, window.size)
+
+
+@numba.njit(cache=True)
+def _rms(window: FloatArray, count: int) -> float:  # pragma: no cover - compiled
+    """Return the root mean square of a window's ``count`` values (0 for none), summed oldest first."""
+    if count == 0:
+        return 0.0
+    total = 0.0
+    for value in window[window.size - count :]:
+        total += value * value
+    return math.sqrt(total / count)
+
+
+@numba.njit(cache=True)
+def _slope(x: FloatArray, y: FloatArray, count: int) -> float:  # pragma: no cover - compiled
+    """Return the least-squares slope of the last ``count`` (>= 2, distinct x) values of y against x."""
+    first = x.size - count
+    mean_x = mean_y = 0.0
+    for i in range(first, x.size):
+        mean_x += x[i]
+        mean_y += y[i]
+    mean_x, mean_y = mean_x / count, mean_y / count
     spread = moment = 0.0
-    for a, b in zip(x, y, strict=True):
-        spread += (a - mean_x) * (a - mean_x)
-        moment += (a - mean_x) * (b - mean_y)
+    for i in range(first, x.size):
+        spread += (x[i] - mean_x) * (x[i] - mean_x)
+        moment += (x[i] - mean_x) * (y[i] - mean_y)
     return moment / spread
+
+
+@numba.njit(cache=True)
+def _moved(
+    centre: FloatArray,
+    velocity: FloatArray,
+    turn_rate: FloatArray,
+    headings: FloatArray,
+    heading_count: IntArray,
+    orientation: FloatArray,
+    u_turn: FloatArray,
+    preferred: FloatArray,
+    dt: float,
+    dx: float,
+    dy: float,
+    dtheta: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """`ObstacleTracker._moved`'s loop (`_Tracks`' fields): each track's centre predicted a period on along its arc
+    (the chord of the arc, a line at zero turn rate) and its velocity turned on, both in the new frame; its centre
+    as it was seen and its velocity as it was (its last velocity), its headings, orientation, U-turn heading and
+    preferred velocity, in the new frame. Each number as `geometry.rotate` and `geometry.to_frame` make it."""
+    n = len(centre)
+    new_centre, new_velocity, seen = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    last, new_preferred = np.empty((n, 2)), np.empty((n, 2))
+    new_headings, new_u_turn = headings.copy(), u_turn.copy()
+    c, s = math.cos(dtheta), math.sin(dtheta)
+    for i in range(n):
+        turn = turn_rate[i] * dt
+        chord = 1.0 if abs(turn) < 1e-9 else math.sin(0.5 * turn) / (0.5 * turn)
+        vx, vy = velocity[i, 0], velocity[i, 1]
+        half_c, half_s = math.cos(0.5 * turn), math.sin(0.5 * turn)
+        ahead_x = centre[i, 0] + (chord * dt) * (half_c * vx - half_s * vy)
+        ahead_y = centre[i, 1] + (chord * dt) * (half_s * vx + half_c * vy)
+        x, y = ahead_x - dx, ahead_y - dy
+        new_centre[i, 0], new_centre[i, 1] = c * x + s * y, -s * x + c * y
+        x, y = centre[i, 0] - dx, centre[i, 1] - dy
+        seen[i, 0], seen[i, 1] = c * x + s * y, -s * x + c * y
+        turn_c, turn_s = math.cos(turn), math.sin(turn)
+        x, y = (turn_c * vx - turn_s * vy) - 0.0, (turn_s * vx + turn_c * vy) - 0.0
+        new_velocity[i, 0], new_velocity[i, 1] = c * x + s * y, -s * x + c * y
+        x, y = vx - 0.0, vy - 0.0
+        last[i, 0], last[i, 1] = c * x + s * y, -s * x + c * y
+        x, y = preferred[i, 0] - 0.0, preferred[i, 1] - 0.0
+        new_preferred[i, 0], new_preferred[i, 1] = c * x + s * y, -s * x + c * y
+        for k in range(headings.shape[1] - heading_count[i], headings.shape[1]):
+            new_headings[i, k] = headings[i, k] - dtheta
+        new_u_turn[i, 0] = u_turn[i, 0] - dtheta
+    return new_centre, new_velocity, seen, new_headings, last, orientation - dtheta, new_u_turn, new_preferred
+
+
+@numba.njit(cache=True)
+def _continued(
+    centre: FloatArray,
+    velocity: FloatArray,
+    seen: FloatArray,
+    headings: FloatArray,
+    times: FloatArray,
+    heading_count: IntArray,
+    turn_rate: FloatArray,
+    errors: FloatArray,
+    error_count: IntArray,
+    last_velocity: FloatArray,
+    top_speed: FloatArray,
+    orientation: FloatArray,
+    u_turn: FloatArray,
+    preferred: FloatArray,
+    unsteady: IntArray,
+    model_errors: FloatArray,
+    model_count: IntArray,
+    reactive: NDArray[np.bool_],
+    old: IntArray,
+    first_vertices: FloatArray,
+    centres: FloatArray,
+    velocities: FloatArray,
+    dt: float,
+    min_speed: float,
+    min_turn_rate: float,
+    steady_error: float,
+    min_velocity_error: float,
+    reactive_memory: int,
+    preferences: bool,
+) -> tuple[NDArray[Any], ...]:
+    """`ObstacleTracker.update`'s loop: from the moved tracks (`_Tracks`' fields, in order) and the track ``old``
+    each obstacle is paired with (-1: none), the new tracks' fields for the obstacles (``first_vertices`` (m, 2)
+    their polygons' first vertices, ``centres`` their centroids [m], ``velocities`` [m/s]), then each obstacle's
+    turn rate and velocity error as estimated, its departure, its centroid last period (NaN for a new track), and
+    whether the crowd model is to estimate its preferred velocity (with ``preferences``; the others' preferred
+    velocities are then their own, zero for those that stand, and they are not reactive). See the module's
+    docstring and `_Tracks`."""
+    m, h = len(centres), headings.shape[1]
+    n_headings, n_times, n_heading_count = np.zeros((m, h)), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
+    n_turn_rate, n_errors, n_error_count = np.zeros(m), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
+    n_last, n_top, n_orientation = np.full((m, 2), np.nan), np.zeros(m), np.zeros(m)
+    n_u_turn, n_preferred, n_unsteady = np.full((m, 4), np.nan), np.zeros((m, 2)), np.full(m, -1, dtype=np.intp)
+    n_model_errors, n_model_count, n_reactive = np.zeros((m, h)), np.zeros(m, dtype=np.intp), np.zeros(m, np.bool_)
+    turn_estimate, velocity_error, departures = np.zeros(m), np.zeros(m), np.full((m, 4), np.nan)
+    last_centroids, estimated = np.full((m, 2), np.nan), np.zeros(m, dtype=np.bool_)
+    for j in range(m):
+        k = old[j]
+        paired = k >= 0
+        vx, vy = velocities[j, 0], velocities[j, 1]
+        speed = math.hypot(vx, vy)
+        if paired:
+            last_centroids[j] = seen[k]
+            n_headings[j], n_heading_count[j] = headings[k], heading_count[k]
+            for i in range(h - heading_count[k], h):
+                n_times[j, i] = times[k, i] - dt
+            # The change of velocity the old estimate did not foresee (the moved track's velocity is its prediction).
+            n_errors[j] = errors[k]
+            change = math.hypot(vx - velocity[k, 0], vy - velocity[k, 1])
+            n_error_count[j] = _append(n_errors[j], error_count[k], change)
+            n_last[j], n_preferred[j] = last_velocity[k], preferred[k]
+            n_model_errors[j], n_model_count[j] = model_errors[k], model_count[k]
+        # Its heading now (unwrapped from its last) and its turn rate; one that stands has none.
+        if speed < min_speed:
+            n_headings[j], n_times[j], n_heading_count[j] = 0.0, 0.0, 0
+        else:
+            heading = math.atan2(vy, vx)
+            if n_heading_count[j]:
+                heading = n_headings[j, h - 1] + _remainder(heading - n_headings[j, h - 1])
+            _append(n_times[j], n_heading_count[j], 0.0)
+            n_heading_count[j] = _append(n_headings[j], n_heading_count[j], heading)
+            if n_heading_count[j] >= 2:
+                rate = _slope(n_times[j], n_headings[j], n_heading_count[j])
+                n_turn_rate[j] = rate if abs(rate) >= min_turn_rate else 0.0
+        error = _rms(n_errors[j], n_error_count[j])
+        n_top[j] = 0.0 if speed < min_speed else max(speed, top_speed[k] if paired else 0.0)
+        n_orientation[j] = math.atan2(first_vertices[j, 1] - centres[j, 1], first_vertices[j, 0] - centres[j, 0])
+        # How far its polygon turned over the period (for one that stands: turning on the spot).
+        turn = abs(_remainder(n_orientation[j] - orientation[k])) if paired else 0.0
+        if paired and speed < min_speed:
+            if not math.isnan(u_turn[k, 0]):
+                n_u_turn[j, :3], n_u_turn[j, 3] = u_turn[k, :3], u_turn[k, 3] + turn
+            else:
+                was = math.hypot(velocity[k, 0], velocity[k, 1])
+                if turn > _SPIN and was >= min_speed:
+                    n_u_turn[j, 0] = math.atan2(velocity[k, 1], velocity[k, 0])
+                    n_u_turn[j, 1], n_u_turn[j, 2], n_u_turn[j, 3] = was, turn_rate[k], turn
+        if not math.isnan(n_u_turn[j, 0]):
+            # Once it has turned back by pi at the rate it turns now, it drives off on the arc it came on.
+            spin = turn / dt
+            left = max(math.pi - n_u_turn[j, 3], 0.0)
+            departures[j, 0] = left / spin if spin > 0.0 else math.inf
+            departures[j, 1], departures[j, 2], departures[j, 3] = (
+                n_u_turn[j, 0] + math.pi,
+                n_u_turn[j, 1],
+                n_u_turn[j, 2],
+            )
+        if error > steady_error:
+            n_unsteady[j] = 0
+        elif paired and unsteady[k] >= 0:
+            n_unsteady[j] = unsteady[k] + 1
+        velocity_error[j] = error if error >= min_velocity_error else 0.0
+        turn_estimate[j] = n_turn_rate[j] if error <= steady_error else 0.0
+        # Unexplained by its arc of late, or last period explained by the crowd model as well.
+        n_reactive[j] = (0 <= n_unsteady[j] < reactive_memory) or (preferences and paired and reactive[k])
+        if preferences:
+            estimated[j] = n_reactive[j] and paired and n_top[j] > 0.0
+            if not estimated[j]:
+                n_preferred[j, 0], n_preferred[j, 1] = (vx, vy) if n_top[j] > 0.0 else (0.0, 0.0)
+                n_reactive[j], n_model_errors[j], n_model_count[j] = False, 0.0, 0
+    return (
+        centres, velocities, np.full((m, 2), np.nan), n_headings, n_times, n_heading_count, n_turn_rate, n_errors,
+        n_error_count, n_last, n_top, n_orientation, n_u_turn, n_preferred, n_unsteady, n_model_errors,
+        n_model_count, n_reactive, turn_estimate, velocity_error, departures, last_centroids, estimated,
+    )  # fmt: skip
 
 
 def ego_motion(

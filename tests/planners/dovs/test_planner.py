@@ -506,7 +506,7 @@ def test_plan_is_pure_and_batched_predict_is_one_planner_per_env() -> None:
             first, memory = planner.plan(observations[0], planner._memories[0])
             again, _ = planner.plan(observations[0], planner._memories[0])
             assert first.command == again.command
-            assert planner._memories[0].tracker._tracks[0].headings == before.tracker._tracks[0].headings
+            assert np.array_equal(planner._memories[0].tracker._tracks.headings, before.tracker._tracks.headings)
         starts = np.array([False, period == 7, False])  # the second env starts a new episode
         if starts[1]:
             observations[1] = envs[1].reset(seed=9)[0]
