@@ -105,8 +105,8 @@ class _Tracks(NamedTuple):
             into the next period's frame (`ObstacleTracker._moved`), both are predicted one period on, and ``seen``
             is the centroid as it was observed.
         headings: (n, H) its velocity's headings [rad] at the last periods it moved, unwrapped, and ``times`` their
-            times [s] (the current period's time 0, the earlier ones negative): the last ``heading_count`` of each
-            row, oldest first (`_Window`s, as ``errors`` and ``model_errors``).
+            times [s] (the current period's time 0, the earlier ones negative): the last ``heading_count`` entries of
+            each row, oldest first, zeros before them (a window, as ``errors`` and ``model_errors`` are: `_append`).
         turn_rate: (n,) the estimate [rad/s].
         errors: (n, H) the unexplained velocity changes of its last periods [m/s] (the last ``error_count``).
         last_velocity: (n, 2) the velocity it had at the last observation, in the current frame [m/s] (NaN: a new
