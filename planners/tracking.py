@@ -86,6 +86,9 @@ class Estimates(NamedTuple):
         centroids: (N, 2) its polygon's centroid now [m] (`polygon_centroids`), and ``last_centroids`` its centroid
             at the last observation, in this frame (NaN for a new track): how it moved over the period
             (`box_velocities`).
+        model_errors: (N,) for the reactive ones (with ``preferences``), the root mean square of the crowd model's
+            velocity errors over the last ``history`` periods [m/s] (`crowd_prediction.Preferences.expected`); NaN
+            for the others.
     """
 
     turn_rates: FloatArray
@@ -95,6 +98,14 @@ class Estimates(NamedTuple):
     departures: FloatArray
     centroids: FloatArray
     last_centroids: FloatArray
+    model_errors: FloatArray
+
+    def prediction_errors(self, crowds: bool) -> FloatArray:
+        """Return (N,) the velocity error [m/s] of the prediction each obstacle is planned with: with ``crowds``
+        (the reactive ones predicted by the crowd model, `planners.crowd_prediction`), the crowd model's error for
+        those, its arc's (``velocity_errors``) for the others; else every one's arc's."""
+        crowd = np.isfinite(self.model_errors) if crowds else np.zeros(len(self.model_errors), dtype=bool)
+        return np.where(crowd, self.model_errors, self.velocity_errors)
 
 
 class _Tracks(NamedTuple):
@@ -225,6 +236,7 @@ class ObstacleTracker:
             np.full((slots, 4), np.nan),
             np.zeros((slots, 2)),
             np.full((slots, 2), np.nan),
+            np.full(slots, np.nan),
         )
         *continued, turn_rates, velocity_errors, departures, last_centroids, estimated = _continued(
             *previous, old, np.ascontiguousarray(polygons[:, 0]), centres, velocities, *self._settings()
@@ -240,6 +252,9 @@ class ObstacleTracker:
         estimates.departures[real] = departures
         estimates.centroids[real] = centres
         estimates.last_centroids[real] = last_centroids
+        for k in np.flatnonzero(tracks.reactive & (tracks.model_count > 0)).tolist():
+            error = _rms(tracks.model_errors[k], tracks.model_count[k])
+            estimates.model_errors[real[k]] = error if error >= self.min_velocity_error else 0.0
         return estimates
 
     def _settings(self) -> tuple[float, float, float, float, float, int, bool]:

@@ -333,8 +333,9 @@ class DOVSPlanner(Planner):
         """Return the plan of one period for one observation and the memory for the next: the pure form of
         `act` (``memory`` is not changed; None: an episode's start).
 
-        The obstacles are tracked (their turn rates, where the observation has none, and their velocity errors,
-        which narrow the gaps kept to them: `planners.rollout.prediction_spread`), the goal is the next subgoal
+        The obstacles are tracked (their turn rates, where the observation has none, and the velocity errors of
+        their predictions, which narrow the gaps kept to them: `Estimates.prediction_errors`,
+        `planners.rollout.prediction_spread`), the goal is the next subgoal
         not yet passed, and Table I plans toward it.
 
         Raises:
@@ -347,7 +348,8 @@ class DOVSPlanner(Planner):
         spread, estimates = None, None
         if self.track_obstacles:
             tracker, observation, estimates = tracked(tracker, observation, memory.last, self.robot)
-            spread = prediction_spread(estimates.velocity_errors, self.dt)
+            # A crowd agent's path is the crowd model's: its margin is the crowd model's error, not its arc's.
+            spread = prediction_spread(estimates.prediction_errors(self.predict_crowds), self.dt)
         if self.subgoals:
             observation = route.toward_subgoal(observation, self.dt)
         plan, warm, turn = self._table_one(observation, spread, estimates, memory.warm, memory.turn)

@@ -215,6 +215,37 @@ def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
     assert np.percentile(errors, 90) < 0.5 * np.percentile(baseline, 90)
 
 
+def test_a_crowd_agents_margin_is_the_crowd_models_error() -> None:
+    """The humans of circle_crossing are planned with the crowd model's paths, so the margins kept to them are set
+    by the crowd model's velocity errors, which are much smaller than their arcs': the reactive ones have both, the
+    others the arc's alone; without the crowd model, every margin is the arc's."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.3, 0.1)
+    executed = robot.action_to_command(action)
+    crowd_model, arcs = [], []
+    for seed in range(3):
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt, preferences=True), None
+        for _ in range(30):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
+            crowd = np.isfinite(estimates.model_errors)
+            assert not (crowd & ~estimates.reactive).any()
+            errors = estimates.prediction_errors(crowds=True)
+            np.testing.assert_array_equal(errors[~crowd], estimates.velocity_errors[~crowd])
+            np.testing.assert_array_equal(estimates.prediction_errors(crowds=False), estimates.velocity_errors)
+            crowd_model += errors[crowd].tolist()
+            arcs += estimates.velocity_errors[crowd].tolist()
+            last = velocity
+            observation, *_ = env.step(action)
+    assert len(crowd_model) > 100
+    assert np.percentile(crowd_model, 90) < 0.5 * np.percentile(arcs, 90), (
+        np.percentile(crowd_model, 90),
+        np.percentile(arcs, 90),
+    )
+
+
 def reactive_share(seeds: range, **kwargs: object) -> float:
     """Return the share of real obstacle slots over the episodes' periods that the tracker, estimating
     preferences, takes as reactive (the robot driving slowly ahead)."""
