@@ -20,7 +20,8 @@ each obstacle's reference point; `tracked` gives a turning polygon its box centr
 estimates only what the observation lacks: the turn rates, and how far each obstacle's velocity departs from that
 prediction, its velocity error (the root mean square, over the last few periods, of the change of its velocity in a
 period that the turn does not explain: zero for lines and steady arcs, large for crowd agents that avoid each other
-and the robot), which sets the margin the planner keeps to it (`planners.rollout.prediction_spread`).
+and the robot), which sets the margin the planner keeps to it (`planners.rollout.prediction_spread`; for
+one that the crowd model predicts, the crowd model's own velocity error does: `Estimates.prediction_errors`).
 
 For a crowd simulation of the obstacles that react (`planners.crowd_prediction`), the tracker also marks as
 reactive each obstacle whose velocity error has passed the steady error within the last few periods, and, with
@@ -301,9 +302,10 @@ class ObstacleTracker:
     def _moved(self, ego_motion: tuple[float, float, float]) -> _Tracks:
         """Return the tracks in this period's frame, each predicted one period on along its arc."""
         t = self._tracks
-        moved = _moved(t.centre, t.velocity, t.turn_rate, t.headings, t.heading_count, t.orientation, t.u_turn,
-                       t.preferred, self.dt, *ego_motion)  # fmt: skip
-        centre, velocity, seen, headings, last_velocity, orientation, u_turn, preferred = moved
+        centre, velocity, seen, headings, last_velocity, orientation, u_turn, preferred = _moved(
+            t.centre, t.velocity, t.turn_rate, t.headings, t.heading_count, t.orientation, t.u_turn, t.preferred,
+            self.dt, *ego_motion,
+        )  # fmt: skip
         return t._replace(
             centre=centre,
             velocity=velocity,
