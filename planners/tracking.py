@@ -352,8 +352,9 @@ _TAU = 2.0 * math.pi
 
 @numba.njit(cache=True)
 def _remainder(angle: float) -> float:  # pragma: no cover - compiled
-    """Return ``angle`` [rad] wrapped into [-pi, pi]: `math.remainder` by 2 pi (``fmod`` is exact, and so is
-    the turn added or taken, the two being within a factor of 2 of each other)."""
+    """Return ``angle`` [rad] wrapped into [-pi, pi]: `math.remainder` by 2 pi, bit for bit (``fmod`` is exact,
+    and so is the turn added or taken, the two being within a factor of 2 of each other), but for an angle an odd
+    multiple of pi to the last bit, where it keeps fmod's sign rather than round half to even."""
     wrapped = np.fmod(angle, _TAU)
     if wrapped > 0.5 * _TAU:
         return wrapped - _TAU
