@@ -290,3 +290,20 @@ def test_discs_that_turn_back_at_a_wall_are_predicted_to_drive_off() -> None:
             observation, *_ = env.step(action)
     assert len(errors) > 100
     assert np.median(errors) < 0.05 and np.percentile(errors, 90) < 0.25 * np.percentile(standing, 90)
+
+
+def test_the_compiled_windows_and_fits_are_the_python_ones() -> None:
+    """The tracker's compiled helpers: angles wrapped as `math.remainder` wraps them, windows that keep their last
+    values oldest first, and the least-squares slope and root mean square of those values."""
+    from planners.tracking import _append, _remainder, _rms, _slope
+
+    rng = np.random.default_rng(2)
+    angles = rng.normal(0.0, 20.0, 2000) * 10.0 ** rng.uniform(-3.0, 1.0, 2000)
+    assert all(_remainder(a) == math.remainder(a, 2.0 * math.pi) for a in angles.tolist())
+    window, count = np.zeros(3), 0
+    for value in (1.0, 2.0, 3.0, 4.0):
+        count = _append(window, count, value)
+    assert count == 3 and window.tolist() == [2.0, 3.0, 4.0]
+    assert _rms(window, 2) == math.sqrt((9.0 + 16.0) / 2.0) and _rms(window, 0) == 0.0
+    times, headings = np.array([0.0, -0.4, -0.2, 0.0]), np.array([0.0, 0.1, 0.35, 0.5])
+    assert _slope(times, headings, 3) == pytest.approx(np.polyfit(times[1:], headings[1:], 1)[0], abs=1e-12)
