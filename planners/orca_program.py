@@ -14,6 +14,7 @@ velocities are RVO2's own, bit for bit (`tests/planners/test_orca_program.py`).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numba
@@ -28,6 +29,7 @@ _EPSILON = np.float32(1e-5)
 """RVO2's ``RVO_EPSILON``: lines this near to parallel are taken as parallel."""
 
 
+@dataclass(frozen=True)
 class OrcaLines:
     """The ORCA lines of some agents of an RVO2 simulation after a step, and the new velocities they give.
 
@@ -39,16 +41,11 @@ class OrcaLines:
         max_speeds: ``(A,)`` each agent's top speed [m/s] (float32).
     """
 
-    def __init__(
-        self,
-        directions: Float32Array,
-        points: Float32Array,
-        starts: NDArray[np.intp],
-        obstacle_lines: NDArray[np.intp],
-        max_speeds: Float32Array,
-    ) -> None:
-        self.directions, self.points, self.starts = directions, points, starts
-        self.obstacle_lines, self.max_speeds = obstacle_lines, max_speeds
+    directions: Float32Array
+    points: Float32Array
+    starts: NDArray[np.intp]
+    obstacle_lines: NDArray[np.intp]
+    max_speeds: Float32Array
 
     def velocities(self, agents: NDArray[np.intp], preferred: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return ``(Q, 2)`` the new velocity [m/s] of agent ``agents[q]`` (an index among these agents) for the

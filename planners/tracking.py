@@ -242,9 +242,9 @@ class ObstacleTracker:
         *continued, turn_rates, velocity_errors, departures, last_centroids, estimated = _continued(
             *previous, old, np.ascontiguousarray(polygons[:, 0]), centres, velocities, *self._settings()
         )
-        tracks = _Tracks(*continued)
+        tracks, model_errors = _Tracks(*continued), np.full(len(real), np.nan)
         if estimated.any():
-            tracks = self._prefer(tracks, polygons, estimated)
+            tracks, model_errors = self._prefer(tracks, polygons, estimated)
         self._tracks = tracks
         estimates.turn_rates[real] = turn_rates
         estimates.velocity_errors[real] = velocity_errors
@@ -253,9 +253,7 @@ class ObstacleTracker:
         estimates.departures[real] = departures
         estimates.centroids[real] = centres
         estimates.last_centroids[real] = last_centroids
-        for k in np.flatnonzero(tracks.reactive & (tracks.model_count > 0)).tolist():
-            error = _rms(tracks.model_errors[k], tracks.model_count[k])
-            estimates.model_errors[real[k]] = error if error >= self.min_velocity_error else 0.0
+        estimates.model_errors[real] = np.where(model_errors < self.min_velocity_error, 0.0, model_errors)  # NaN kept
         return estimates
 
     def _settings(self) -> tuple[float, float, float, float, float, int, bool]:
@@ -270,11 +268,14 @@ class ObstacleTracker:
             self.preferences,
         )
 
-    def _prefer(self, tracks: _Tracks, polygons: FloatArray, estimated: NDArray[np.bool_]) -> _Tracks:
+    def _prefer(
+        self, tracks: _Tracks, polygons: FloatArray, estimated: NDArray[np.bool_]
+    ) -> tuple[_Tracks, FloatArray]:
         """Return the tracks with the preferred velocities of the ``estimated`` ones (reactive, moving, seen last
         period) estimated from their last estimates, and those that the crowd model explains about as well as their
         arcs or better (their velocity errors, within the steady error) kept reactive (`_continued` has set the
-        others' preferred velocities to their velocities, zero for those that stand)."""
+        others' preferred velocities to their velocities, zero for those that stand); and the crowd model's velocity
+        error [m/s] of each one kept reactive (NaN for the others: `Estimates.model_errors`)."""
         centres = tracks.centre
         preferences = preferred_velocities(
             centres,
@@ -288,16 +289,18 @@ class ObstacleTracker:
         )
         model_errors, model_count = tracks.model_errors.copy(), tracks.model_count.copy()
         preferred, reactive = tracks.preferred.copy(), tracks.reactive.copy()
+        errors = np.full(len(estimated), np.nan)
         for k in np.flatnonzero(estimated).tolist():
             miss = float(np.hypot(*(tracks.velocity[k] - preferences.expected[k])))
             model_count[k] = _append(model_errors[k], model_count[k], miss)
             preferred[k] = preferences.velocities[k]
-            reactive[k] = _rms(model_errors[k], model_count[k]) <= (
-                _rms(tracks.errors[k], tracks.error_count[k]) + self.steady_error
-            )
-        return tracks._replace(
+            error = _rms(model_errors[k], model_count[k])
+            reactive[k] = error <= _rms(tracks.errors[k], tracks.error_count[k]) + self.steady_error
+            errors[k] = error if reactive[k] else np.nan
+        tracks = tracks._replace(
             preferred=preferred, reactive=reactive, model_errors=model_errors, model_count=model_count
         )
+        return tracks, errors
 
     def _moved(self, ego_motion: tuple[float, float, float]) -> _Tracks:
         """Return the tracks in this period's frame, each predicted one period on along its arc."""
