@@ -176,9 +176,16 @@ class _WarmStart:
         return self.durations if self.signature and _signature(seed.stretches) == self.signature else None
 
     def continued(self, state: State) -> Trajectory | None:
-        """Return the plan's stretches not yet over, driven from ``state``, or None without a plan."""
-        left = zip(self.stretches, self.durations, strict=True)
-        stretches = [Stretch(s.kind, s.dv, s.dw, float(t)) for s, t in left if t > 1e-9]
+        """Return the plan's stretches not yet over, driven from ``state``, or None without a plan.
+
+        A plan's last straight line stays even where it has no length left (the optimiser may end the plan at the
+        goal on its last turn, the line cut to nothing): it marks a plan that reaches the goal (`reaches_goal`)."""
+        last = len(self.stretches) - 1
+        stretches = [
+            Stretch(s.kind, s.dv, s.dw, float(t))
+            for i, (s, t) in enumerate(zip(self.stretches, self.durations, strict=True))
+            if t > 1e-9 or (i == last and s.kind is StretchKind.STRAIGHT)
+        ]
         return Trajectory(state, stretches) if stretches else None
 
 

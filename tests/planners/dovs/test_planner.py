@@ -21,9 +21,9 @@ from dovs_gym.scenarios import Obstacle, Scene
 from planners import DOVSPlanner
 from planners.dovs import compute_dovs
 from planners.dovs.optimize import optimize
-from planners.dovs.seed import generate_traj
+from planners.dovs.seed import generate_traj, reaches_goal
 from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, upper_velocities
-from planners.dovs.trajectories import StretchKind, Trajectory
+from planners.dovs.trajectories import Stretch, StretchKind, Trajectory
 from planners.rollout import ObstacleSet, rollout_gaps
 
 ROBOT = DifferentialDriveRobot()
@@ -314,6 +314,34 @@ def test_the_last_plan_is_driven_on_from_where_the_robot_is() -> None:
     x, y, *_ = continued.end_state
     goal = observation["goal"]
     assert math.hypot(x - goal[0], y - goal[1]) < 0.1
+
+
+def test_a_plan_ending_at_the_goal_on_its_last_turn_still_reaches_it_driven_on() -> None:
+    """The optimiser may end a plan at the goal on its last turn, its straight line cut to nothing. Driven on, the
+    plan keeps that empty line, the mark of a plan that reaches the goal (without it the next period dropped the
+    plan and seeded again without it among the options); the other stretches drop out once they are over."""
+    stretches = (
+        Stretch(StretchKind.ARC_UNIFORM, 0.0, 0.0, 1.0),
+        Stretch(StretchKind.CLOTHOID, 0.0, -0.5, 0.4),
+        Stretch(StretchKind.STRAIGHT, 0.0, 0.0, 0.0),
+    )
+    state = (0.0, 0.0, 0.0, 0.5, 0.2)
+
+    def kinds_left(stretches: tuple[Stretch, ...], durations: list[float]) -> list[StretchKind]:
+        continued = planner_module._WarmStart(stretches, np.array(durations)).continued(state)
+        assert continued is not None
+        return [stretch.kind for stretch in continued.stretches]
+
+    assert kinds_left(stretches, [0.8, 0.4, 0.0]) == [
+        StretchKind.ARC_UNIFORM,
+        StretchKind.CLOTHOID,
+        StretchKind.STRAIGHT,
+    ]
+    assert kinds_left(stretches, [0.0, 0.3, 0.0]) == [StretchKind.CLOTHOID, StretchKind.STRAIGHT]
+    assert kinds_left(stretches, [0.0, 0.0, 0.0]) == [StretchKind.STRAIGHT]
+    assert kinds_left(stretches[:2], [0.5, 0.0]) == [StretchKind.ARC_UNIFORM]  # a plan that ends on a turn
+    continued = planner_module._WarmStart(stretches, np.array([0.8, 0.4, 0.0])).continued(state)
+    assert continued is not None and reaches_goal(continued)
 
 
 def test_the_plan_is_the_option_that_reaches_the_goal_soonest_once_optimised() -> None:
