@@ -388,8 +388,12 @@ def test_new_seeds_are_weighed_once_in_reseed_every_periods() -> None:
                 run += 1
                 assert plan.trajectory is not None and len(plan.weighed) == 1
                 assert plan.weighed[0][1] is plan.trajectory
+                # The stretches not yet over, and the plan's last straight line even where it has no length left.
+                last = len(memory.warm.stretches) - 1
                 kept_kinds = [
-                    s.kind for s, t in zip(memory.warm.stretches, memory.warm.durations, strict=True) if t > 1e-9
+                    s.kind
+                    for i, (s, t) in enumerate(zip(memory.warm.stretches, memory.warm.durations, strict=True))
+                    if t > 1e-9 or (i == last and s.kind is StretchKind.STRAIGHT)
                 ]
                 assert [s.kind for s in plan.trajectory.stretches] == kept_kinds
                 assert next_memory.warm.unseeded == memory.warm.unseeded + 1
