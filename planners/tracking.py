@@ -29,8 +29,12 @@ reactive each obstacle whose velocity error has passed the steady error within t
 obstacles are and how they moved last period, gives the velocity observed (`crowd_prediction.preferred_velocities`),
 at its top speed or at a walking pace. It then stays reactive for as long as that crowd model predicts its velocity
 (from last period's estimate) about as well as its arc does, or better: a crowd agent does, a disc that only turns back
-at a wall does not. An obstacle that does not react is taken to prefer its velocity, and one that stands (at its
-goal, say) to stay.
+at a wall does not. The crowd model is also tried on each obstacle that moves slower than the fastest it has been
+seen, by more than ``slowed_speed``: an agent that others hold back (ORCA slowing it smoothly, for seconds, where its
+way crosses theirs) moves as steadily as an arc predicts, but it will speed up again once they have passed, which
+its arc does not foresee and its preferred velocity does. No obstacle of the env's lines, arcs or waypoints changes
+its speed but by stopping. An obstacle that does not react is taken to prefer its velocity, and one that stands (at
+its goal, say) to stay.
 """
 
 from __future__ import annotations
@@ -180,6 +184,9 @@ class ObstacleTracker:
             sets its margin.
         reactive_memory: an obstacle stays reactive this many periods after its velocity error last passed the
             steady error.
+        slowed_speed: with ``preferences``, an obstacle moving more than this [m/s] slower than the fastest it has
+            been seen (but not standing) is tried as a crowd agent held back by others: its preferred velocity is
+            estimated, and it is reactive while the crowd model explains it as well as its arc does.
         preferences: estimate the reactive obstacles' preferred velocities (needs the ``crowd`` extra).
     """
 
@@ -193,6 +200,7 @@ class ObstacleTracker:
         min_velocity_error: float = 1e-3,
         steady_error: float = 0.02,
         reactive_memory: int = 10,
+        slowed_speed: float = 0.05,
         preferences: bool = False,
     ) -> None:
         self.dt = check_number("ObstacleTracker", "dt", dt, minimum=0.0)
@@ -211,6 +219,7 @@ class ObstacleTracker:
         if reactive_memory < 1:
             raise ValueError(f"ObstacleTracker reactive_memory must be >= 1 period, got {reactive_memory}")
         self.reactive_memory = reactive_memory
+        self.slowed_speed = check_number("ObstacleTracker", "slowed_speed", slowed_speed, minimum=0.0)
         self.preferences = preferences
         self._tracks = _Tracks.none(history)
 
@@ -256,7 +265,7 @@ class ObstacleTracker:
         estimates.model_errors[real] = np.where(model_errors < self.min_velocity_error, 0.0, model_errors)  # NaN kept
         return estimates
 
-    def _settings(self) -> tuple[float, float, float, float, float, int, bool]:
+    def _settings(self) -> tuple[float, float, float, float, float, int, float, bool]:
         """The settings `_continued` reads."""
         return (
             self.dt,
@@ -265,6 +274,7 @@ class ObstacleTracker:
             self.steady_error,
             self.min_velocity_error,
             self.reactive_memory,
+            self.slowed_speed,
             self.preferences,
         )
 
@@ -480,6 +490,7 @@ def _continued(
     steady_error: float,
     min_velocity_error: float,
     reactive_memory: int,
+    slowed_speed: float,
     preferences: bool,
 ) -> tuple[NDArray[Any], ...]:
     """`ObstacleTracker.update`'s loop: from the moved tracks (`_Tracks`' fields, in order) and the track ``old``
@@ -557,7 +568,9 @@ def _continued(
         # Unexplained by its arc of late, or last period explained by the crowd model as well.
         n_reactive[j] = (0 <= n_unsteady[j] < reactive_memory) or (preferences and paired and reactive[k])
         if preferences:
-            estimated[j] = n_reactive[j] and paired and n_top[j] > 0.0
+            # Reactive, or held back by others (a crowd agent slowed for them; it will speed up once they pass).
+            slowed = speed >= min_speed and speed < n_top[j] - slowed_speed
+            estimated[j] = (n_reactive[j] or slowed) and paired and n_top[j] > 0.0
             if not estimated[j]:
                 n_preferred[j, 0], n_preferred[j, 1] = (vx, vy) if n_top[j] > 0.0 else (0.0, 0.0)
                 n_reactive[j], n_model_errors[j], n_model_count[j] = False, 0.0, 0

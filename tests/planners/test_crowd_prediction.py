@@ -215,6 +215,53 @@ def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
     assert np.percentile(errors, 90) < 0.5 * np.percentile(baseline, 90)
 
 
+def slowed_humans_preferences(slowed_speed: float) -> tuple[list[float], list[float]]:
+    """Return, over the periods of circle_crossing (seeds 0-2, the robot driving slowly ahead) in which a human far
+    from its goal moves slower than the fastest the tracker has seen it by more than 0.1 m/s, how far the tracker's
+    preferred velocity for it and its velocity are from its true preferred velocity (1 m/s toward its goal) [m/s]."""
+    found, velocities = [], []
+    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.3, 0.0)
+    executed = robot.action_to_command(action)
+    for seed in range(3):
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt, slowed_speed=slowed_speed, preferences=True), None
+        fastest: dict[int, float] = {}
+        for _ in range(30):
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
+            positions, goals, _ = world_in_robot_frame(env)
+            real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
+            polygons = observation["obstacles"][real]
+            centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+            for slot, centre in zip(real, centres, strict=True):
+                human = int(np.argmin(np.hypot(*(positions - centre).T)))
+                speed = float(np.hypot(*observation["obstacle_velocities"][slot]))
+                fastest[human] = max(fastest.get(human, 0.0), speed)
+                to_goal = goals[human] - positions[human]
+                if np.hypot(*to_goal) < 1.5 or not 0.1 < speed < fastest[human] - 0.1:
+                    continue
+                preferred = to_goal / np.hypot(*to_goal)
+                found.append(float(np.hypot(*(estimates.preferred_velocities[slot] - preferred))))
+                velocities.append(float(np.hypot(*(observation["obstacle_velocities"][slot] - preferred))))
+            last = velocity
+            observation, *_ = env.step(action)
+    return found, velocities
+
+
+def test_a_human_held_back_by_others_is_predicted_to_speed_up_again() -> None:
+    """A human that ORCA slows smoothly for the others moves as steadily as its arc predicts, but prefers to walk
+    faster toward its goal: once it is slower than the fastest it has been seen, the tracker tries the crowd model on
+    it, whose preferred velocity is near its true one. Without that (a slowing that is never enough), the humans
+    that have not swerved visibly keep their velocity as their preference, far from it."""
+    found, velocities = slowed_humans_preferences(slowed_speed=0.05)
+    assert len(found) > 50
+    assert np.percentile(found, 90) < 0.15 < 0.3 < np.median(velocities), (found, np.median(velocities))
+    held, _ = slowed_humans_preferences(slowed_speed=10.0)
+    assert np.mean(np.array(held) > 0.3) > 0.1 and max(found) < 0.3, (np.mean(np.array(held) > 0.3), max(found))
+
+
 def test_a_crowd_agents_margin_is_the_crowd_models_error() -> None:
     """The humans of circle_crossing are planned with the crowd model's paths, so the margins kept to them are set
     by the crowd model's velocity errors, which are much smaller than their arcs': the reactive ones have both, the
