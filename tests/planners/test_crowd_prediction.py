@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Iterator
 
 import gymnasium as gym
 import numpy as np
@@ -11,11 +12,14 @@ import pytest
 
 import dovs_gym
 from dovs_gym.geometry import PolygonEdges, point_polygon_distance
+from planners.base import Observation
 from planners.crowd_prediction import crowd_paths, held_paths
 from planners.rollout import ObstacleSet, PredictedPaths, rollout_gaps
-from planners.tracking import ObstacleTracker, ego_motion
+from planners.tracking import Estimates, ObstacleTracker, ego_motion
 
 pytest.importorskip("pyrvo")
+
+Array = np.ndarray  # type: ignore[type-arg]
 
 
 def crossing_obstacles(**kwargs: object) -> ObstacleSet:
@@ -171,42 +175,47 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
             assert np.array_equal(lines.velocities(np.arange(len(rows)), preferred), fresh)
 
 
-def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
-    """The tracker's preferred velocities (ORCA's step run backwards) point to the humans' goals, where their
-    velocities, turned aside for each other, do not."""
-    errors, baseline = [], []
+def tracked_humans(**tracker: float) -> Iterator[tuple[int, Estimates, Observation, int, int, Array, Array]]:
+    """Yield, for each of the first 30 periods of circle_crossing's seeds 0-2 (the robot driving slowly ahead; an
+    `ObstacleTracker` estimating preferences, with the ``tracker`` settings, new each episode) and each real slot, the
+    seed, the tracker's estimates, the observation, the slot, the human nearest it (its index in the world) and that
+    human's position and goal in the robot frame [m]."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.3, 0.0)
+    executed = robot.action_to_command(action)
     for seed in range(3):
-        env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
-        robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
-        action = robot.command_to_action(0.3, 0.0)
-        executed = robot.action_to_command(action)
         observation, _ = env.reset(seed=seed)
-        tracker, last = ObstacleTracker(dt, preferences=True), None
+        tracking, last = ObstacleTracker(dt, preferences=True, **tracker), None
         for _ in range(30):
             velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
-            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
+            estimates = tracking.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
             positions, goals, _ = world_in_robot_frame(env)
             real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
             polygons = observation["obstacles"][real]
             centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
             for slot, centre in zip(real, centres, strict=True):
-                agent = int(np.argmin(np.hypot(*(positions - centre).T)))
-                to_goal = goals[agent] - positions[agent]
-                if not estimates.reactive[slot] or np.hypot(*to_goal) < 1.5:
-                    continue
-                for found, into in (
-                    (estimates.preferred_velocities[slot], errors),
-                    (observation["obstacle_velocities"][slot], baseline),
-                ):
-                    into.append(
-                        abs(
-                            math.remainder(
-                                math.atan2(found[1], found[0]) - math.atan2(to_goal[1], to_goal[0]), 2 * math.pi
-                            )
-                        )
-                    )
+                human = int(np.argmin(np.hypot(*(positions - centre).T)))
+                yield seed, estimates, observation, int(slot), human, positions[human], goals[human]
             last = velocity
             observation, *_ = env.step(action)
+
+
+def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
+    """The tracker's preferred velocities (ORCA's step run backwards) point to the humans' goals, where their
+    velocities, turned aside for each other, do not."""
+    errors, baseline = [], []
+    for _, estimates, observation, slot, _, position, goal in tracked_humans():
+        to_goal = goal - position
+        if not estimates.reactive[slot] or np.hypot(*to_goal) < 1.5:
+            continue
+        for found, into in (
+            (estimates.preferred_velocities[slot], errors),
+            (observation["obstacle_velocities"][slot], baseline),
+        ):
+            into.append(
+                abs(math.remainder(math.atan2(found[1], found[0]) - math.atan2(to_goal[1], to_goal[0]), 2 * math.pi))
+            )
     assert len(errors) > 100
     assert np.degrees(np.median(errors)) < 3.0 and np.degrees(np.median(baseline)) > 3.0, (
         np.degrees(np.median(errors)),
@@ -216,37 +225,20 @@ def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
 
 
 def slowed_humans_preferences(slowed_speed: float) -> tuple[list[float], list[float]]:
-    """Return, over the periods of circle_crossing (seeds 0-2, the robot driving slowly ahead) in which a human far
-    from its goal moves slower than the fastest the tracker has seen it by more than 0.1 m/s, how far the tracker's
-    preferred velocity for it and its velocity are from its true preferred velocity (1 m/s toward its goal) [m/s]."""
+    """Return, over the periods of `tracked_humans` in which a human far from its goal moves slower than the fastest
+    it has been seen by more than 0.1 m/s, how far the tracker's preferred velocity for it and its velocity are from
+    its true preferred velocity (1 m/s toward its goal) [m/s]."""
     found, velocities = [], []
-    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
-    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
-    action = robot.command_to_action(0.3, 0.0)
-    executed = robot.action_to_command(action)
-    for seed in range(3):
-        observation, _ = env.reset(seed=seed)
-        tracker, last = ObstacleTracker(dt, slowed_speed=slowed_speed, preferences=True), None
-        fastest: dict[int, float] = {}
-        for _ in range(30):
-            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
-            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
-            positions, goals, _ = world_in_robot_frame(env)
-            real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
-            polygons = observation["obstacles"][real]
-            centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
-            for slot, centre in zip(real, centres, strict=True):
-                human = int(np.argmin(np.hypot(*(positions - centre).T)))
-                speed = float(np.hypot(*observation["obstacle_velocities"][slot]))
-                fastest[human] = max(fastest.get(human, 0.0), speed)
-                to_goal = goals[human] - positions[human]
-                if np.hypot(*to_goal) < 1.5 or not 0.1 < speed < fastest[human] - 0.1:
-                    continue
-                preferred = to_goal / np.hypot(*to_goal)
-                found.append(float(np.hypot(*(estimates.preferred_velocities[slot] - preferred))))
-                velocities.append(float(np.hypot(*(observation["obstacle_velocities"][slot] - preferred))))
-            last = velocity
-            observation, *_ = env.step(action)
+    fastest: dict[tuple[int, int], float] = {}  # by seed and human
+    for seed, estimates, observation, slot, human, position, goal in tracked_humans(slowed_speed=slowed_speed):
+        speed = float(np.hypot(*observation["obstacle_velocities"][slot]))
+        fastest[seed, human] = max(fastest.get((seed, human), 0.0), speed)
+        to_goal = goal - position
+        if np.hypot(*to_goal) < 1.5 or not 0.1 < speed < fastest[seed, human] - 0.1:
+            continue
+        preferred = to_goal / np.hypot(*to_goal)
+        found.append(float(np.hypot(*(estimates.preferred_velocities[slot] - preferred))))
+        velocities.append(float(np.hypot(*(observation["obstacle_velocities"][slot] - preferred))))
     return found, velocities
 
 
