@@ -84,8 +84,9 @@ class Estimates(NamedTuple):
             off and how: (time [s], heading [rad], speed [m/s], turn rate [rad/s]), on the arc it came on turned
             back; NaN for the others.
         reactive: (N,) whether it is taken to react to others: its velocity error has passed the steady error
-            within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive), and,
-            with ``preferences``, the crowd model predicts its velocity about as well as its arc does or better (the
+            within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive, or it
+            moves more than ``slowed_speed`` slower than the fastest it has been seen), and, with ``preferences``,
+            the crowd model predicts its velocity about as well as its arc does or better (the
             root mean squares of their velocity errors over the last ``history`` periods, within the steady
             error).
         centroids: (N, 2) its polygon's centroid now [m] (`polygon_centroids`), and ``last_centroids`` its centroid
