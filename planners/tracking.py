@@ -86,9 +86,8 @@ class Estimates(NamedTuple):
         reactive: (N,) whether it is taken to react to others: its velocity error has passed the steady error
             within the last ``reactive_memory`` periods (or, with ``preferences``, it has since been reactive, or it
             moves more than ``slowed_speed`` slower than the fastest it has been seen), and, with ``preferences``,
-            the crowd model predicts its velocity about as well as its arc does or better (the
-            root mean squares of their velocity errors over the last ``history`` periods, within the steady
-            error).
+            the crowd model predicts its velocity about as well as its arc does or better (the root mean squares of
+            their velocity errors over the last ``history`` periods, within the steady error).
         centroids: (N, 2) its polygon's centroid now [m] (`polygon_centroids`), and ``last_centroids`` its centroid
             at the last observation, in this frame (NaN for a new track): how it moved over the period
             (`box_velocities`).
@@ -570,7 +569,8 @@ def _continued(
         n_reactive[j] = (0 <= n_unsteady[j] < reactive_memory) or (preferences and paired and reactive[k])
         if preferences:
             # Reactive, or held back by others (a crowd agent slowed for them; it will speed up once they pass).
-            slowed = speed >= min_speed and speed < n_top[j] - slowed_speed
+            # n_top is 0 for one that stands.
+            slowed = speed < n_top[j] - slowed_speed
             estimated[j] = (n_reactive[j] or slowed) and paired and n_top[j] > 0.0
             if not estimated[j]:
                 n_preferred[j, 0], n_preferred[j, 1] = (vx, vy) if n_top[j] > 0.0 else (0.0, 0.0)

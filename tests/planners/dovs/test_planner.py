@@ -388,14 +388,10 @@ def test_new_seeds_are_weighed_once_in_reseed_every_periods() -> None:
                 run += 1
                 assert plan.trajectory is not None and len(plan.weighed) == 1
                 assert plan.weighed[0][1] is plan.trajectory
-                # The stretches not yet over, and the plan's last straight line even where it has no length left.
-                last = len(memory.warm.stretches) - 1
-                kept_kinds = [
-                    s.kind
-                    for i, (s, t) in enumerate(zip(memory.warm.stretches, memory.warm.durations, strict=True))
-                    if t > 1e-9 or (i == last and s.kind is StretchKind.STRAIGHT)
-                ]
-                assert [s.kind for s in plan.trajectory.stretches] == kept_kinds
+                # The last plan's stretches not yet over (`_WarmStart.continued`, tested on its own above).
+                kept = memory.warm.continued((0.0, 0.0, 0.0, 0.0, 0.0))
+                assert kept is not None
+                assert [s.kind for s in plan.trajectory.stretches] == [s.kind for s in kept.stretches]
                 assert next_memory.warm.unseeded == memory.warm.unseeded + 1
                 if every == 1:
                     v, w = (float(c) for c in observation["velocity"])
