@@ -113,6 +113,10 @@ class ObstacleSet:
     def __len__(self) -> int:
         return len(self.polygons)
 
+    def without_margins(self) -> ObstacleSet:
+        """Return these obstacles with their predictions held exact (zero ``spread``)."""
+        return replace(self, spread=np.zeros_like(self.spread))
+
     def subset(self, keep: NDArray[np.bool_]) -> ObstacleSet:
         """Return the obstacles where ``keep`` (an ``(N,)`` mask) is set."""
         edges = PolygonEdges(self.edges.vectors[keep], self.edges.inverse_length_sq[keep])

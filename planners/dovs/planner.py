@@ -707,10 +707,14 @@ class DOVSPlanner(Planner):
     def _evade(self, state: State, goal: tuple[float, float], obstacles: ObstacleSet) -> tuple[float, float]:
         """Return the command of the evasion that meets the obstacles latest: of the velocities on a grid over the
         admissible set (`_EVASION_GRID`), each reached as fast as the wheels allow and then held, the one whose
-        first contact within the horizon comes latest (by the rollouts, with the obstacles' predicted motion), then
-        the one in contact the least time (from inside an obstacle: the best escape), the widest gap, the nearest
-        the goal. Standing and slowing are
-        candidates like any other: none is assumed safe."""
+        first contact within the horizon comes latest (by the rollouts, with the obstacles' predicted motion and
+        margins), then latest with the predicted paths alone (no margins), then the one in contact with those the
+        least time (from inside an obstacle: the best escape), the widest gap, the nearest the goal. Standing and
+        slowing are candidates like any other: none is assumed safe.
+
+        The margins grow with time, so where every velocity meets them as soon (an obstacle whose prediction has
+        just failed, close by), they would count the velocity that drives through the obstacle, out of its
+        margin soonest, as the least in contact: the predicted paths themselves decide instead."""
         robot = self.robot
         n_v, n_w = _EVASION_GRID
         vv, ww = np.meshgrid(np.linspace(0.0, robot.v_max, n_v), np.linspace(-robot.w_max, robot.w_max, n_w))
@@ -718,10 +722,13 @@ class DOVSPlanner(Planner):
         targets = list(zip(vv[keep].tolist(), ww[keep].tolist(), strict=True))
         times = clearance_times(self.horizon, self.horizon)
         commands, points, gaps = self._held_rollouts(state, targets, obstacles, times)
-        contact = first_contact_time(gaps, times)
-        touching = np.sum(gaps <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest
+        exact = gaps
+        if obstacles.spread.any():
+            exact = rollout_gaps(points, times, obstacles.without_margins(), robot.radius, cap=1.0)
+        contact, exact_contact = first_contact_time(gaps, times), first_contact_time(exact, times)
+        touching = np.sum(exact <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest
         left = np.hypot(goal[0] - points[:, -1, 0], goal[1] - points[:, -1, 1])
-        best = int(np.lexsort((left, -gaps.min(axis=1), touching, -contact))[0])
+        best = int(np.lexsort((left, -gaps.min(axis=1), touching, -exact_contact, -contact))[0])
         return commands[best]
 
     def _held_rollouts(

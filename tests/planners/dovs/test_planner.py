@@ -14,7 +14,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import dovs_gym
 import planners.dovs.optimize as optimize_module
 import planners.dovs.planner as planner_module
-from dovs_gym.env import DynamicObstaclesEnv
+from dovs_gym.env import ROBOTS, DynamicObstaclesEnv
 from dovs_gym.evaluation import run_episode
 from dovs_gym.robot import DifferentialDriveRobot
 from dovs_gym.scenarios import Obstacle, Scene
@@ -455,6 +455,30 @@ def test_from_inside_an_obstacle_it_drives_out() -> None:
     plan = planner.last_plan
     assert plan is not None and plan.fallback == "evade"
     assert plan.command[0] > 0.0 or abs(plan.command[1]) > 0.0
+
+
+def test_where_the_margins_leave_every_velocity_in_contact_the_evasion_keeps_clear_of_the_obstacle_itself() -> None:
+    """A human 0.8 m ahead has just stopped (CrowdNav's robot at 0.8 m/s behind it): its velocity error of 0.5 m/s
+    spreads its predicted place at 0.65 m/s^1.5, so every velocity of the evasion's grid meets its margin within
+    0.4 s. Braking clears the human where it stands; the velocity that drives through it is out of the margin
+    soonest. The evasion takes one that keeps clear of the obstacle itself."""
+    from planners.rollout import clearance_times, first_contact_time
+
+    robot = ROBOTS["crowdnav"]
+    disc = 0.3 * np.stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)], axis=1)
+    scene = Scene((0.0, 0.0, 0.0), (6.0, 0.0), (Obstacle(disc, np.array([0.8, -0.3]), np.zeros(2)),))
+    observation, _ = DynamicObstaclesEnv(n_obstacles=1, robot=robot).reset(seed=0, options={"scene": scene})
+    obstacles = ObstacleSet.from_observation(observation, spread=np.array([0.65]))
+    planner, state = DOVSPlanner(robot, 0.2), (0.0, 0.0, 0.0, 0.8, 0.0)
+    v, w = np.meshgrid(np.linspace(0.0, robot.v_max, 5), np.linspace(-robot.w_max, robot.w_max, 9))
+    targets = [(a, b) for a, b in zip(v.ravel(), w.ravel(), strict=True) if robot.outer_wheel_speed(a, b) <= 1.0]
+    times = clearance_times(planner.horizon, planner.horizon)
+    commands, _, gaps = planner._held_rollouts(state, targets, obstacles, times)
+    exact = planner._held_rollouts(state, targets, obstacles.without_margins(), times)[2]
+    assert first_contact_time(gaps, times).max() <= 0.4
+    chosen = commands.index(planner._evade(state, (6.0, 0.0), obstacles))
+    assert exact[chosen].min() > 0.0
+    assert exact[int(np.argmin(np.sum(gaps <= 0.0, axis=1)))].min() < 0.0  # out of the margin soonest: through it
 
 
 def test_the_search_for_a_targets_clear_seed_stops_only_where_no_later_seed_is_clear() -> None:
