@@ -92,8 +92,8 @@ class Estimates(NamedTuple):
             at the last observation, in this frame (NaN for a new track): how it moved over the period
             (`box_velocities`).
         model_errors: (N,) for the reactive ones (with ``preferences``), the root mean square of the crowd model's
-            velocity errors over the last ``history`` periods [m/s] (`crowd_prediction.Preferences.expected`); NaN
-            for the others.
+            velocity errors over the last ``history`` periods [m/s] (`crowd_prediction.Preferences.expected`), at
+            least the tracker's ``least_model_error``; NaN for the others.
     """
 
     turn_rates: FloatArray
@@ -187,6 +187,10 @@ class ObstacleTracker:
         slowed_speed: with ``preferences``, an obstacle moving more than this [m/s] slower than the fastest it has
             been seen (but not standing) is tried as a crowd agent held back by others: its preferred velocity is
             estimated, and it is reactive while the crowd model explains it as well as its arc does.
+        least_model_error: with ``preferences``, the least velocity error [m/s] a period that the crowd model's
+            predictions are taken to have (`Estimates.model_errors`, which set the margins kept to the agents it
+            predicts). Over its last few periods the crowd model is most often exact, but not over the seconds
+            ahead, where a preference estimated wrong or the crowd's own avoidance takes an agent elsewhere.
         preferences: estimate the reactive obstacles' preferred velocities (needs the ``crowd`` extra).
     """
 
@@ -201,6 +205,7 @@ class ObstacleTracker:
         steady_error: float = 0.02,
         reactive_memory: int = 10,
         slowed_speed: float = 0.05,
+        least_model_error: float = 0.02,
         preferences: bool = False,
     ) -> None:
         self.dt = check_number("ObstacleTracker", "dt", dt, minimum=0.0)
@@ -220,6 +225,9 @@ class ObstacleTracker:
             raise ValueError(f"ObstacleTracker reactive_memory must be >= 1 period, got {reactive_memory}")
         self.reactive_memory = reactive_memory
         self.slowed_speed = check_number("ObstacleTracker", "slowed_speed", slowed_speed, minimum=0.0)
+        self.least_model_error = check_number(
+            "ObstacleTracker", "least_model_error", least_model_error, minimum=0.0, inclusive=True
+        )
         self.preferences = preferences
         self._tracks = _Tracks.none(history)
 
@@ -262,7 +270,8 @@ class ObstacleTracker:
         estimates.departures[real] = departures
         estimates.centroids[real] = centres
         estimates.last_centroids[real] = last_centroids
-        estimates.model_errors[real] = np.where(model_errors < self.min_velocity_error, 0.0, model_errors)  # NaN kept
+        model_errors = np.where(model_errors < self.min_velocity_error, 0.0, model_errors)
+        estimates.model_errors[real] = np.maximum(model_errors, self.least_model_error)  # NaN kept
         return estimates
 
     def _settings(self) -> tuple[float, float, float, float, float, int, float, bool]:

@@ -14,7 +14,7 @@ import dovs_gym
 from dovs_gym.geometry import PolygonEdges, point_polygon_distance
 from planners.base import Observation
 from planners.crowd_prediction import crowd_paths, held_paths
-from planners.rollout import ObstacleSet, PredictedPaths, rollout_gaps
+from planners.rollout import MAX_MARGIN, ObstacleSet, PredictedPaths, prediction_spread, rollout_gaps
 from planners.tracking import Estimates, ObstacleTracker, ego_motion
 
 pytest.importorskip("pyrvo")
@@ -283,6 +283,56 @@ def test_a_crowd_agents_margin_is_the_crowd_models_error() -> None:
         np.percentile(crowd_model, 90),
         np.percentile(arcs, 90),
     )
+
+
+def crowd_prediction_misses(least_model_error: float, ahead: int = 10) -> Array:
+    """Return, for each crowd-model prediction of a human of circle_crossing ``ahead`` periods on (seeds 3-5, the
+    robot driving slowly ahead, predictions from its first 30 periods), whether the human ends up farther from it
+    than the margin the planner keeps to it then (`prediction_spread` of `Estimates.prediction_errors`, capped at
+    `MAX_MARGIN`), with the tracker's ``least_model_error``."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
+    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
+    action = robot.command_to_action(0.3, 0.0)
+    executed = robot.action_to_command(action)
+    horizon = ahead * dt
+    misses = []
+    for seed in range(3, 6):
+        observation, _ = env.reset(seed=seed)
+        tracker, last = ObstacleTracker(dt, preferences=True, least_model_error=least_model_error), None
+        predictions: list[tuple[int, int, Array, float]] = []  # (period, human, place in the world [m], margin [m])
+        places = []
+        for period in range(30 + ahead + 1):
+            places.append(env.unwrapped.world.obstacle_positions().copy())  # type: ignore[attr-defined]
+            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
+            if period < 30:
+                real = observation["obstacle_mask"] > 0.5
+                spread = prediction_spread(estimates.prediction_errors(crowds=True), dt)
+                obstacles = ObstacleSet.from_observation(observation, spread)
+                reactive = estimates.reactive[real]
+                paths = crowd_paths(obstacles, estimates.preferred_velocities[real], reactive, dt, horizon)
+                positions, _, to_robot = world_in_robot_frame(env)
+                robot_xy = env.unwrapped.world.state[:2]  # type: ignore[attr-defined]
+                for j in np.flatnonzero(reactive):
+                    human = int(np.argmin(np.hypot(*(positions - obstacles.centres[j]).T)))
+                    place = (obstacles.centres[j] + paths.displacements[j, ahead]) @ to_robot.T + robot_xy
+                    margin = min(obstacles.spread[j] * horizon**1.5, MAX_MARGIN)
+                    predictions.append((period, human, place, margin))
+            last = velocity
+            observation, *_ = env.step(action)
+        misses += [np.hypot(*(places[t + ahead][h] - place)) > margin for t, h, place, margin in predictions]
+    return np.array(misses)
+
+
+def test_the_margins_kept_to_crowd_agents_are_about_one_standard_deviation_of_the_crowd_models_errors() -> None:
+    """The crowd model explains the humans' last few periods exactly more often than not, but not their next
+    seconds. With its least error, the margins kept to them (`prediction_spread`: one standard deviation) are as
+    often passed as one of a normal error in the plane should be (exp(-1), 37 %) or less; with the errors of the last
+    periods alone, most predictions have no margin and are passed."""
+    misses = crowd_prediction_misses(least_model_error=0.02)
+    assert len(misses) > 100
+    assert 0.1 < misses.mean() < math.exp(-1.0), misses.mean()
+    assert crowd_prediction_misses(least_model_error=0.0).mean() > 0.6
 
 
 def reactive_share(seeds: range, **kwargs: object) -> float:
