@@ -275,6 +275,7 @@ class DOVSPlanner(Planner):
             raise ValueError(f"reseed_every must be an integer >= 1, got {reseed_every!r}")
         self.horizon = horizon
         self._holds = (*sorted(h for h in holds if h < horizon), horizon)
+        self._evasion_targets = _evasion_targets(robot)
         self.safety = safety
         self.optimize_trajectory = optimize_trajectory
         self.max_candidates = max_candidates
@@ -715,16 +716,11 @@ class DOVSPlanner(Planner):
         The margins grow with time, so where every velocity meets them as soon (an obstacle whose prediction has
         just failed, close by), they would count the velocity that drives through the obstacle, out of its
         margin soonest, as the least in contact: the predicted paths themselves decide instead."""
-        robot = self.robot
-        n_v, n_w = _EVASION_GRID
-        vv, ww = np.meshgrid(np.linspace(0.0, robot.v_max, n_v), np.linspace(-robot.w_max, robot.w_max, n_w))
-        keep = np.asarray(robot.outer_wheel_speed(vv, ww)) <= robot.v_max * (1.0 + 1e-9)
-        targets = list(zip(vv[keep].tolist(), ww[keep].tolist(), strict=True))
         times = clearance_times(self.horizon, self.horizon)
-        commands, points, gaps = self._held_rollouts(state, targets, obstacles, times)
+        commands, points, gaps = self._held_rollouts(state, self._evasion_targets, obstacles, times)
         exact = gaps
         if obstacles.spread.any():
-            exact = rollout_gaps(points, times, obstacles.without_margins(), robot.radius, cap=1.0)
+            exact = rollout_gaps(points, times, obstacles.without_margins(), self.robot.radius, cap=1.0)
         contact, exact_contact = first_contact_time(gaps, times), first_contact_time(exact, times)
         touching = np.sum(exact <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest
         left = np.hypot(goal[0] - points[:, -1, 0], goal[1] - points[:, -1, 1])
@@ -751,6 +747,15 @@ class DOVSPlanner(Planner):
             points[i] = trajectory.positions(times)
             commands.append(_command(trajectory, self.dt))
         return commands, points, rollout_gaps(points, times, obstacles, robot.radius, cap=1.0)
+
+
+def _evasion_targets(robot: DifferentialDriveRobot) -> list[tuple[float, float]]:
+    """Return the evasion's target velocities (v [m/s], w [rad/s]): a grid of `_EVASION_GRID` speeds x turn rates
+    over the robot's admissible set (its outer wheel within its top speed)."""
+    n_v, n_w = _EVASION_GRID
+    vv, ww = np.meshgrid(np.linspace(0.0, robot.v_max, n_v), np.linspace(-robot.w_max, robot.w_max, n_w))
+    keep = np.asarray(robot.outer_wheel_speed(vv, ww)) <= robot.v_max * (1.0 + 1e-9)
+    return list(zip(vv[keep].tolist(), ww[keep].tolist(), strict=True))
 
 
 def _crowd_model(predict_crowds: bool | None) -> bool:

@@ -175,30 +175,39 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
             assert np.array_equal(lines.velocities(np.arange(len(rows)), preferred), fresh)
 
 
-def tracked_humans(**tracker: float) -> Iterator[tuple[int, Estimates, Observation, int, int, Array, Array]]:
-    """Yield, for each of the first 30 periods of circle_crossing's seeds 0-2 (the robot driving slowly ahead; an
-    `ObstacleTracker` estimating preferences, with the ``tracker`` settings, new each episode) and each real slot, the
-    seed, the tracker's estimates, the observation, the slot, the human nearest it (its index in the world) and that
-    human's position and goal in the robot frame [m]."""
+def tracked_periods(
+    seeds: range, periods: int, **tracker: float
+) -> Iterator[tuple[int, int, gym.Env, Observation, Estimates]]:  # type: ignore[type-arg]
+    """Yield, for each of the first ``periods`` periods of circle_crossing's ``seeds`` (the robot driving slowly
+    ahead; an `ObstacleTracker` estimating preferences, with the ``tracker`` settings, new each episode), the seed,
+    the period, the env, the observation and the tracker's estimates."""
     env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
     robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
     action = robot.command_to_action(0.3, 0.0)
     executed = robot.action_to_command(action)
-    for seed in range(3):
+    for seed in seeds:
         observation, _ = env.reset(seed=seed)
         tracking, last = ObstacleTracker(dt, preferences=True, **tracker), None
-        for _ in range(30):
+        for period in range(periods):
             velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
             estimates = tracking.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
-            positions, goals, _ = world_in_robot_frame(env)
-            real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
-            polygons = observation["obstacles"][real]
-            centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
-            for slot, centre in zip(real, centres, strict=True):
-                human = int(np.argmin(np.hypot(*(positions - centre).T)))
-                yield seed, estimates, observation, int(slot), human, positions[human], goals[human]
+            yield seed, period, env, observation, estimates
             last = velocity
             observation, *_ = env.step(action)
+
+
+def tracked_humans(**tracker: float) -> Iterator[tuple[int, Estimates, Observation, int, int, Array, Array]]:
+    """Yield, for each of `tracked_periods`' first 30 periods of seeds 0-2 and each real slot, the seed, the
+    tracker's estimates, the observation, the slot, the human nearest it (its index in the world) and that human's
+    position and goal in the robot frame [m]."""
+    for seed, _, env, observation, estimates in tracked_periods(range(3), 30, **tracker):
+        positions, goals, _ = world_in_robot_frame(env)
+        real = np.flatnonzero(observation["obstacle_mask"] > 0.5)
+        polygons = observation["obstacles"][real]
+        centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+        for slot, centre in zip(real, centres, strict=True):
+            human = int(np.argmin(np.hypot(*(positions - centre).T)))
+            yield seed, estimates, observation, int(slot), human, positions[human], goals[human]
 
 
 def test_the_tracker_finds_the_crowds_preferred_velocities() -> None:
@@ -286,42 +295,31 @@ def test_a_crowd_agents_margin_is_the_crowd_models_error() -> None:
 
 
 def crowd_prediction_misses(least_model_error: float, ahead: int = 10) -> Array:
-    """Return, for each crowd-model prediction of a human of circle_crossing ``ahead`` periods on (seeds 3-5, the
-    robot driving slowly ahead, predictions from its first 30 periods), whether the human ends up farther from it
-    than the margin the planner keeps to it then (`prediction_spread` of `Estimates.prediction_errors`, capped at
+    """Return, for each crowd-model prediction of a human of circle_crossing ``ahead`` periods on (`tracked_periods`
+    of seeds 3-5, predictions from their first 30 periods), whether the human ends up farther from it than the
+    margin the planner keeps to it then (`prediction_spread` of `Estimates.prediction_errors`, capped at
     `MAX_MARGIN`), with the tracker's ``least_model_error``."""
-    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
-    robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
-    action = robot.command_to_action(0.3, 0.0)
-    executed = robot.action_to_command(action)
-    horizon = ahead * dt
-    misses = []
-    for seed in range(3, 6):
-        observation, _ = env.reset(seed=seed)
-        tracker, last = ObstacleTracker(dt, preferences=True, least_model_error=least_model_error), None
-        predictions: list[tuple[int, int, Array, float]] = []  # (period, human, place in the world [m], margin [m])
-        places = []
-        for period in range(30 + ahead + 1):
-            places.append(env.unwrapped.world.obstacle_positions().copy())  # type: ignore[attr-defined]
-            velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
-            estimates = tracker.update(observation, ego_motion(robot, dt, last, executed, velocity) if last else None)
-            if period < 30:
-                real = observation["obstacle_mask"] > 0.5
-                spread = prediction_spread(estimates.prediction_errors(crowds=True), dt)
-                obstacles = ObstacleSet.from_observation(observation, spread)
-                reactive = estimates.reactive[real]
-                paths = crowd_paths(obstacles, estimates.preferred_velocities[real], reactive, dt, horizon)
-                positions, _, to_robot = world_in_robot_frame(env)
-                robot_xy = env.unwrapped.world.state[:2]  # type: ignore[attr-defined]
-                for j in np.flatnonzero(reactive):
-                    human = int(np.argmin(np.hypot(*(positions - obstacles.centres[j]).T)))
-                    place = (obstacles.centres[j] + paths.displacements[j, ahead]) @ to_robot.T + robot_xy
-                    margin = min(obstacles.spread[j] * horizon**1.5, MAX_MARGIN)
-                    predictions.append((period, human, place, margin))
-            last = velocity
-            observation, *_ = env.step(action)
-        misses += [np.hypot(*(places[t + ahead][h] - place)) > margin for t, h, place, margin in predictions]
-    return np.array(misses)
+    predictions: list[tuple[int, int, int, Array, float]] = []  # (seed, period, human, place in the world, margin)
+    places: dict[tuple[int, int], Array] = {}  # the humans' places in the world by seed and period [m]
+    for seed, period, env, observation, estimates in tracked_periods(
+        range(3, 6), 30 + ahead + 1, least_model_error=least_model_error
+    ):
+        world = env.unwrapped.world  # type: ignore[attr-defined]
+        places[seed, period] = world.obstacle_positions().copy()
+        if period >= 30:
+            continue
+        dt = env.unwrapped.dt  # type: ignore[attr-defined]
+        real = observation["obstacle_mask"] > 0.5
+        obstacles = ObstacleSet.from_observation(observation, prediction_spread(estimates.prediction_errors(True), dt))
+        reactive = estimates.reactive[real]
+        paths = crowd_paths(obstacles, estimates.preferred_velocities[real], reactive, dt, ahead * dt)
+        positions, _, to_robot = world_in_robot_frame(env)
+        for j in np.flatnonzero(reactive):
+            human = int(np.argmin(np.hypot(*(positions - obstacles.centres[j]).T)))
+            place = (obstacles.centres[j] + paths.displacements[j, ahead]) @ to_robot.T + world.state[:2]
+            margin = min(obstacles.spread[j] * (ahead * dt) ** 1.5, MAX_MARGIN)
+            predictions.append((seed, period, human, place, margin))
+    return np.array([np.hypot(*(places[s, t + ahead][h] - p)) > m for s, t, h, p, m in predictions])
 
 
 def test_the_margins_kept_to_crowd_agents_are_about_one_standard_deviation_of_the_crowd_models_errors() -> None:

@@ -470,8 +470,7 @@ def test_where_the_margins_leave_every_velocity_in_contact_the_evasion_keeps_cle
     observation, _ = DynamicObstaclesEnv(n_obstacles=1, robot=robot).reset(seed=0, options={"scene": scene})
     obstacles = ObstacleSet.from_observation(observation, spread=np.array([0.65]))
     planner, state = DOVSPlanner(robot, 0.2), (0.0, 0.0, 0.0, 0.8, 0.0)
-    v, w = np.meshgrid(np.linspace(0.0, robot.v_max, 5), np.linspace(-robot.w_max, robot.w_max, 9))
-    targets = [(a, b) for a, b in zip(v.ravel(), w.ravel(), strict=True) if robot.outer_wheel_speed(a, b) <= 1.0]
+    targets = planner_module._evasion_targets(robot)
     times = clearance_times(planner.horizon, planner.horizon)
     commands, _, gaps = planner._held_rollouts(state, targets, obstacles, times)
     exact = planner._held_rollouts(state, targets, obstacles.without_margins(), times)[2]
