@@ -194,11 +194,12 @@ def brute_force_gaps(
     its true pose."""
     gaps = np.full(len(times), np.inf)
     for shape, truth in obstacles:
-        for k, t in enumerate(times):
-            position, angle = truth(float(t))
-            c, s = math.cos(angle), math.sin(angle)
-            polygon = shape @ np.array([[c, s], [-s, c]]) + position
-            gaps[k] = min(gaps[k], float(point_polygon_distance(path[k], polygon)) - radius)
+        poses = [truth(float(t)) for t in times]
+        positions = np.array([position for position, _ in poses])
+        c, s = (np.array([f(angle) for _, angle in poses]) for f in (math.cos, math.sin))
+        rotations = np.stack([np.stack([c, s], axis=-1), np.stack([-s, c], axis=-1)], axis=-2)  # (T, 2, 2)
+        polygons = shape @ rotations + positions[:, None, :]
+        gaps = np.minimum(gaps, point_polygon_distance(path, polygons) - radius)
     return gaps
 
 
