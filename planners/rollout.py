@@ -59,6 +59,8 @@ class ObstacleSet:
             or arc.
         path_step: the paths' sample spacing [s].
         on_path: ``(N,)`` which obstacles follow their path.
+        until: ``(N,)`` the time [s] up to which each one is there: inf for the obstacles seen; for the hypothesis
+            that an obstacle stops where it is (`with_stopped`), how long it is kept to.
     """
 
     polygons: FloatArray
@@ -72,6 +74,7 @@ class ObstacleSet:
     paths: FloatArray
     path_step: float
     on_path: NDArray[np.bool_]
+    until: FloatArray
 
     @classmethod
     def from_observation(cls, observation: Observation, spread: FloatArray | None = None) -> ObstacleSet:
@@ -103,6 +106,7 @@ class ObstacleSet:
             paths.displacements,
             paths.step,
             paths.on_path,
+            np.full(len(polygons), np.inf),
         )
 
     def along(self, paths: PredictedPaths) -> ObstacleSet:
@@ -114,8 +118,10 @@ class ObstacleSet:
         return len(self.polygons)
 
     def without_margins(self) -> ObstacleSet:
-        """Return these obstacles with their predictions held exact (zero ``spread``)."""
-        return replace(self, spread=np.zeros_like(self.spread))
+        """Return these obstacles with their predictions held exact (zero ``spread``), without the hypotheses of
+        `with_stopped`."""
+        seen = self.subset(np.isinf(self.until)) if np.isfinite(self.until).any() else self
+        return replace(seen, spread=np.zeros_like(seen.spread))
 
     def subset(self, keep: NDArray[np.bool_]) -> ObstacleSet:
         """Return the obstacles where ``keep`` (an ``(N,)`` mask) is set."""
@@ -132,7 +138,37 @@ class ObstacleSet:
             self.paths[keep],
             self.path_step,
             self.on_path[keep],
+            self.until[keep],
         )
+
+    def with_stopped(self, stopping: NDArray[np.bool_], until: float) -> ObstacleSet:
+        """Return these obstacles and, for each where ``stopping`` (an ``(N,)`` mask) is set, the hypothesis that
+        it stops where it is now: a copy of it standing still, kept to up to ``until`` [s]."""
+        stopped = self.subset(stopping)
+        n = len(stopped)
+        return ObstacleSet(
+            np.concatenate([self.polygons, stopped.polygons]),
+            np.concatenate([self.velocities, np.zeros((n, 2))]),
+            PolygonEdges(
+                np.concatenate([self.edges.vectors, stopped.edges.vectors]),
+                np.concatenate([self.edges.inverse_length_sq, stopped.edges.inverse_length_sq]),
+            ),
+            np.concatenate([self.centres, stopped.centres]),
+            np.concatenate([self.radii, stopped.radii]),
+            np.concatenate([self.turn_rates, np.zeros(n)]),
+            np.concatenate([self.pivots, np.zeros((n, 2))]),
+            np.concatenate([self.spread, np.zeros(n)]),
+            np.concatenate([self.paths, np.zeros((n, *self.paths.shape[1:]))]),
+            self.path_step,
+            np.concatenate([self.on_path, np.zeros(n, dtype=bool)]),
+            np.concatenate([self.until, np.full(n, until)]),
+        )
+
+    @property
+    def unmodelled(self) -> NDArray[np.bool_]:
+        """``(N,)`` the obstacles that the DOVS (each obstacle of the observation on its line or arc) does not
+        hold: those on a path, and the hypotheses of `with_stopped`."""
+        return self.on_path | np.isfinite(self.until)
 
     @cached_property
     def moving_and_static(self) -> tuple[ObstacleSet, ObstacleSet]:
@@ -275,6 +311,7 @@ class GapQuery:
             obstacles.paths,
             obstacles.path_step,
             obstacles.on_path,
+            obstacles.until,
             obstacles.centres,
             obstacles.radii + radius + cap,
             obstacles.polygons,
@@ -315,6 +352,7 @@ def _gap_kernel(
     paths: FloatArray,
     path_step: float,
     on_path: NDArray[np.bool_],
+    until: FloatArray,
     centres: FloatArray,
     reach: FloatArray,
     polygons: FloatArray,
@@ -331,7 +369,7 @@ def _gap_kernel(
 
     Each position is compared with every obstacle's polygon as it is now, at the position less the obstacle's
     motion ``u_n t`` (or turned back about its pivot by ``w_n t``, or less its displacement along its path,
-    interpolated), its gap less the obstacle's margin
+    interpolated; none after its ``until`` [s]), its gap less the obstacle's margin
     ``min(spread_n t^1.5, MAX_MARGIN)``; only the obstacles whose bounding circle (``centres``, grown to ``reach``
     [m] and the margin) holds it are measured exactly (`point_polygon_distance`'s arithmetic, edge
     by edge). The gradient is the unit vector from the nearest obstacle's nearest point (turned with it), zero where
@@ -341,6 +379,8 @@ def _gap_kernel(
         for k in range(points.shape[1]):
             best, unit_x, unit_y = cap, 0.0, 0.0
             for n in range(polygons.shape[0]):
+                if times[k] > until[n]:
+                    continue
                 cos_turn, sin_turn = 1.0, 0.0
                 if on_path[n]:
                     # Linear between the samples, on along the last segment after them.

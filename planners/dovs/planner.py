@@ -97,6 +97,8 @@ class Plan:
         weighed: the options the period weighed, in order (the best clear seed of each situation, optimised,
             and the kept plan): each one's cost [s] (its time to the goal and any switch penalty) and trajectory.
             The plan's trajectory is the cheapest.
+        stopping: the obstacle slots whose place now the plan kept clear of for `DOVSPlanner.stop_time`
+            (``crowd_stops``: the reactive ones), None where none.
     """
 
     dovs: DOVS | None
@@ -110,6 +112,7 @@ class Plan:
     command: tuple[float, float]
     turn_rates: NDArray[np.float32] | None = None
     weighed: tuple[tuple[float, Trajectory], ...] = ()
+    stopping: NDArray[np.bool_] | None = None
 
 
 @dataclass
@@ -246,6 +249,9 @@ class DOVSPlanner(Planner):
             simulation of the obstacles in view (`planners.crowd_prediction`), which needs the ``crowd`` extra
             (RVO2's ``pyrvo``): True requires it, None (the default) uses it where it is installed (else, with a
             warning, predicts them on lines), False never.
+        crowd_stops: with ``track_obstacles``, keep the safety gap also to where each obstacle that the tracker
+            finds reactive is now, for `stop_time`: an agent may stop at any moment (a human at its goal), and the
+            plan leaves the robot able to stop short of it.
     """
 
     def __init__(
@@ -265,6 +271,7 @@ class DOVSPlanner(Planner):
         subgoal_tolerance: float = 0.5,
         track_obstacles: bool = True,
         predict_crowds: bool | None = None,
+        crowd_stops: bool = True,
     ) -> None:
         super().__init__(robot, dt)
         check_number("DOVSPlanner", "horizon", horizon, minimum=0.0)
@@ -286,10 +293,18 @@ class DOVSPlanner(Planner):
         self.subgoal_tolerance = subgoal_tolerance
         self.track_obstacles = track_obstacles
         self.predict_crowds = _crowd_model(predict_crowds)
+        self.crowd_stops = crowd_stops
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._memory = self.new_memory()
         self._memories: dict[int, Memory] = {}
+
+    @property
+    def stop_time(self) -> float:
+        """How long [s] the plan keeps clear of where a reactive obstacle is now (``crowd_stops``): a period, in which
+        the robot sees it stop, and half the robot's braking time from full speed, in which a plan at that speed
+        covers the braking distance ``v_max^2 / (2 a_v)``."""
+        return self.dt + self.robot.v_max / (2.0 * self.robot.a_v)
 
     def new_memory(self) -> Memory:
         """Return the memory of an episode's start."""
@@ -388,6 +403,12 @@ class DOVSPlanner(Planner):
         paths = self._predicted_paths(observation, obstacles, estimates) if estimates is not None else None
         if paths is not None and paths.on_path.any():
             obstacles = obstacles.along(paths)
+        stopping = estimates.reactive if estimates is not None and self.crowd_stops else None
+        if stopping is not None and stopping.any():
+            real = np.asarray(observation["obstacle_mask"]) > 0.5
+            obstacles = obstacles.with_stopped(stopping[real], self.stop_time)
+        else:
+            stopping = None
         obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
@@ -405,7 +426,7 @@ class DOVSPlanner(Planner):
         # the periods that seed, while every obstacle moves as predicted, the last plan is driven on: the kept plan
         # wherever the optimiser still finds it feasible, a seed the optimiser did not take while it keeps clear.
         near_best = kept_clear and kept is not None and kept[0] <= self._least_time(state, goal) + _NEAR_BEST
-        exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any())
+        exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any()) and stopping is None
         unseeded = exact and warm.unseeded + 1 < self.reseed_every
         if kept is not None and (near_best or unseeded):
             best, weighed = self._fastest([], kept, kept_clear, goal, obstacles, warm, turn)
@@ -435,6 +456,7 @@ class DOVSPlanner(Planner):
                     fallback=fallback,
                     command=command,
                     turn_rates=turn_rates,
+                    stopping=stopping,
                 )
                 return plan, _WarmStart(), turn
         target, seed, trajectory, optimized, warm_next = best
@@ -451,6 +473,7 @@ class DOVSPlanner(Planner):
             command=_command(trajectory, self.dt),
             turn_rates=turn_rates,
             weighed=weighed,
+            stopping=stopping,
         )
         return plan, warm_next, _turn_side(target.w)
 
@@ -683,20 +706,21 @@ class DOVSPlanner(Planner):
         (`_evade`), else a brake.
 
         The DOVS takes every obstacle on its line or arc; one whose predicted path is neither (a crowd agent, one
-        turning back: ``obstacles.on_path``) is checked by the rollouts as well: a window velocity is free of it
-        where, held for the robot's stopping time from full speed and `_WINDOW_MARGIN` more (the shield's default
-        horizon; within the planner's), it keeps the safety gap to its predicted path (the margins included)."""
+        turning back) and a crowd agent's stop (``crowd_stops``) are checked by the rollouts as well
+        (``obstacles.unmodelled``): a window velocity is free of them where, held for the robot's stopping time from
+        full speed and `_WINDOW_MARGIN` more (the shield's default horizon; within the planner's), it keeps the
+        safety gap to their predicted places (the margins included)."""
         v, w, free = dovs.dynamic_window(state[3], state[4], self.dt)
         if not v.size:
             return "brake", (0.0, 0.0)
         if free.any():
             v, w = v[free], w[free]
             clear = np.ones(v.size, dtype=bool)
-            if obstacles.on_path.any():
+            if obstacles.unmodelled.any():
                 targets = list(zip(v.tolist(), w.tolist(), strict=True))
                 until = min(self.robot.v_max / self.robot.a_v + _WINDOW_MARGIN, self.horizon)
                 times = clearance_times(until, self.horizon)
-                gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.on_path), times)[2]
+                gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.unmodelled), times)[2]
                 clear = gaps.min(axis=1, initial=np.inf) >= self.safety
             if clear.any():
                 x, y, _ = arc_rollout(v, w, np.array([_FALLBACK_LOOKAHEAD]))
@@ -709,9 +733,9 @@ class DOVSPlanner(Planner):
         """Return the command of the evasion that meets the obstacles latest: of the velocities on a grid over the
         admissible set (`_EVASION_GRID`), each reached as fast as the wheels allow and then held, the one whose
         first contact within the horizon comes latest (by the rollouts, with the obstacles' predicted motion and
-        margins), then latest with the predicted paths alone (no margins), then the one in contact with those the
-        least time (from inside an obstacle: the best escape), the widest gap, the nearest the goal. Standing and
-        slowing are candidates like any other: none is assumed safe.
+        margins and the stops of ``crowd_stops``), then latest with the predicted paths alone (no margins, no
+        stops), then the one in contact with those the least time (from inside an obstacle: the best escape), the
+        widest gap, the nearest the goal. Standing and slowing are candidates like any other: none is assumed safe.
 
         The margins grow with time, so where every velocity meets them as soon (an obstacle whose prediction has
         just failed, close by), they would count the velocity that drives through the obstacle, out of its
@@ -719,7 +743,7 @@ class DOVSPlanner(Planner):
         times = clearance_times(self.horizon, self.horizon)
         commands, points, gaps = self._held_rollouts(state, self._evasion_targets, obstacles, times)
         exact = gaps
-        if obstacles.spread.any():
+        if obstacles.spread.any() or np.isfinite(obstacles.until).any():
             exact = rollout_gaps(points, times, obstacles.without_margins(), self.robot.radius, cap=1.0)
         contact, exact_contact = first_contact_time(gaps, times), first_contact_time(exact, times)
         touching = np.sum(exact <= 0.0, axis=1)  # from inside an obstacle: the soonest out, and out the longest

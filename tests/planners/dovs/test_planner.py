@@ -16,6 +16,7 @@ import planners.dovs.optimize as optimize_module
 import planners.dovs.planner as planner_module
 from dovs_gym.env import ROBOTS, DynamicObstaclesEnv
 from dovs_gym.evaluation import run_episode
+from dovs_gym.geometry import point_polygon_distance
 from dovs_gym.robot import DifferentialDriveRobot
 from dovs_gym.scenarios import Obstacle, Scene
 from planners import DOVSPlanner
@@ -478,6 +479,58 @@ def test_where_the_margins_leave_every_velocity_in_contact_the_evasion_keeps_cle
     chosen = commands.index(planner._evade(state, (6.0, 0.0), obstacles))
     assert exact[chosen].min() > 0.0
     assert exact[int(np.argmin(np.sum(gaps <= 0.0, axis=1)))].min() < 0.0  # out of the margin soonest: through it
+
+
+def test_a_stopping_hypothesis_stands_where_its_obstacle_is_now_until_its_time() -> None:
+    """`ObstacleSet.with_stopped` adds a copy of each obstacle asked for, standing where it is now up to its time
+    and gone after it; the DOVS holds none of the copies (`unmodelled`), and `without_margins` drops them."""
+    box = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
+    scene = Scene((0.0, 0.0, 0.0), (6.0, 0.0), (Obstacle(box, np.array([1.0, 0.0]), np.array([1.0, 0.0])),))
+    obstacles = ObstacleSet.from_observation(observation_of(scene))
+    stopping = obstacles.with_stopped(np.ones(1, dtype=bool), until=0.45)
+    assert len(stopping) == 2 and stopping.unmodelled.tolist() == [False, True]
+    assert len(stopping.without_margins()) == 1 and not obstacles.unmodelled.any()
+    times = np.arange(0.1, 1.0 + 1e-9, 0.1)
+    points = np.tile([0.8, 0.6], (len(times), 1))  # 0.4 m beside the box as it stands now, behind it as it moves
+    moving = rollout_gaps(points, times, obstacles, ROBOT.radius, cap=1.0)
+    both = rollout_gaps(points, times, stopping, ROBOT.radius, cap=1.0)
+    standing = times <= 0.45
+    np.testing.assert_allclose(both[standing], 0.4 - ROBOT.radius)
+    np.testing.assert_array_equal(both[~standing], moving[~standing])
+    assert moving[standing].min() > both[standing].max()  # the box itself moves on
+
+
+def test_plans_keep_clear_of_where_the_crowds_agents_are_for_the_time_to_stop_short_of_them() -> None:
+    """Among circle_crossing's humans, every plan keeps the safety gap (to the optimiser's millimetre) to where each
+    reactive human is now (`Plan.stopping`), over the time the robot needs to stop short of one that stops
+    (`stop_time`). Without ``crowd_stops``, planning from the same observations and memories, some plans pass
+    closer."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="circle_crossing", robot="crowdnav")
+    planner, careless = DOVSPlanner.from_env(env), DOVSPlanner.from_env(env, crowd_stops=False)
+    times = np.arange(0.1, planner.stop_time + 1e-9, 0.1)
+    kept: list[float] = []
+    passed: list[float] = []
+    for seed in range(3):
+        observation, _ = env.reset(seed=seed)
+        memory = None
+        for _ in range(40):
+            plan, next_memory = planner.plan(observation, memory)
+            other, _ = careless.plan(observation, memory)
+            assert other.stopping is None
+            if plan.stopping is not None and plan.stopping.any():
+                polygons = np.asarray(observation["obstacles"], dtype=np.float64)[plan.stopping]
+                for option, gaps in ((plan, kept), (other, passed)):
+                    if option.trajectory is not None:
+                        px, py, *_ = option.trajectory.evaluate(times)
+                        distance = point_polygon_distance(np.stack([px, py], axis=-1)[:, None], polygons[None])
+                        gaps.append(float(distance.min()) - planner.robot.radius)
+            memory = next_memory
+            observation, _, terminated, truncated, _ = env.step(planner.robot.command_to_action(*plan.command))
+            if terminated or truncated:
+                break
+    assert len(kept) > 50
+    assert min(kept) >= planner.safety - 1e-3
+    assert min(passed) < planner.safety - 0.05
 
 
 def test_the_search_for_a_targets_clear_seed_stops_only_where_no_later_seed_is_clear() -> None:
