@@ -73,6 +73,7 @@ _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
 _PLAN_MISS = 0.1  # [m] the last plan, driven on from where the robot is, must still end this close to the goal
 _NEAR_BEST = 0.1  # [s] a clear kept plan this close to the least time to the goal is not weighed against new ones
+_QUICK_STOP = 1.0  # [s] crowd_stops is on by default for a robot that brakes from full speed within this
 State = tuple[float, float, float, float, float]
 
 
@@ -251,7 +252,10 @@ class DOVSPlanner(Planner):
             warning, predicts them on lines), False never.
         crowd_stops: with ``track_obstacles``, keep the safety gap also to where each obstacle that the tracker
             finds reactive is now, for `stop_time`: an agent may stop at any moment (a human at its goal), and the
-            plan leaves the robot able to stop short of it.
+            plan leaves the robot able to stop short of it. None (the default): on for a robot that brakes from
+            full speed within `_QUICK_STOP` (CrowdNav's, 0.5 s), off for one that brakes more slowly (the default
+            robot, 2.3 s: an agent's place would block its way for 1.4 s, and among the `crowd` family's agents,
+            faster than it, it lost more than it saved; docs/planners.md).
     """
 
     def __init__(
@@ -271,7 +275,7 @@ class DOVSPlanner(Planner):
         subgoal_tolerance: float = 0.5,
         track_obstacles: bool = True,
         predict_crowds: bool | None = None,
-        crowd_stops: bool = True,
+        crowd_stops: bool | None = None,
     ) -> None:
         super().__init__(robot, dt)
         check_number("DOVSPlanner", "horizon", horizon, minimum=0.0)
@@ -293,7 +297,7 @@ class DOVSPlanner(Planner):
         self.subgoal_tolerance = subgoal_tolerance
         self.track_obstacles = track_obstacles
         self.predict_crowds = _crowd_model(predict_crowds)
-        self.crowd_stops = crowd_stops
+        self.crowd_stops = robot.v_max / robot.a_v <= _QUICK_STOP if crowd_stops is None else crowd_stops
         self.goal_tolerance = goal_tolerance
         self.last_plan: Plan | None = None
         self._memory = self.new_memory()

@@ -500,6 +500,13 @@ def test_a_stopping_hypothesis_stands_where_its_obstacle_is_now_until_its_time()
     assert moving[standing].min() > both[standing].max()  # the box itself moves on
 
 
+def test_crowd_stops_is_on_by_default_for_a_robot_that_stops_quickly() -> None:
+    """CrowdNav's robot brakes from full speed in 0.5 s, the default one in 2.3 s."""
+    assert DOVSPlanner(ROBOTS["crowdnav"], 0.2).crowd_stops
+    assert not DOVSPlanner(ROBOTS["dovs"], 0.2).crowd_stops
+    assert DOVSPlanner(ROBOTS["dovs"], 0.2, crowd_stops=True).crowd_stops
+
+
 def test_plans_keep_clear_of_where_the_crowds_agents_are_for_the_time_to_stop_short_of_them() -> None:
     """Among circle_crossing's humans, every plan keeps the safety gap (to the optimiser's millimetre) to where each
     reactive human is now (`Plan.stopping`), over the time the robot needs to stop short of one that stops
