@@ -172,18 +172,21 @@ class ObstacleSet:
 
     @cached_property
     def moving_and_static(self) -> tuple[ObstacleSet, ObstacleSet]:
-        """The moving obstacles and the static ones (zero velocity), split once for every query that treats them
-        apart."""
-        static = ~np.any(self.velocities, axis=-1) & ~(self.on_path & np.any(self.paths, axis=(1, 2)))
+        """The moving obstacles and the static ones (zero velocity, there for good), split once for every query that
+        treats them apart. The hypotheses of `with_stopped` stand still only until their time: they are checked
+        with the moving ones, within the horizon, not all along a plan as the static ones are."""
+        still = ~np.any(self.velocities, axis=-1) & ~(self.on_path & np.any(self.paths, axis=(1, 2)))
+        static = still & np.isinf(self.until)
         return self.subset(~static), self.subset(static)
 
     def reachable(self, radius: float, speed: float, horizon: float) -> ObstacleSet:
         """Return the obstacles that a disc of ``radius`` [m], starting at the origin and moving no faster than
         ``speed`` [m/s], could touch within ``horizon`` [s]: those whose gap now is at most
         ``radius + (speed + |u_n|) horizon`` (for one on a path, its farthest displacement within the horizon for
-        ``|u_n| horizon``). The others cannot matter to any rollout of that length."""
+        ``|u_n| horizon``; for a hypothesis of `with_stopped`, within its time rather than the horizon). The others
+        cannot matter to any rollout of that length."""
         gaps = point_polygon_distance(np.zeros(2), self.polygons, self.edges)
-        reach = radius + (speed + np.linalg.norm(self.velocities, axis=-1)) * horizon
+        reach = radius + (speed + np.linalg.norm(self.velocities, axis=-1)) * np.minimum(self.until, horizon)
         if self.on_path.any():
             travel = np.linalg.norm(self.paths, axis=-1).max(axis=1, initial=0.0)
             beyond = max(horizon - self.path_step * (self.paths.shape[1] - 1), 0.0)
