@@ -407,12 +407,11 @@ class DOVSPlanner(Planner):
         paths = self._predicted_paths(observation, obstacles, estimates) if estimates is not None else None
         if paths is not None and paths.on_path.any():
             obstacles = obstacles.along(paths)
-        stopping = estimates.reactive if estimates is not None and self.crowd_stops else None
-        if stopping is not None and stopping.any():
+        stopping = None
+        if estimates is not None and self.crowd_stops and estimates.reactive.any():
+            stopping = estimates.reactive
             real = np.asarray(observation["obstacle_mask"]) > 0.5
             obstacles = obstacles.with_stopped(stopping[real], self.stop_time)
-        else:
-            stopping = None
         obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
         alpha_goal = _goal_alpha(goal, r_goal)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
