@@ -99,12 +99,13 @@ def demonstrate(
     settings: Mapping[str, Any],
     gamma: float,
     wrap: Any = None,
+    frame_stack: int = 1,
 ) -> Demonstrations:
     """Return the demonstrations of ``settings["policy"]`` on the env of ``env_kwargs``, seen through the learning
-    ``observation`` type, returns discounted by ``gamma``; ``wrap`` (env -> env) puts the env behind the run's
-    shield."""
+    ``observation`` type (``frame_stack`` frames of it side by side, as the run's `VecFrameStack` stacks them),
+    returns discounted by ``gamma``; ``wrap`` (env -> env) puts the env behind the run's shield."""
     seeds = range(settings["seed"], settings["seed"] + settings["episodes"])
-    return _drive(env_kwargs, observation, settings["policy"], seeds, gamma, wrap)[0]
+    return _drive(env_kwargs, observation, settings["policy"], seeds, gamma, wrap, frame_stack)[0]
 
 
 def imitate(
@@ -113,20 +114,24 @@ def imitate(
     observation: Any,
     settings: Mapping[str, Any],
     wrap: Any = None,
+    frame_stack: int = 1,
 ) -> dict[str, Any]:
     """Clone the teacher into ``model`` (`demonstrate`, `pretrain`), then run the DAgger rounds of ``settings``
-    (see the module's docstring); return the cloning's losses and teacher's success rate, and each round's learner
-    success rate and mean time to the goal [s] (``dagger``), and the wall time it all took [s]."""
+    (see the module's docstring), the model seeing ``frame_stack`` frames at once; return the cloning's losses and
+    teacher's success rate, and each round's learner success rate and mean time to the goal [s] (``dagger``), and
+    the wall time it all took [s]."""
     began = time.perf_counter()
     gamma = float(model.gamma)  # type: ignore[attr-defined]
-    demonstrations = demonstrate(env_kwargs, observation, settings, gamma, wrap)
+    demonstrations = demonstrate(env_kwargs, observation, settings, gamma, wrap, frame_stack)
     report: dict[str, Any] = pretrain(model, demonstrations, settings)
     refit = {**settings, "epochs": settings["dagger_epochs"]}
     first = settings["seed"] + settings["episodes"]
     rounds = []
     for k in range(settings["dagger_rounds"]):
         seeds = range(first + k * settings["dagger_episodes"], first + (k + 1) * settings["dagger_episodes"])
-        labelled, times = _drive(env_kwargs, observation, settings["policy"], seeds, gamma, wrap, learner=model)
+        labelled, times = _drive(
+            env_kwargs, observation, settings["policy"], seeds, gamma, wrap, frame_stack, learner=model
+        )
         demonstrations = _joined(demonstrations, labelled)
         losses = pretrain(model, demonstrations, refit)
         rounds.append(
@@ -150,20 +155,27 @@ def _drive(
     seeds: range,
     gamma: float,
     wrap: Any,
+    frame_stack: int,
     learner: BaseAlgorithm | None = None,
 ) -> tuple[Demonstrations, list[float]]:
     """Return the teacher's actions at every period of the episodes ``seeds``, driven by the teacher itself or, given
-    a ``learner``, by the learner's deterministic actions; and the times [s] of the episodes that reached the goal."""
+    a ``learner``, by the learner's deterministic actions; and the times [s] of the episodes that reached the goal.
+    The learner sees the last ``frame_stack`` observations side by side, oldest first, zeros before an episode's
+    first (as `VecFrameStack` stacks them)."""
     env: gym.Env[Any, Any] = gym.make(ENV_ID, **env_kwargs)
     env = wrap(env) if wrap is not None else env
     teacher = make_policy(teacher_name, env)
     seen, actions, returns, successes, times = [], [], [], 0, []
     for seed in seeds:
         raw, _ = env.reset(seed=seed)
-        rewards, start, memory = [], True, observation.new_memory()
+        rewards, start, memory, frames = [], True, observation.new_memory(), None
         while True:
             action, _ = teacher.predict(raw, episode_start=np.array([start]), deterministic=True)
             features, memory = observation.observe_step(raw, memory)
+            if frame_stack > 1:
+                frames = np.zeros(frame_stack * features.size, features.dtype) if frames is None else frames
+                frames = np.concatenate([frames[features.size :], features])
+                features = frames
             seen.append(features)
             actions.append(np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0))
             if learner is not None:

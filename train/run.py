@@ -187,7 +187,7 @@ def train(settings: RunSettings) -> Path:
         model = _make_model(settings, section, config, venv, start, out)
         if cloning is not None and start is None:
             wrap = None if shield is None else functools.partial(_wrap, observation=None, shield=shield)
-            config["pretrained"] = imitate(model, env_kwargs, observation, cloning, wrap)
+            config["pretrained"] = imitate(model, env_kwargs, observation, cloning, wrap, frame_stack)
         # First: the callbacks after it (the evaluation's last run at the training's end) then run on one thread.
         callbacks: list[BaseCallback] = [UpdateThreads()]
         if settings.checkpoint_every:
@@ -264,8 +264,6 @@ def _pretrain_settings(section: dict[str, Any], normalize: dict[str, Any] | bool
         return None
     if normalize:
         raise ValueError("pretrain clones the teacher on the policy's own inputs: it needs normalize: false")
-    if int(section.get("frame_stack", 1)) > 1:
-        raise ValueError("pretrain clones single frames: it does not combine with frame_stack")
     return pretrain_settings(section["pretrain"])
 
 

@@ -91,3 +91,24 @@ def test_dagger_rounds_label_the_learners_own_states(tmp_path: Path) -> None:
 def test_no_steps_without_imitation(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="timesteps"):
         run(tmp_path, "ppo", {"n_steps": 32}, timesteps=0)
+
+
+def test_a_stacked_imitation_sees_its_frames_as_vec_frame_stack_stacks_them(tmp_path: Path) -> None:
+    env = gym.make(dovs_gym.ENV_ID, **ENV)
+    observation = make_observation("dovs", env.unwrapped.robot, GRID)
+    cloning = pretrain_settings({"policy": "dovs", "episodes": 2, "seed": 7})
+    stacked = demonstrate(ENV, observation, cloning, 0.99, frame_stack=3).observations
+    expected = []
+    for seed in (7, 8):  # each episode's stack starts from zeros
+        frames = demonstrate(ENV, observation, {**cloning, "seed": seed, "episodes": 1}, 0.99).observations
+        padded = np.concatenate([np.zeros((2, frames.shape[1]), frames.dtype), frames])
+        expected.append(np.concatenate([padded[:-2], padded[1:-1], padded[2:]], axis=1))
+    np.testing.assert_array_equal(stacked, np.concatenate(expected))
+    dagger = {"policy": "dovs", "episodes": 1, "epochs": 5, "seed": 7, "dagger_rounds": 1, "dagger_episodes": 1}
+    section = {"policy_kwargs": {"net_arch": [16]}, "observation_kwargs": GRID, "env_kwargs": {"goal_distance": 3.0}}
+    section |= {"n_steps": 32, "batch_size": 32, "n_epochs": 1, "frame_stack": 3, "pretrain": dagger}
+    path = run(tmp_path, "ppo", section, timesteps=0)
+    agent = load_agent(path, env)
+    assert agent.frame_stack == 3
+    config = yaml.safe_load(path.with_name("config.yml").read_text())
+    assert config["pretrained"]["dagger"][0]["labels"] > len(stacked) / 2  # the learner's episode was labelled
