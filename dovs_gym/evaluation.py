@@ -66,6 +66,8 @@ POLICY_GROUP = "dovs_gym.policies"
 POLICY_FILES_GROUP = "dovs_gym.policy_files"
 """The entry-point group of the loaders of saved policies, by file suffix: ``(path, env, **options) -> policy``."""
 
+_PROJECT_PACKAGES = ("dovs_gym", "planners", "train")  # whose imports a result's fingerprint follows
+
 
 DISCOMFORT_DISTANCE = 0.2
 """The gap below which a step counts as discomfort [m], CrowdNav's ``discomfort_dist``."""
@@ -334,26 +336,27 @@ def _entry_points(group: str) -> dict[str, EntryPoint]:
     return {entry.name: entry for entry in entry_points(group=group)}
 
 
-def source_fingerprint(policy: str | None = None, shielded: bool = False) -> str:
+def source_fingerprint(policy: str | None = None, shielded: bool = False, module: str | None = None) -> str:
     """Return a SHA-256 (16 hex digits) of the code that makes a result of ``policy``: every Python file of the
-    simulator, the files of the policy's own module and of the modules it imports from its own top-level package
-    and from dovs_gym (for a named policy, its entry point's module; for a saved one, its loader's module and the
-    file itself), and ``shielded``, the files of the DOVS shield's module and its imports, so that a change to one
-    planner leaves the other planners' results standing. Other packages
-    (numpy, pymunk, ...) are not read: their versions are the environment's, not the source's."""
+    simulator, the files of the policy's own module and of the modules it imports, transitively, from its own
+    top-level package and from the project's (`_PROJECT_PACKAGES`: a saved agent's loader in ``train`` imports the
+    DOVS grid of ``planners``) (for a named policy, its entry point's module; for a saved one, its loader's module
+    and the file itself; for a policy object, its class's ``module``), and ``shielded``, the files of the DOVS
+    shield's module and its imports, so that a change to one planner leaves the other planners' results standing.
+    Other packages (numpy, pymunk, ...) are not read: their versions are the environment's, not the source's."""
     digest = hashlib.sha256()
     simulator = Path(__file__).resolve().parent
     files = set(simulator.rglob("*.py"))
-    entry = None
     if policy is not None and policy in _entry_points(POLICY_GROUP):
-        entry = _entry_points(POLICY_GROUP)[policy]
+        module = _entry_points(POLICY_GROUP)[policy].module
     elif policy is not None and Path(policy).is_file():
-        entry = _entry_points(POLICY_FILES_GROUP).get(Path(policy).suffix.lstrip("."))
+        loader = _entry_points(POLICY_FILES_GROUP).get(Path(policy).suffix.lstrip("."))
+        module = None if loader is None else loader.module
         digest.update(Path(policy).read_bytes())
-    if entry is not None:
-        files |= _imported_files(entry.module, {simulator.name, entry.module.partition(".")[0]})
+    if module is not None:
+        files |= _imported_files(module, {*_PROJECT_PACKAGES, module.partition(".")[0]})
     if shielded:
-        files |= _imported_files("planners.shield", {simulator.name, "planners"})
+        files |= _imported_files("planners.shield", set(_PROJECT_PACKAGES))
     for path in sorted(files, key=_project_name):
         digest.update(_project_name(path).encode())
         digest.update(path.read_bytes())
@@ -607,7 +610,8 @@ def evaluate(
     settings = None if shield is None else _shielded(made, probe, shield).shield.settings()  # type: ignore[attr-defined]
     name = policy if isinstance(policy, str) else type(policy).__name__
     # Both read as the run starts, before the checkout can change under a long run.
-    source, commit = source_fingerprint(name, shielded=shield is not None), source_commit()
+    module = None if isinstance(policy, str) else type(policy).__module__
+    source, commit = source_fingerprint(name, shielded=shield is not None, module=module), source_commit()
     work = Work(policy, kwargs, options, None if shield is None else dict(shield))
     seeds = list(range(seed, seed + episodes))
     log = None

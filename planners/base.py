@@ -92,7 +92,8 @@ def check_number(owner: str, name: str, value: float, *, minimum: float, inclusi
         ValueError: naming ``owner``'s argument ``name`` and what is allowed.
     """
     bound = ">=" if inclusive else ">"
-    if not (math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
+    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not (number and math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
         raise ValueError(f"{owner} {name} must be a finite number {bound} {minimum:g}, got {value!r}")
     return float(value)
 

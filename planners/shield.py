@@ -120,8 +120,8 @@ class Shield:
         margin = check_number("Shield", "margin", margin, minimum=0.0, inclusive=True)
         stopping = robot.v_max / robot.a_v
         self.horizon = check_number("Shield", "horizon", stopping + margin if horizon is None else horizon, minimum=0.0)
-        if wheel_steps < 2:
-            raise ValueError(f"Shield wheel_steps must be >= 2, got {wheel_steps}")
+        if isinstance(wheel_steps, bool) or not isinstance(wheel_steps, int) or wheel_steps < 2:
+            raise ValueError(f"Shield wheel_steps must be an integer >= 2, got {wheel_steps!r}")
         self.wheel_steps = wheel_steps
         self.track_obstacles = track_obstacles
 
@@ -240,7 +240,14 @@ class DOVSShield:
                 stacklevel=2,
             )
             robot = ROBOTS["dovs"]
-        dt = dt if dt is not None else getattr(policy, "dt", DEFAULT_DT)
+        dt = dt if dt is not None else getattr(policy, "dt", None)
+        if dt is None:
+            warnings.warn(
+                f"DOVSShield: the policy names no control period; shielding for the default one ({DEFAULT_DT} s; "
+                "DOVSShield.from_env takes the env's)",
+                stacklevel=2,
+            )
+            dt = DEFAULT_DT
         self.shield = Shield(robot, dt, **options)
         self.interventions = 0
         self.decisions = 0

@@ -239,7 +239,8 @@ class ObstacleTracker:
     def update(self, observation: Observation, ego_motion: tuple[float, float, float] | None) -> Estimates:
         """Return the estimates of each obstacle slot of ``observation`` (0 for masked slots), after pairing its
         obstacles with the tracks moved by ``ego_motion`` (the robot's (dx, dy, dtheta) over the last period in the
-        last period's frame; None: the first observation, or a jump, which starts afresh)."""
+        last period's frame; None: the first observation, or one after a jump the caller knows of, such as a
+        teleport: the tracks start afresh)."""
         real = np.flatnonzero(np.asarray(observation["obstacle_mask"]) > 0.5)
         polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
         velocities = np.asarray(observation["obstacle_velocities"], dtype=np.float64)[real]
@@ -458,11 +459,10 @@ def _moved(
         x, y = centre[i, 0] - dx, centre[i, 1] - dy
         seen[i, 0], seen[i, 1] = c * x + s * y, -s * x + c * y
         turn_c, turn_s = math.cos(turn), math.sin(turn)
-        x, y = (turn_c * vx - turn_s * vy) - 0.0, (turn_s * vx + turn_c * vy) - 0.0
+        x, y = turn_c * vx - turn_s * vy, turn_s * vx + turn_c * vy
         new_velocity[i, 0], new_velocity[i, 1] = c * x + s * y, -s * x + c * y
-        x, y = vx - 0.0, vy - 0.0
-        last[i, 0], last[i, 1] = c * x + s * y, -s * x + c * y
-        x, y = preferred[i, 0] - 0.0, preferred[i, 1] - 0.0
+        last[i, 0], last[i, 1] = c * vx + s * vy, -s * vx + c * vy
+        x, y = preferred[i, 0], preferred[i, 1]
         new_preferred[i, 0], new_preferred[i, 1] = c * x + s * y, -s * x + c * y
         for k in range(headings.shape[1] - heading_count[i], headings.shape[1]):
             new_headings[i, k] = headings[i, k] - dtheta

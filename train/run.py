@@ -290,6 +290,8 @@ def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) ->
         if different:
             raise ValueError(f"--resume: the run in {out} has other {different} than asked; resume with its settings")
         config["wall_time_s"] = previous.get("wall_time_s", 0.0)
+        if "pretrained" in previous:  # the imitation ran once, before the RL that resumes: its report stays
+            config["pretrained"] = previous["pretrained"]
         return _latest_state(out, previous)
     if occupied:
         if not settings.force:

@@ -280,6 +280,15 @@ class DOVSPlanner(Planner):
         super().__init__(robot, dt)
         check_number("DOVSPlanner", "horizon", horizon, minimum=0.0)
         check_number("DOVSPlanner", "safety", safety, minimum=0.0, inclusive=True)
+        check_number("DOVSPlanner", "spread", spread, minimum=0.0, inclusive=True)
+        check_number("DOVSPlanner", "switch_penalty", switch_penalty, minimum=0.0, inclusive=True)
+        check_number("DOVSPlanner", "goal_tolerance", goal_tolerance, minimum=0.0, inclusive=True)
+        check_number("DOVSPlanner", "subgoal_tolerance", subgoal_tolerance, minimum=0.0)
+        for hold in holds:
+            check_number("DOVSPlanner", "holds", hold, minimum=0.0)
+        for subgoal in subgoals:
+            for coordinate in subgoal:
+                check_number("DOVSPlanner", "subgoals", coordinate, minimum=-math.inf)
         if max_candidates < 1:
             raise ValueError(f"max_candidates must be >= 1, got {max_candidates}")
         if isinstance(reseed_every, bool) or not isinstance(reseed_every, int) or reseed_every < 1:

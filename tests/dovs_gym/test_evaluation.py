@@ -314,6 +314,20 @@ def test_a_policys_fingerprint_covers_its_own_code_and_not_the_other_planners() 
     assert source_fingerprint("dwa") != source_fingerprint("dovs") == source_fingerprint("dovs")
 
 
+def test_a_saved_agents_fingerprint_covers_the_planner_code_its_observation_is_built_with() -> None:
+    from dovs_gym.evaluation import _PROJECT_PACKAGES, _imported_files, source_fingerprint
+
+    root = Path(dovs_gym.__file__).resolve().parents[1]
+    # A .zip agent's loader is train.agent, whose observations (the DOVS grid) come from planners/.
+    agent = {str(p.relative_to(root)) for p in _imported_files("train.agent", set(_PROJECT_PACKAGES))}
+    assert {"train/agent.py", "train/observations.py", "planners/dovs/model.py", "planners/tracking.py"} <= agent
+    # A policy object's class module is followed as a named policy's entry point is.
+    from planners import DOVSPlanner
+
+    module = DOVSPlanner.__module__
+    assert source_fingerprint("DOVSPlanner", module=module) == source_fingerprint("dovs") != source_fingerprint()
+
+
 def test_a_scene_files_evaluation_counts_its_own_moving_obstacles() -> None:
     from dovs_gym.scenes import load_scenes
 

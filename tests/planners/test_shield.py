@@ -181,9 +181,14 @@ def test_the_shield_takes_the_planners_robot_and_checks_its_arguments() -> None:
     shield = DOVSShield(DOVSPlanner.from_env(env))
     assert shield.shield.robot is env.unwrapped.robot and shield.shield.dt == 0.25
     assert shield.shield.horizon == pytest.approx(1.0)  # CrowdNav's robot stops in 0.5 s
-    assert DOVSShield(RandomPolicy(0)).shield.horizon == pytest.approx(0.7 / 0.3 + 0.5)
+    with pytest.warns(UserWarning, match="no robot"), pytest.warns(UserWarning, match="no control period"):
+        assert DOVSShield(RandomPolicy(0)).shield.horizon == pytest.approx(0.7 / 0.3 + 0.5)
     with pytest.raises(ValueError, match="horizon"):
         Shield(env.unwrapped.robot, 0.2, horizon=-1.0)
+    with pytest.raises(ValueError, match="horizon"):
+        Shield(env.unwrapped.robot, 0.2, horizon="3")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="wheel_steps"):
+        Shield(env.unwrapped.robot, 0.2, wheel_steps=4.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="action"):
         Shield(env.unwrapped.robot, 0.2).filter(env.reset(seed=0)[0], np.array([np.nan, 0.0]))
 

@@ -11,7 +11,7 @@ import yaml
 
 import dovs_gym
 from train.agent import load_agent
-from train.imitation import demonstrate, pretrain_settings
+from train.imitation import _drive, demonstrate, pretrain_settings
 from train.observations import make_observation
 from train.run import RunSettings, train
 
@@ -56,6 +56,10 @@ def test_the_cloned_policy_drives_as_the_teacher(tmp_path: Path, algo: str) -> N
     assert np.mean(np.abs(actions - shown.actions)) < 0.15
     if algo == "ppo":
         assert config["pretrained"]["value_loss"] < np.var(shown.returns)
+        # A resumed run's RL goes on from the imitation it began with, whose report stays in its config.
+        run(tmp_path, algo, {**section, "pretrain": cloning}, timesteps=64, resume=True)
+        resumed = yaml.safe_load(path.with_name("config.yml").read_text())
+        assert resumed["trained_timesteps"] == 64 and resumed["pretrained"] == config["pretrained"]
 
 
 def test_pretrain_is_checked(tmp_path: Path) -> None:
@@ -82,10 +86,28 @@ def test_dagger_rounds_label_the_learners_own_states(tmp_path: Path) -> None:
     shown = demonstrate(ENV, observation, pretrain_settings(cloning), 0.99)
     # Each round adds the labels of the episodes the learner drove (the teacher's 2 episodes first).
     assert len(shown.actions) < rounds[0]["labels"] < rounds[1]["labels"]
-    assert all(0.0 <= r["learner_success_rate"] <= 1.0 and r["action_loss"] >= 0.0 for r in rounds)
+    assert all(set(r) == {"learner_success_rate", "learner_time_to_goal", "labels", "action_loss"} for r in rounds)
     assert path.with_name("learning_curve.png").is_file()  # the rounds' curve, without RL's evaluations
     actions, _ = load_agent(path, env).model.predict(shown.observations, deterministic=True)
     assert np.mean(np.abs(actions - shown.actions)) < 0.15
+
+
+def test_a_dagger_round_labels_the_states_the_learner_drives_to() -> None:
+    env = gym.make(dovs_gym.ENV_ID, **ENV)
+    robot = env.unwrapped.robot
+    observation = make_observation("dovs", robot, GRID)
+    stand = robot.command_to_action(0.0, 0.0)
+
+    class Standing:
+        """A learner that never moves."""
+
+        def predict(self, observation: object, deterministic: bool = True) -> tuple[np.ndarray, None]:
+            return stand, None
+
+    labelled, times = _drive(ENV, observation, "dovs", range(7, 8), 0.99, None, 1, learner=Standing())  # type: ignore[arg-type]
+    assert times == [] and labelled.successes == 0  # the learner drove, and never reached the goal
+    assert np.all(labelled.observations[:, -2] == 0.0)  # every labelled state is one where the robot stands
+    assert np.all(labelled.actions[:, 0] > stand[0])  # ... and the teacher, at each, drives off
 
 
 def test_no_steps_without_imitation(tmp_path: Path) -> None:

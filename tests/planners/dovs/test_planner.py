@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -412,6 +413,23 @@ def test_new_seeds_are_weighed_once_in_reseed_every_periods() -> None:
             DOVSPlanner(ROBOT, 0.2, reseed_every=wrong)  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize(
+    "wrong",
+    [
+        {"holds": (-1.0,)},
+        {"goal_tolerance": -1.0},
+        {"spread": math.nan},
+        {"switch_penalty": math.inf},
+        {"subgoal_tolerance": 0.0},
+        {"subgoals": [(math.nan, 0.0)]},
+        {"horizon": "5"},
+    ],
+)
+def test_the_planners_numbers_are_checked(wrong: dict[str, object]) -> None:
+    with pytest.raises(ValueError, match=f"DOVSPlanner {next(iter(wrong))} must be a finite number"):
+        DOVSPlanner(ROBOT, 0.2, **wrong)  # type: ignore[arg-type]
+
+
 def test_a_kept_plan_no_longer_clear_is_moved_clear_by_the_optimiser() -> None:
     """The last plan, driven on, meets an obstacle that was not there when it was planned: it is still an option,
     moved clear by the optimiser, and none without the optimiser."""
@@ -597,6 +615,25 @@ def test_the_window_fallback_keeps_clear_of_an_obstacles_predicted_path() -> Non
     assert gaps[0] < planner.safety <= gaps[1]
 
 
+def _same(a: object, b: object) -> bool:
+    """Return whether two values are equal all the way down: arrays element by element (NaN equal to NaN),
+    sequences and mappings item by item, dataclasses field by field, other objects attribute by attribute."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        floats = a.dtype.kind == "f" and b.dtype.kind == "f"
+        return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=floats))
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(_same, a, b))  # type: ignore[arg-type]
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if dataclasses.is_dataclass(a):  # its fields (not what a cached property has kept)
+        names = [f.name for f in dataclasses.fields(a)]
+        return type(a) is type(b) and all(_same(getattr(a, n), getattr(b, n)) for n in names)
+    if hasattr(a, "__dict__"):
+        return type(a) is type(b) and _same(vars(a), vars(b))
+    return a == b or (a != a and b != b)  # NaN
+
+
 def test_plan_is_pure_and_batched_predict_is_one_planner_per_env() -> None:
     """`plan(observation, memory)` leaves the memory it is given as it was and returns the next; a batch of envs
     through one planner's `predict` acts as one planner per env, each resetting at its own episode's start."""
@@ -617,7 +654,7 @@ def test_plan_is_pure_and_batched_predict_is_one_planner_per_env() -> None:
             first, memory = planner.plan(observations[0], planner._memories[0])
             again, _ = planner.plan(observations[0], planner._memories[0])
             assert first.command == again.command
-            assert np.array_equal(planner._memories[0].tracker._tracks.headings, before.tracker._tracks.headings)
+            assert _same(planner._memories[0], before) and not _same(memory, before)
         starts = np.array([False, period == 7, False])  # the second env starts a new episode
         if starts[1]:
             observations[1] = envs[1].reset(seed=9)[0]
