@@ -1,5 +1,6 @@
 """Every Python snippet of the README and of docs/ runs, each file's snippets in turn in one namespace, from the
-repository's root (so that the paths they name resolve)."""
+repository's root (so that the paths they name resolve); every relative link of the project's markdown pages
+resolves."""
 
 from __future__ import annotations
 
@@ -30,3 +31,37 @@ def test_the_pages_snippets_run(page: Path, monkeypatch: pytest.MonkeyPatch) -> 
 
 def test_snippets_are_found() -> None:
     assert sum(len(snippets(page)) for page in PAGES) >= 4
+
+
+MARKDOWN = sorted(p for p in ROOT.rglob("*.md") if not ({".venv", ".git", "node_modules"} & set(p.parts)))
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def anchors(page: Path) -> set[str]:
+    """Return the anchors of a markdown page's headings, as GitHub makes them (a repeated one gets -1, -2, ...)."""
+    found: set[str] = set()
+    text = re.sub(r"```.*?```", "", page.read_text(), flags=re.DOTALL)
+    for heading in re.findall(r"^#+ (.+)$", text, flags=re.MULTILINE):
+        slug = re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+        anchor, n = slug, 0
+        while anchor in found:
+            n += 1
+            anchor = f"{slug}-{n}"
+        found.add(anchor)
+    return found
+
+
+@pytest.mark.parametrize("page", MARKDOWN, ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_pages_links_resolve(page: Path) -> None:
+    """Every relative link of a page names a file that exists, and an anchor of a markdown page one of its
+    headings."""
+    text = re.sub(r"```.*?```", "", page.read_text(), flags=re.DOTALL)
+    broken = []
+    for target in LINK.findall(text):
+        if re.match(r"[a-z]+:", target):  # https:, mailto:
+            continue
+        path, _, anchor = target.partition("#")
+        file = (page.parent / path).resolve() if path else page
+        if not file.exists() or (anchor and file.suffix == ".md" and anchor not in anchors(file)):
+            broken.append(target)
+    assert not broken, f"{page.relative_to(ROOT)}: links that resolve to nothing: {broken}"
