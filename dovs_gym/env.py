@@ -202,7 +202,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             self.scenario = str(scenario) if not isinstance(scenario, Mapping) else "<mapping>"
             self.config = ScenarioConfig(robot_radius=self.robot.radius, robot_speed=self.robot.v_max)
             n_total = max(len(scene.obstacles) for scene in self.suite)
-            widest = max(MAX_OBSTACLE_WIDTH, *(_width(o.vertices) for sc in self.suite for o in sc.obstacles))
+            widest = max([MAX_OBSTACLE_WIDTH, *(_width(o.vertices) for sc in self.suite for o in sc.obstacles)])
             crowd = any(isinstance(o.model, CrowdMotion) for sc in self.suite for o in sc.obstacles)
         if crowd:
             _require_crowd_extra()
@@ -494,8 +494,8 @@ def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
     for name, weight in (weights or {}).items():
         if name not in REWARD_PARTS:
             raise ValueError(f"unknown reward part {name!r}; the parts are {', '.join(REWARD_PARTS)}")
-        if not math.isfinite(weight):
-            raise ValueError(f"reward weight {name!r} must be finite, got {weight}")
+        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
+            raise ValueError(f"reward weight {name!r} must be a finite number, got {weight!r}")
         merged[name] = float(weight)
     return merged
 

@@ -8,7 +8,7 @@ the seeds alone, whatever the number of worker processes; only the measured deci
 The harness names no policy: `make_policy` finds them through entry points, so any installed package can add one.
 
 - ``dovs_gym.policies``: a policy by name, ``NAME = "module:factory"``, the factory called as
-  ``factory(env, **options)``. This project declares ``dovs``, ``dwa``, ``vo`` and ``goal``.
+  ``factory(env, **options)``. This project declares ``dovs``, ``dwa``, ``vo``, ``orca`` and ``goal``.
 - ``dovs_gym.policy_files``: a policy saved to a file, by the file's suffix (``zip = "module:loader"``), the
   loader called as ``loader(path, env, **options)``. This project declares ``zip``, stable-baselines3 agents.
 """

@@ -114,16 +114,19 @@ def _stack(items: list[Any]) -> Any:
     return np.stack(items)
 
 
-def load_agent(path: str | Path, env: gym.Env[Any, Any]) -> Agent:
+def load_agent(path: str | Path, env: gym.Env[Any, Any], **options: Any) -> Agent:
     """Return the agent saved at ``path`` (a ``.zip``) for ``env``, rebuilt from the config.yml beside it.
 
     Raises:
-        ValueError: no config beside the model, an unknown algorithm in it, or a model whose policy expects
-            another observation than the config's observation type gives on this env (another type, or a
-            raw observation of another number of obstacle slots).
+        ValueError: options given (a saved agent takes none: its config holds them), no config beside the model,
+            an unknown algorithm in it, or a model whose policy expects another observation than the config's
+            observation type gives on this env (another type, or a raw observation of another number of
+            obstacle slots).
     """
-    torch.set_num_threads(1)
     path = Path(path)
+    if options:
+        raise ValueError(f"{path}: a saved agent takes no options (its config.yml holds them), got {sorted(options)}")
+    torch.set_num_threads(1)
     config = read_config(path)
     algo = config["algo"]
     if algo not in ALGOS:

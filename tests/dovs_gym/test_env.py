@@ -194,6 +194,7 @@ def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
             marks=pytest.mark.filterwarnings("ignore:.*render_mode"),
         ),
         ({"reward_weights": {"speed": 1.0}}, ValueError, "progress"),
+        ({"reward_weights": {"progress": "1"}}, ValueError, "finite number"),
         ({"scenario": "paper_1", "n_obstacles": 6}, ValueError, "fixed scene"),
         ({"robot": "fast"}, ValueError, "presets are dovs, crowdnav"),
         ({"robot": 3}, TypeError, "DifferentialDriveRobot"),

@@ -51,6 +51,15 @@ def test_a_suite_plays_scene_seed_mod_len_and_fits_its_largest_scene() -> None:
     assert observation["obstacle_mask"].sum() == 2
 
 
+def test_a_scene_without_obstacles_plays_with_one_empty_slot() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario={"scenes": [scene(0), scene(0)]})
+    observation, _ = env.reset(seed=0)
+    assert observation["obstacles"].shape == (1, 8, 2) and not observation["obstacle_mask"].any()
+    assert env.observation_space.contains(observation)
+    _, _, terminated, truncated, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert not (terminated or truncated) and info["clearance"] == np.inf
+
+
 @pytest.mark.parametrize(("time_limit", "steps"), [(3.0, 15), (70.0, 350)])
 def test_a_scenes_time_limit_ends_its_episodes_whatever_the_default(time_limit: float, steps: int) -> None:
     env = gym.make(dovs_gym.ENV_ID, scenario=scene(1, time_limit=time_limit))

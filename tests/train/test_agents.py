@@ -20,6 +20,11 @@ def test_the_project_ships_a_raw_and_a_dovs_agent() -> None:
     assert {"raw", "dovs"} <= kinds
 
 
+def test_a_saved_agent_takes_no_options() -> None:
+    with pytest.raises(ValueError, match="takes no options"):
+        evaluate(str(AGENTS[0]), episodes=1, policy_kwargs={"horizon": 3.0})
+
+
 @pytest.mark.parametrize("path", AGENTS, ids=[path.stem for path in AGENTS])
 def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
     config = read_config(path)
