@@ -7,24 +7,29 @@ of the scene with the robot out of the way runs the episode's periods and record
 period's end. Between those instants a pose is interpolated linearly (position and shape angle): exact for lines
 and crowd agents, within a few millimetres for the arcs.
 
-The search: every control period, from every state of the beam (x, y, theta, v, w), each of ``COMMANDS`` (v, w) is
-tracked under the wheels' limits exactly as the env tracks it (`DifferentialDriveRobot.track`); a child is kept if
-the robot's disc stays ``MARGIN`` clear of every obstacle at the period's substep instants and midpoints; of the
-children, one per cell of (x, y, heading, speed) is kept, and the ``beam`` best by the time left to the goal that a
-space-time field gives (`TimeField`: a point moving a cell a period among the obstacles' grown futures, computed
-backwards from the goal once per episode), spread over regions of the plane so that the beam does not collapse
-into one place. The first child to reach the goal's circle ends the search, and its commands are replayed in the env
-itself from ``reset(seed)``: the oracle's time is the replay's, and a replay that does not succeed counts as
-unsolved. Its time is a feasible plan's, an upper bound on the best possible, so a policy's ratio to it is a lower
-bound on that policy's gap to the best possible.
+The search (docs/evaluation.md, "The full-knowledge oracle"): every policy named (``--policies``) runs the seed
+first, and each successful episode guides the search. A beam search in space-time: every control period, from every
+state of the beam (x, y, theta, v, w), each of ``COMMANDS`` (v, w) and two that turn to face the goal is tracked
+under the wheels' limits exactly as the env tracks it (`DifferentialDriveRobot.track`); a child is kept if the
+robot's disc stays ``--margin`` clear of every obstacle at the period's substep instants and midpoints; of the
+children, one per cell of (x, y, heading, speed) is kept, and the ``beam`` best by an estimate of the time left,
+spread over regions of the plane so that the beam does not collapse into one place. The guides' states join the beam
+every period whatever their rank, and the search stops at the fastest guide's arrival, which it cannot beat later.
+Two rankings take turns over up to ``--passes`` passes, each guided also by the fastest plan so far: a space-time
+field (`TimeField`: a point moving a cell a period among the obstacles' grown futures, computed backwards from the
+goal) with the turn left, and at least the straight line's time at v_max plus what reaching v_max loses. Then dashes
+for the goal from every state of the best plan replace its tail where they are faster. The best plan's commands are
+replayed in the env itself from ``reset(seed)``: the oracle's time is the replay's, and a replay that does not
+succeed counts as unsolved. Its time is a feasible plan's, an upper bound on the best possible, so a policy's ratio
+to it is a lower bound on that policy's gap to the best possible.
 
-    python benchmarks/oracle.py --scenario crossing --n-obstacles 12 --episodes 100 \\
-        --results results/dovs__crossing-12.json [--beam 160]
+    python benchmarks/oracle.py --scenario crossing --n-obstacles 12 --seeds 0 20 --beam 120 [--margin 0.005] \
+        [--json results/oracle/crossing-12.json]
+    python benchmarks/oracle.py --combine results/oracle/crossing-12_*.json   # the fastest of several runs per seed
 
-On crossing-12, seeds 0-11, beam 160 (about 40 s a seed; `results/oracle/`): all 12 solved; the DOVS planner's
-time over the oracle's has median 0.993 (the oracle faster on 4 seeds of 12), DWA's 1.027 (9 of 12), VO's 1.040
-(9 of 12), ORCA's 1.067 (10 of 11). Not yet the bound the benchmark needs (faster than DOVS on 90 % of seeds):
-finer commands (45 a period now) and a wider beam are the next steps.
+On crossing-12, seeds 0-19, beam 120 (`results/oracle/crossing-12_best.md`): all 20 solved, the oracle faster than
+the DOVS planner on 18 of 20; the planners' times over the oracle's, median: DOVS 1.016, DWA 1.110, VO 1.098, ORCA
+1.110.
 """
 
 from __future__ import annotations
