@@ -1,4 +1,4 @@
-# One obstacle of every motion, as in the README.
+# One obstacle of every motion, as in docs/environment.md.
 robot: {start: [-2.5, -2.5, 0.0]}
 goal: [2.5, 2.5]
 time_limit: 40
