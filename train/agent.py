@@ -1,12 +1,16 @@
 """Trained agents as policies of the harness: the SB3 predict signature on the env's raw observation.
 
 `load_agent` rebuilds an agent from a model file and the config.yml beside it: the algorithm, the observation
-type that turns the env's raw observation into the policy's input, and the observation normalisation.
+type that turns the env's raw observation into the policy's input, and the observation normalisation. A model
+saved without that config (trained with stable-baselines3 on the env directly) is read as one of the raw
+observation.
 """
 
 from __future__ import annotations
 
+import json
 import pickle
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -115,15 +119,22 @@ def _stack(items: list[Any]) -> Any:
 
 
 def load_agent(path: str | Path, env: gym.Env[Any, Any], **options: Any) -> Agent:
-    """Return the agent saved at ``path`` (a ``.zip``) for ``env``, rebuilt from the config.yml beside it.
+    """Return the agent saved at ``path`` (a ``.zip``) for ``env``, rebuilt from the config.yml beside it
+    (`python -m train`'s); a model without one is a plain stable-baselines3 model of the env's raw observation
+    (`_plain_agent`), normalised by the VecNormalize statistics beside it if there are any.
+
+    Args:
+        options: for a plain model only, ``algo``: ``ppo``, ``sac`` or ``td3`` (default: the one whose policy the
+            file saved; A2C's actor-critic policy loads as PPO's).
 
     Raises:
-        ValueError: options given (a saved agent takes none: its config holds them), no config beside the model,
-            an unknown algorithm in it, or a model whose policy expects another observation than the config's
-            observation type gives on this env (another type, or a raw observation of another number of
-            obstacle slots).
+        ValueError: options given to a model with a config (it holds them), an unknown algorithm, or a model whose
+            policy expects another observation than the config's observation type gives on this env (another
+            type, or a raw observation of another number of obstacle slots).
     """
     path = Path(path)
+    if not companion(path, "config.yml").is_file():
+        return _plain_agent(path, env, **options)
     if options:
         raise ValueError(f"{path}: a saved agent takes no options (its config.yml holds them), got {sorted(options)}")
     torch.set_num_threads(1)
@@ -152,6 +163,42 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any], **options: Any) -> Agen
             normalizer = pickle.load(f)
         normalizer.training = False
     return Agent(model, observation, normalizer, frame_stack, unwrapped.robot, unwrapped.dt)
+
+
+def _plain_agent(path: Path, env: gym.Env[Any, Any], algo: str | None = None) -> Agent:
+    """Return the agent of a stable-baselines3 model saved without `python -m train`'s config: one trained on the
+    env's raw observation (``gym.make(ENV_ID, ...)`` as it is, or behind VecNormalize, whose statistics it then
+    finds beside it, `companion`'s ``vecnormalize.pkl``), of the algorithm ``algo`` or the one its policy names."""
+    if not path.is_file():
+        raise ValueError(f"no saved model at {path}")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            saved = json.loads(archive.read("data"))["policy_class"].get("__module__", "")
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a stable-baselines3 model: {error}") from None
+    algo = algo if algo is not None else next((name for name in ("sac", "td3") if f".{name}." in saved), "ppo")
+    if algo not in ALGOS:
+        raise ValueError(f"{path}: unknown algorithm {algo!r}; known: {', '.join(ALGOS)}")
+    torch.set_num_threads(1)
+    try:
+        model = ALGOS[algo].load(path, device="cpu")
+    except Exception as error:  # SB3 fails in many ways on another algorithm's file
+        raise ValueError(f"{path} does not load as a {algo.upper()} model ({error}): give algo") from None
+    unwrapped: Any = env.unwrapped
+    observation = make_observation("raw", unwrapped.robot, None, unwrapped.dt)
+    if not _same_space(model.observation_space, env.observation_space):
+        raise ValueError(
+            f"{path}: without a config.yml beside it a model must take the env's raw observation "
+            f"{env.observation_space}; its policy expects {model.observation_space} (a model of python -m train "
+            "needs the config.yml the run wrote beside it)"
+        )
+    normalizer = None
+    stats = companion(path, "vecnormalize.pkl")
+    if stats.is_file():
+        with open(stats, "rb") as f:
+            normalizer = pickle.load(f)
+        normalizer.training = False
+    return Agent(model, observation, normalizer, 1, unwrapped.robot, unwrapped.dt)
 
 
 def stacked_space(space: spaces.Space[Any], frame_stack: int) -> spaces.Space[Any]:

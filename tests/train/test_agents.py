@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import dovs_gym
@@ -18,6 +19,27 @@ AGENTS = sorted((Path(__file__).resolve().parents[2] / "train" / "agents").glob(
 def test_the_project_ships_a_raw_and_a_dovs_agent() -> None:
     kinds = {read_config(path)["observation"]["type"] for path in AGENTS}
     assert {"raw", "dovs"} <= kinds
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_a_plain_sb3_model_of_the_raw_observation_is_evaluated_without_a_config(tmp_path: Path, algo: str) -> None:
+    from train.config import ALGOS
+
+    env = gym.make(dovs_gym.ENV_ID, n_obstacles=3)
+    options = {"n_steps": 64, "batch_size": 32} if algo == "ppo" else {"buffer_size": 100}
+    model = ALGOS[algo]("MultiInputPolicy", env, seed=0, **options)
+    model.save(tmp_path / "mine.zip")
+    agent = load_agent(tmp_path / "mine.zip", env)  # the algorithm read from the saved policy
+    assert type(agent.model) is ALGOS[algo]
+    observation, _ = env.reset(seed=0)
+    expected, _ = model.predict(observation, deterministic=True)
+    assert np.array_equal(agent.predict(observation)[0], expected)
+    result = evaluate(str(tmp_path / "mine.zip"), n_obstacles=3, episodes=1, seed=0)
+    assert result.metrics["success_rate"] + result.metrics["collision_rate"] + result.metrics["timeout_rate"] == 1.0
+    with pytest.raises(ValueError, match="raw observation"):  # another number of obstacle slots
+        load_agent(tmp_path / "mine.zip", gym.make(dovs_gym.ENV_ID, n_obstacles=6))
+    with pytest.raises(ValueError, match="does not load as a"):
+        load_agent(tmp_path / "mine.zip", env, algo="td3")
 
 
 def test_a_saved_agent_takes_no_options() -> None:
