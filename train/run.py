@@ -25,7 +25,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from dovs_gym import ENV_ID
 from dovs_gym.scenarios import SCENARIOS
 from train.agent import stacked_space
-from train.callbacks import HarnessEvalCallback, UpdateThreads
+from train.callbacks import HarnessEvalCallback, UpdateThreads, available_cores
 from train.config import (
     algorithm,
     algorithm_kwargs,
@@ -40,7 +40,7 @@ from train.curves import plot_imitation_curve, plot_learning_curve
 from train.imitation import imitate, pretrain_settings
 from train.observations import OBSERVATION_TYPES, LearningObservation, make_observation
 
-__all__ = ["ARTIFACTS", "EVAL_SEED", "RunSettings", "make_venv", "train"]
+__all__ = ["ARTIFACTS", "EVAL_SEED", "RunSettings", "default_vec_env", "make_venv", "train"]
 
 ARTIFACTS = (
     "model.zip",
@@ -57,6 +57,7 @@ EVAL_SEED = 1_000_000
 """The first seed of the evaluation callback's episodes: far from the seeds 0, 1, ... of the reported tables."""
 
 _VEC_ENVS = ("auto", "subproc", "dummy")
+_SUBPROC_CORES = 2  # subprocess envs only on machines with more cores than this (`default_vec_env`)
 _CHECKPOINT = re.compile(r"model_(\d+)_steps\.zip")
 _IDENTITY = ("algo", "env_kwargs", "observation", "normalize", "n_envs", "seed", "hyperparams", "shield")
 
@@ -81,7 +82,7 @@ class RunSettings:
         eval_every: env steps between the harness evaluations (0: none) [-].
         eval_episodes: episodes per evaluation [-].
         checkpoint_every: env steps between checkpoints [-].
-        vec_env: ``subproc``, ``dummy`` or ``auto`` (subprocesses for n_envs > 1).
+        vec_env: ``subproc``, ``dummy`` or ``auto`` (`default_vec_env`).
         hyperparams: another hyperparameter file than ``train/hyperparams/ALGO.yml``.
         shield: train behind the DOVS safety shield (`planners.shield.ShieldWrapper`, its default options); the
             evaluations run the agent behind the same shield, and off-policy algorithms store the executed action.
@@ -154,7 +155,7 @@ def train(settings: RunSettings) -> Path:
     stacked_space(observation.space(probe.observation_space), frame_stack)  # only flat observations stack
     cloning = _pretrain_settings(section, normalize)
     probe.close()
-    vec_env = settings.vec_env if settings.vec_env != "auto" else "subproc" if n_envs > 1 else "dummy"
+    vec_env = settings.vec_env if settings.vec_env != "auto" else default_vec_env(n_envs)
     config: dict[str, Any] = {
         "algo": settings.algo,
         "env_id": ENV_ID,
@@ -336,6 +337,16 @@ def _wrap(
 
         env = ShieldWrapper(env, shield["penalty"], **shield["options"])
     return env if observation is None else LearningObservation(env, *observation)
+
+
+def default_vec_env(n_envs: int, cores: int | None = None) -> str:
+    """Return the vector env that ``vec_env="auto"`` picks for ``n_envs`` envs on a machine of ``cores`` cores (None:
+    this process's, `train.callbacks.available_cores`): ``subproc``, one process per env, where there are more than
+    `_SUBPROC_CORES` cores to run them on, else ``dummy``, the envs stepped in turn in this process. On 2 cores the
+    subprocesses' pipes and switches cost more than the second core gives: PPO with 8 envs on the DOVS grid, crossing-6,
+    1,346 against 939 env steps/s (crossing-12 1,032 against 715). Both train the same model, bit for bit."""
+    cores = available_cores() if cores is None else cores
+    return "subproc" if n_envs > 1 and cores > _SUBPROC_CORES else "dummy"
 
 
 def make_venv(

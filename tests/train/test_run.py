@@ -14,7 +14,7 @@ import dovs_gym
 from dovs_gym.evaluation import evaluate
 from train.__main__ import main
 from train.agent import Agent, load_agent
-from train.run import RunSettings, train
+from train.run import RunSettings, default_vec_env, train
 
 TINY = """
 crossing:
@@ -153,22 +153,27 @@ def test_model_of_another_observation_type_is_a_clear_error(tmp_path: Path, hype
     with pytest.raises(ValueError, match="do not match"):
         load_agent(model, env)
     (model.parent / "config.yml").unlink()
-    with pytest.raises(ValueError, match="no config beside the model"):
-        load_agent(model, env)
+    plain = load_agent(model, env)  # without a config: a plain SB3 model of the raw observation, no statistics
+    assert type(plain.model).__name__ == "PPO" and plain.normalizer is None
     with pytest.raises(ValueError, match="do not match"):  # a raw observation of 8 obstacle slots, not 6
         load_agent(tiny_run, gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=8))
 
 
-def test_cli_trains_on_the_dovs_observation_in_subprocesses(tmp_path: Path, hyperparams: Path) -> None:
+def test_cli_trains_on_the_dovs_observation(tmp_path: Path, hyperparams: Path) -> None:
     out = tmp_path / "dovs"
     args = ["--algo", "ppo", "--obs", "dovs", "--n-obstacles", "6", "--timesteps", "128", "--n-envs", "2"]
     main([*args, "--out", str(out), "--hyperparams", str(hyperparams), "--eval-every", "0", "--no-progress"])
     config = yaml.safe_load((out / "config.yml").read_text())
-    assert config["vec_env"] == "subproc" and config["observation"]["params"]["n_v"] == 5
+    assert config["vec_env"] == default_vec_env(2) and config["observation"]["params"]["n_v"] == 5
     assert config["command"].startswith("python -m train --algo ppo --obs dovs")
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=9)  # the grid does not depend on the count
     action, _ = load_agent(out / "model.zip", env).predict(env.reset(seed=0)[0])
     assert action.shape == (2,)
+
+
+def test_auto_picks_subprocess_envs_only_where_there_are_cores_to_run_them() -> None:
+    assert default_vec_env(8, cores=2) == "dummy" and default_vec_env(8, cores=16) == "subproc"
+    assert default_vec_env(1, cores=16) == "dummy"
 
 
 def test_cli_rejects_bad_input_clearly(tmp_path: Path, hyperparams: Path) -> None:
