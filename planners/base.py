@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -23,6 +24,8 @@ __all__ = [
     "checked",
     "convex_hull",
     "convex_polygons",
+    "episode_starts",
+    "unbatched",
 ]
 
 Observation = dict[str, NDArray[np.float32]]
@@ -81,7 +84,7 @@ class Planner(ABC):
         batched = batch_size(observation)
         if batched is None:
             return self.act(checked(observation)), state
-        actions = [self.act(checked({key: value[i] for key, value in observation.items()})) for i in range(batched)]
+        actions = [self.act(checked(single)) for single in unbatched(observation, batched)]
         return np.stack(actions).astype(np.float32), state
 
 
@@ -96,6 +99,20 @@ def check_number(owner: str, name: str, value: float, *, minimum: float, inclusi
     if not (number and math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
         raise ValueError(f"{owner} {name} must be a finite number {bound} {minimum:g}, got {value!r}")
     return float(value)
+
+
+def unbatched(observation: Mapping[str, NDArray[np.float32]], batch: int) -> list[Observation]:
+    """Return the single observations of a batch of ``batch`` envs' observations, in the batch's order."""
+    return [{key: value[i] for key, value in observation.items()} for i in range(batch)]
+
+
+def episode_starts(episode_start: Any, envs: int) -> NDArray[np.bool_]:
+    """Return which of ``envs`` envs start an episode, from SB3's ``predict`` argument ``episode_start`` (one flag
+    per env, or None: none starts)."""
+    starts = np.zeros(envs, dtype=bool)
+    if episode_start is not None:
+        starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[:envs]
+    return starts
 
 
 def batch_size(observation: Observation) -> int | None:

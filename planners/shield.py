@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.env import DEFAULT_DT, ROBOTS
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, batch_size, check_number, checked
+from planners.base import Observation, batch_size, check_number, checked, episode_starts, unbatched
 from planners.dovs.model import CollisionModel, compute_collision_model
 from planners.tracking import LastPeriod, ObstacleTracker, tracked
 
@@ -274,10 +274,8 @@ class DOVSShield:
         """Return the shielded action(s) for one or a batch of observations, and the wrapped policy's state."""
         action, state = self.policy.predict(observation, state, episode_start, deterministic)
         batch = batch_size(observation)
-        starts = np.zeros(batch or 1, dtype=bool)
-        if episode_start is not None:
-            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[: len(starts)]
-        singles = [observation] if batch is None else [{k: v[i] for k, v in observation.items()} for i in range(batch)]
+        starts = episode_starts(episode_start, batch or 1)
+        singles = [observation] if batch is None else unbatched(observation, batch)
         actions = np.asarray(action, dtype=np.float32).reshape(len(singles), 2)
         shielded, done = [], []
         for i, single in enumerate(singles):

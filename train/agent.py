@@ -24,6 +24,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
 
+from planners.base import episode_starts, unbatched
 from train.config import ALGOS, companion, read_config
 from train.observations import make_observation
 
@@ -75,14 +76,8 @@ class Agent:
     ) -> tuple[NDArray[np.float32], Any]:
         """Return the action for one raw observation, or a batch of actions for a batch of them."""
         batch = np.ndim(observation["velocity"]) == 2
-        singles = (
-            [{key: value[i] for key, value in observation.items()} for i in range(len(observation["velocity"]))]
-            if batch
-            else [observation]
-        )
-        starts = np.zeros(len(singles), dtype=bool)
-        if episode_start is not None:
-            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[: len(singles)]
+        singles = unbatched(observation, len(observation["velocity"])) if batch else [observation]
+        starts = episode_starts(episode_start, len(singles))
         observed = []
         for i, single in enumerate(singles):
             memory = self.observation.new_memory() if starts[i] or i not in self._memories else self._memories[i]

@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.crowd import require_pyrvo
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner, batch_size, check_number, checked
+from planners.base import Observation, Planner, batch_size, check_number, checked, episode_starts, unbatched
 from planners.crowd_prediction import crowd_paths
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
@@ -344,17 +344,15 @@ class DOVSPlanner(Planner):
         those of the envs whose episode starts.
         """
         batch = batch_size(observation)
-        starts = np.zeros(batch or 1, dtype=bool)
-        if episode_start is not None:
-            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)[: len(starts)]
+        starts = episode_starts(episode_start, batch or 1)
         if batch is None:
             if starts[0]:
                 self.reset()
             return self.act(observation), state
         actions = []
-        for i in range(batch):
+        for i, single in enumerate(unbatched(observation, batch)):
             memory = self.new_memory() if starts[i] else self._memories.get(i, self.new_memory())
-            plan, self._memories[i] = self.plan({key: value[i] for key, value in observation.items()}, memory)
+            plan, self._memories[i] = self.plan(single, memory)
             self.last_plan = plan
             actions.append(self.robot.command_to_action(*plan.command))
         return np.stack(actions).astype(np.float32), state
