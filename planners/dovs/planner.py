@@ -410,23 +410,8 @@ class DOVSPlanner(Planner):
         if math.hypot(*goal) <= self.goal_tolerance:
             return Plan(dovs=None, R_goal=r_goal, situation=None, command=(0.0, 0.0)), warm, turn
         turn_rates = observation.get("obstacle_turn_rates")
-        obstacles = ObstacleSet.from_observation(observation, spread)
-        paths = self._predicted_paths(observation, obstacles, estimates) if estimates is not None else None
-        if paths is not None and paths.on_path.any():
-            obstacles = obstacles.along(paths)
-        stopping = None
-        if estimates is not None and self.crowd_stops and estimates.reactive.any():
-            stopping = estimates.reactive
-            real = np.asarray(observation["obstacle_mask"]) > 0.5
-            obstacles = obstacles.with_stopped(stopping[real], self.stop_time)
-        obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
-        alpha_goal = _goal_alpha(goal, r_goal)
+        obstacles, exact, stopping = self._period_obstacles(observation, spread, estimates)
         state = (0.0, 0.0, 0.0, max(v0, 0.0), w0)
-        static = frozenset(
-            np.flatnonzero(
-                (np.asarray(observation["obstacle_mask"]) > 0.5) & ~np.any(observation["obstacle_velocities"], axis=-1)
-            ).tolist()
-        )
         kept = self._kept_plan(state, goal, warm)
         kept_clear = kept is not None and self._keeps_clear(kept[2].trajectory, obstacles)
         dovs: DOVS | None = None
@@ -436,7 +421,6 @@ class DOVSPlanner(Planner):
         # the periods that seed, while every obstacle moves as predicted, the last plan is driven on: the kept plan
         # wherever the optimiser still finds it feasible, a seed the optimiser did not take while it keeps clear.
         near_best = kept_clear and kept is not None and kept[0] <= self._least_time(state, goal) + _NEAR_BEST
-        exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any()) and stopping is None
         unseeded = exact and warm.unseeded + 1 < self.reseed_every
         if kept is not None and (near_best or unseeded):
             best, weighed = self._fastest([], kept, kept_clear, goal, obstacles, warm, turn)
@@ -445,18 +429,10 @@ class DOVSPlanner(Planner):
         elif unseeded and warm.seed_only:
             best, weighed = self._seed_driven_on(state, goal, obstacles, warm)
         if best is None:
-            # Each situation's best clear seed (the detected one's first) and the kept plan are optimised; the one
-            # that then reaches the goal soonest is the plan.
             dovs = compute_dovs(observation, self.robot, self.horizon)
-            upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
-            situation = detect_obj(upper, alpha_goal, self.spread)
-            order = (upper, under) if situation is Situation.S1 else (under, upper)
-            options = [
-                option
-                for targets in order
-                if (option := self._choose(state, self._ranked(targets, goal), goal, obstacles, turn))
-            ]
-            best, weighed = self._fastest(options, kept, kept_clear, goal, obstacles, warm, turn)
+            situation, best, weighed = self._seeded(
+                dovs, observation, state, goal, obstacles, kept, kept_clear, warm, turn
+            )
             if best is None:
                 fallback, command = self._fallback(dovs, goal, state, obstacles)
                 plan = Plan(
@@ -486,6 +462,63 @@ class DOVSPlanner(Planner):
             stopping=stopping,
         )
         return plan, warm_next, _turn_side(target.w)
+
+    def _period_obstacles(
+        self, observation: Observation, spread: NDArray[np.float64] | None, estimates: Estimates | None
+    ) -> tuple[ObstacleSet, bool, NDArray[np.bool_] | None]:
+        """Return the period's obstacles as the checks predict them (their gaps narrowed by ``spread``, those the
+        tracker finds turning back or reactive on their predicted paths, the reactive ones also standing where they
+        are for `stop_time` with ``crowd_stops``; those the robot cannot reach within the horizon left out), whether
+        every obstacle moves as predicted (no spread, no predicted path, no stop: the plan may be driven on), and
+        the slots kept clear of where they stand (None where none)."""
+        obstacles = ObstacleSet.from_observation(observation, spread)
+        paths = self._predicted_paths(observation, obstacles, estimates) if estimates is not None else None
+        if paths is not None and paths.on_path.any():
+            obstacles = obstacles.along(paths)
+        stopping = None
+        if estimates is not None and self.crowd_stops and estimates.reactive.any():
+            stopping = estimates.reactive
+            real = np.asarray(observation["obstacle_mask"]) > 0.5
+            obstacles = obstacles.with_stopped(stopping[real], self.stop_time)
+        obstacles = obstacles.reachable(self.robot.radius + self.safety, self.robot.v_max, self.horizon)
+        exact = (spread is None or not spread.any()) and (paths is None or not paths.on_path.any()) and stopping is None
+        return obstacles, exact, stopping
+
+    def _seeded(
+        self,
+        dovs: DOVS,
+        observation: Observation,
+        state: State,
+        goal: tuple[float, float],
+        obstacles: ObstacleSet,
+        kept: tuple[float, Target, Seed] | None,
+        kept_clear: bool,
+        warm: _WarmStart,
+        turn: int,
+    ) -> tuple[
+        Situation,
+        tuple[Target, Seed, Trajectory, bool, _WarmStart] | None,
+        tuple[tuple[float, Trajectory], ...],
+    ]:
+        """Return steps 2-6 of Table I on the period's DOVS: the situation detected, and of each situation's best
+        clear seed (the detected one's first) and the kept plan, optimised, the one that then reaches the goal
+        soonest (`_fastest`; None where none does), with every option weighed."""
+        alpha_goal = _goal_alpha(goal, goal_map(goal))
+        static = frozenset(
+            np.flatnonzero(
+                (np.asarray(observation["obstacle_mask"]) > 0.5) & ~np.any(observation["obstacle_velocities"], axis=-1)
+            ).tolist()
+        )
+        upper, under = upper_velocities(dovs, alpha_goal), new_goal(dovs, alpha_goal, static)
+        situation = detect_obj(upper, alpha_goal, self.spread)
+        order = (upper, under) if situation is Situation.S1 else (under, upper)
+        options = [
+            option
+            for targets in order
+            if (option := self._choose(state, self._ranked(targets, goal), goal, obstacles, turn))
+        ]
+        best, weighed = self._fastest(options, kept, kept_clear, goal, obstacles, warm, turn)
+        return situation, best, weighed
 
     def _predicted_paths(
         self, observation: Observation, obstacles: ObstacleSet, estimates: Estimates
