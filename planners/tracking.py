@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -168,6 +168,19 @@ class _Tracks(NamedTuple):
         )  # fmt: skip
 
 
+class _Settings(NamedTuple):
+    """The tracker's settings that its compiled loop reads (`ObstacleTracker`'s arguments of the same names)."""
+
+    dt: float
+    min_speed: float
+    min_turn_rate: float
+    steady_error: float
+    min_velocity_error: float
+    reactive_memory: int
+    slowed_speed: float
+    preferences: bool
+
+
 class ObstacleTracker:
     """Estimates each observed obstacle's turn rate from its history (see the module's docstring).
 
@@ -258,10 +271,10 @@ class ObstacleTracker:
             np.full((slots, 2), np.nan),
             np.full(slots, np.nan),
         )
-        *continued, turn_rates, velocity_errors, departures, last_centroids, estimated = _continued(
-            *previous, old, np.ascontiguousarray(polygons[:, 0]), centres, velocities, *self._settings()
+        tracks, turn_rates, velocity_errors, departures, last_centroids, estimated = _continued(
+            previous, old, np.ascontiguousarray(polygons[:, 0]), centres, velocities, self._settings()
         )
-        tracks, model_errors = _Tracks(*continued), np.full(len(real), np.nan)
+        model_errors = np.full(len(real), np.nan)
         if estimated.any():
             tracks, model_errors = self._prefer(tracks, polygons, estimated)
         self._tracks = tracks
@@ -276,17 +289,17 @@ class ObstacleTracker:
         estimates.model_errors[real] = np.maximum(model_errors, self.least_model_error)  # NaN kept
         return estimates
 
-    def _settings(self) -> tuple[float, float, float, float, float, int, float, bool]:
+    def _settings(self) -> _Settings:
         """The settings `_continued` reads."""
-        return (
-            self.dt,
-            self.min_speed,
-            self.min_turn_rate,
-            self.steady_error,
-            self.min_velocity_error,
-            self.reactive_memory,
-            self.slowed_speed,
-            self.preferences,
+        return _Settings(
+            dt=self.dt,
+            min_speed=self.min_speed,
+            min_turn_rate=self.min_turn_rate,
+            steady_error=self.steady_error,
+            min_velocity_error=self.min_velocity_error,
+            reactive_memory=self.reactive_memory,
+            slowed_speed=self.slowed_speed,
+            preferences=self.preferences,
         )
 
     def _prefer(
@@ -472,44 +485,51 @@ def _moved(
 
 @numba.njit(cache=True)
 def _continued(
-    centre: FloatArray,
-    velocity: FloatArray,
-    seen: FloatArray,
-    headings: FloatArray,
-    times: FloatArray,
-    heading_count: IntArray,
-    turn_rate: FloatArray,
-    errors: FloatArray,
-    error_count: IntArray,
-    last_velocity: FloatArray,
-    top_speed: FloatArray,
-    orientation: FloatArray,
-    u_turn: FloatArray,
-    preferred: FloatArray,
-    unsteady: IntArray,
-    model_errors: FloatArray,
-    model_count: IntArray,
-    reactive: NDArray[np.bool_],
+    previous: _Tracks,
     old: IntArray,
     first_vertices: FloatArray,
     centres: FloatArray,
     velocities: FloatArray,
-    dt: float,
-    min_speed: float,
-    min_turn_rate: float,
-    steady_error: float,
-    min_velocity_error: float,
-    reactive_memory: int,
-    slowed_speed: float,
-    preferences: bool,
-) -> tuple[NDArray[Any], ...]:
-    """`ObstacleTracker.update`'s loop: from the moved tracks (`_Tracks`' fields, in order) and the track ``old``
-    each obstacle is paired with (-1: none), the new tracks' fields for the obstacles (``first_vertices`` (m, 2)
-    their polygons' first vertices, ``centres`` their centroids [m], ``velocities`` [m/s]), then each obstacle's
-    turn rate and velocity error as estimated, its departure, its centroid last period (NaN for a new track), and
-    whether the crowd model is to estimate its preferred velocity (with ``preferences``; the others' preferred
-    velocities are then their own, zero for those that stand, and they are not reactive). See the module's
-    docstring and `_Tracks`."""
+    settings: _Settings,
+) -> tuple[_Tracks, FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    """`ObstacleTracker.update`'s loop: from the moved tracks ``previous`` and the track ``old`` each obstacle is
+    paired with (-1: none), the new tracks of the obstacles (``first_vertices`` (m, 2) their polygons' first
+    vertices, ``centres`` their centroids [m], ``velocities`` [m/s]), then each obstacle's turn rate and velocity
+    error as estimated, its departure, its centroid last period (NaN for a new track), and whether the crowd model
+    is to estimate its preferred velocity (with ``settings.preferences``; the others' preferred velocities are then
+    their own, zero for those that stand, and they are not reactive). See the module's docstring and `_Tracks`."""
+    velocity, seen, headings, times = previous.velocity, previous.seen, previous.headings, previous.times
+    heading_count, turn_rate, errors, error_count = (
+        previous.heading_count,
+        previous.turn_rate,
+        previous.errors,
+        previous.error_count,
+    )
+    last_velocity, top_speed, orientation, u_turn = (
+        previous.last_velocity,
+        previous.top_speed,
+        previous.orientation,
+        previous.u_turn,
+    )
+    preferred, unsteady, model_errors, model_count, reactive = (
+        previous.preferred,
+        previous.unsteady,
+        previous.model_errors,
+        previous.model_count,
+        previous.reactive,
+    )
+    dt, min_speed, min_turn_rate, steady_error = (
+        settings.dt,
+        settings.min_speed,
+        settings.min_turn_rate,
+        settings.steady_error,
+    )
+    min_velocity_error, reactive_memory, slowed_speed, preferences = (
+        settings.min_velocity_error,
+        settings.reactive_memory,
+        settings.slowed_speed,
+        settings.preferences,
+    )
     m, h = len(centres), headings.shape[1]
     n_headings, n_times, n_heading_count = np.zeros((m, h)), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
     n_turn_rate, n_errors, n_error_count = np.zeros(m), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
@@ -585,11 +605,27 @@ def _continued(
             if not estimated[j]:
                 n_preferred[j, 0], n_preferred[j, 1] = (vx, vy) if n_top[j] > 0.0 else (0.0, 0.0)
                 n_reactive[j], n_model_errors[j], n_model_count[j] = False, 0.0, 0
-    return (
-        centres, velocities, np.full((m, 2), np.nan), n_headings, n_times, n_heading_count, n_turn_rate, n_errors,
-        n_error_count, n_last, n_top, n_orientation, n_u_turn, n_preferred, n_unsteady, n_model_errors,
-        n_model_count, n_reactive, turn_estimate, velocity_error, departures, last_centroids, estimated,
-    )  # fmt: skip
+    tracks = _Tracks(
+        centre=centres,
+        velocity=velocities,
+        seen=np.full((m, 2), np.nan),
+        headings=n_headings,
+        times=n_times,
+        heading_count=n_heading_count,
+        turn_rate=n_turn_rate,
+        errors=n_errors,
+        error_count=n_error_count,
+        last_velocity=n_last,
+        top_speed=n_top,
+        orientation=n_orientation,
+        u_turn=n_u_turn,
+        preferred=n_preferred,
+        unsteady=n_unsteady,
+        model_errors=n_model_errors,
+        model_count=n_model_count,
+        reactive=n_reactive,
+    )
+    return tracks, turn_estimate, velocity_error, departures, last_centroids, estimated
 
 
 def ego_motion(
