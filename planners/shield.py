@@ -38,6 +38,7 @@ from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, batch_size, check_number, checked, episode_starts, unbatched
 from planners.dovs.model import CollisionModel, compute_collision_model
 from planners.tracking import LastPeriod, ObstacleTracker, tracked
+from planners.velocity_space import STOPPING_MARGIN, stopping_horizon
 
 __all__ = ["DOVSShield", "Intervention", "Shield", "ShieldMemory", "ShieldWrapper"]
 
@@ -111,15 +112,15 @@ class Shield:
         robot: DifferentialDriveRobot,
         dt: float,
         horizon: float | None = None,
-        margin: float = 0.5,
+        margin: float = STOPPING_MARGIN,
         wheel_steps: int = 9,
         track_obstacles: bool = True,
     ) -> None:
         self.robot = robot
         self.dt = check_number("Shield", "dt", dt, minimum=0.0)
         margin = check_number("Shield", "margin", margin, minimum=0.0, inclusive=True)
-        stopping = robot.v_max / robot.a_v
-        self.horizon = check_number("Shield", "horizon", stopping + margin if horizon is None else horizon, minimum=0.0)
+        default = stopping_horizon(robot, margin)
+        self.horizon = check_number("Shield", "horizon", default if horizon is None else horizon, minimum=0.0)
         if isinstance(wheel_steps, bool) or not isinstance(wheel_steps, int) or wheel_steps < 2:
             raise ValueError(f"Shield wheel_steps must be an integer >= 2, got {wheel_steps!r}")
         self.wheel_steps = wheel_steps

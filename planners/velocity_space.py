@@ -26,6 +26,7 @@ from dovs_gym.kinematics import propagate
 from dovs_gym.robot import DifferentialDriveRobot
 
 __all__ = [
+    "STOPPING_MARGIN",
     "admissible_acceleration",
     "admissible_speed",
     "alpha_of_curvature",
@@ -35,10 +36,21 @@ __all__ = [
     "curvature_of_alpha",
     "dynamic_window",
     "ray_speed",
+    "stopping_horizon",
     "window_bounds",
 ]
 
 FloatArray = NDArray[np.float64]
+
+STOPPING_MARGIN = 0.5
+"""What a check of held velocities adds to the robot's stopping time from full speed [s] (`stopping_horizon`): the
+DOVS shield's default horizon, and the DOVS planner's window fallback's check of predicted paths."""
+
+
+def stopping_horizon(robot: DifferentialDriveRobot, margin: float = STOPPING_MARGIN) -> float:
+    """Return the robot's stopping time from full speed, ``v_max / a_v``, plus ``margin`` [s]: 2.83 s for the
+    default robot, 1.0 s for CrowdNav's."""
+    return robot.v_max / robot.a_v + margin
 
 
 # --- rays and circles -----------------------------------------------------------------------------------------

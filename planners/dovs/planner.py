@@ -60,14 +60,13 @@ from planners.rollout import (
     rollout_gaps,
 )
 from planners.tracking import Estimates, LastPeriod, ObstacleTracker, departure_paths, tracked
-from planners.velocity_space import alpha_of_radius, arc_rollout
+from planners.velocity_space import alpha_of_radius, arc_rollout, stopping_horizon
 
 __all__ = ["DOVSPlanner", "Plan"]
 
 FloatArray = NDArray[np.float64]
 
 _FALLBACK_LOOKAHEAD = 1.0  # [s] how far the fallback looks along each window velocity's arc
-_WINDOW_MARGIN = 0.5  # [s] what the window fallback's check of predicted paths adds to the stopping time
 _EVASION_GRID = (5, 9)  # the evasion's target velocities: speeds x turn rates over the admissible set
 _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
@@ -751,8 +750,8 @@ class DOVSPlanner(Planner):
         The DOVS takes every obstacle on its line or arc; one whose predicted path is neither (a crowd agent, one
         turning back) and a crowd agent's stop (``crowd_stops``) are checked by the rollouts as well
         (``obstacles.unmodelled``): a window velocity is free of them where, held for the robot's stopping time from
-        full speed and `_WINDOW_MARGIN` more (the shield's default horizon; within the planner's), it keeps the
-        safety gap to their predicted places (the margins included)."""
+        full speed and a margin (`planners.velocity_space.stopping_horizon`: the shield's default horizon; within
+        the planner's), it keeps the safety gap to their predicted places (the margins included)."""
         v, w, free = dovs.dynamic_window(state[3], state[4], self.dt)
         if not v.size:
             return "brake", (0.0, 0.0)
@@ -761,7 +760,7 @@ class DOVSPlanner(Planner):
             clear = np.ones(v.size, dtype=bool)
             if obstacles.unmodelled.any():
                 targets = list(zip(v.tolist(), w.tolist(), strict=True))
-                until = min(self.robot.v_max / self.robot.a_v + _WINDOW_MARGIN, self.horizon)
+                until = min(stopping_horizon(self.robot), self.horizon)
                 times = clearance_times(until, self.horizon)
                 gaps = self._held_rollouts(state, targets, obstacles.subset(obstacles.unmodelled), times)[2]
                 clear = gaps.min(axis=1, initial=np.inf) >= self.safety
