@@ -176,6 +176,31 @@ def test_the_wrapper_reports_the_shield_and_its_penalty() -> None:
     assert "shield" not in unpenalised.step(full_speed)[4]["rewards"]
 
 
+def test_the_wrapper_starts_each_episode_afresh_and_filter_leaves_its_memory_as_it_was() -> None:
+    kwargs = {"scenario": "crossing", "n_obstacles": 12, "obstacle_motion": "unicycle"}
+    used, fresh = (ShieldWrapper(gym.make(dovs_gym.ENV_ID, **kwargs)) for _ in range(2))
+    full_speed = np.array([1.0, 0.1], dtype=np.float32)
+    used.reset(seed=2)
+    for _ in range(3):
+        used.step(full_speed)
+    used.reset(seed=2)  # the tracks of the last episode, close by, are forgotten: it shields as a fresh wrapper does
+    observation, _ = fresh.reset(seed=2)
+    memory = None
+    for _ in range(30):
+        a, b = used.step(full_speed)[4]["shield"], fresh.step(full_speed)[4]["shield"]
+        assert a.keys() == b.keys() and all(np.array_equal(a[key], b[key]) for key in a)
+        tracks = (wrapper._memory.tracker._tracks for wrapper in (used, fresh))  # type: ignore[union-attr]
+        assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(*tracks, strict=True))
+        # The pure form: filter returns the next memory and leaves the one it is given as it was.
+        _, _, after = fresh.shield.filter(observation, full_speed, memory)
+        if memory is not None:
+            before = [np.copy(field) for field in memory.tracker._tracks]
+            fresh.shield.filter(observation, full_speed, memory)
+            after_again = memory.tracker._tracks
+            assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(before, after_again, strict=True))
+        observation, memory = fresh._observation, after
+
+
 def test_the_shield_takes_the_planners_robot_and_checks_its_arguments() -> None:
     env = gym.make(dovs_gym.ENV_ID, robot="crowdnav", dt=0.25)
     shield = DOVSShield(DOVSPlanner.from_env(env))
