@@ -196,8 +196,8 @@ def test_the_wrapper_starts_each_episode_afresh_and_filter_leaves_its_memory_as_
         if memory is not None:
             before = [np.copy(field) for field in memory.tracker._tracks]
             fresh.shield.filter(observation, full_speed, memory)
-            after_again = memory.tracker._tracks
-            assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(before, after_again, strict=True))
+            kept = memory.tracker._tracks  # the memory given, after a second filter of it
+            assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(before, kept, strict=True))
         observation, memory = fresh._observation, after
 
 
