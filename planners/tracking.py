@@ -518,18 +518,6 @@ def _continued(
         previous.model_count,
         previous.reactive,
     )
-    dt, min_speed, min_turn_rate, steady_error = (
-        settings.dt,
-        settings.min_speed,
-        settings.min_turn_rate,
-        settings.steady_error,
-    )
-    min_velocity_error, reactive_memory, slowed_speed, preferences = (
-        settings.min_velocity_error,
-        settings.reactive_memory,
-        settings.slowed_speed,
-        settings.preferences,
-    )
     m, h = len(centres), headings.shape[1]
     n_headings, n_times, n_heading_count = np.zeros((m, h)), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
     n_turn_rate, n_errors, n_error_count = np.zeros(m), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
@@ -547,7 +535,7 @@ def _continued(
             last_centroids[j] = seen[k]
             n_headings[j], n_heading_count[j] = headings[k], heading_count[k]
             for i in range(h - heading_count[k], h):
-                n_times[j, i] = times[k, i] - dt
+                n_times[j, i] = times[k, i] - settings.dt
             # The change of velocity the old estimate did not foresee (the moved track's velocity is its prediction).
             n_errors[j] = errors[k]
             change = math.hypot(vx - velocity[k, 0], vy - velocity[k, 1])
@@ -555,7 +543,7 @@ def _continued(
             n_last[j], n_preferred[j] = last_velocity[k], preferred[k]
             n_model_errors[j], n_model_count[j] = model_errors[k], model_count[k]
         # Its heading now (unwrapped from its last) and its turn rate; one that stands has none.
-        if speed < min_speed:
+        if speed < settings.min_speed:
             n_headings[j], n_times[j], n_heading_count[j] = 0.0, 0.0, 0
         else:
             heading = math.atan2(vy, vx)
@@ -565,23 +553,23 @@ def _continued(
             n_heading_count[j] = _append(n_headings[j], n_heading_count[j], heading)
             if n_heading_count[j] >= 2:
                 rate = _slope(n_times[j], n_headings[j], n_heading_count[j])
-                n_turn_rate[j] = rate if abs(rate) >= min_turn_rate else 0.0
+                n_turn_rate[j] = rate if abs(rate) >= settings.min_turn_rate else 0.0
         error = _rms(n_errors[j], n_error_count[j])
-        n_top[j] = 0.0 if speed < min_speed else max(speed, top_speed[k] if paired else 0.0)
+        n_top[j] = 0.0 if speed < settings.min_speed else max(speed, top_speed[k] if paired else 0.0)
         n_orientation[j] = math.atan2(first_vertices[j, 1] - centres[j, 1], first_vertices[j, 0] - centres[j, 0])
         # How far its polygon turned over the period (for one that stands: turning on the spot).
         turn = abs(_remainder(n_orientation[j] - orientation[k])) if paired else 0.0
-        if paired and speed < min_speed:
+        if paired and speed < settings.min_speed:
             if not math.isnan(u_turn[k, 0]):
                 n_u_turn[j, :3], n_u_turn[j, 3] = u_turn[k, :3], u_turn[k, 3] + turn
             else:
                 was = math.hypot(velocity[k, 0], velocity[k, 1])
-                if turn > _SPIN and was >= min_speed:
+                if turn > _SPIN and was >= settings.min_speed:
                     n_u_turn[j, 0] = math.atan2(velocity[k, 1], velocity[k, 0])
                     n_u_turn[j, 1], n_u_turn[j, 2], n_u_turn[j, 3] = was, turn_rate[k], turn
         if not math.isnan(n_u_turn[j, 0]):
             # Once it has turned back by pi at the rate it turns now, it drives off on the arc it came on.
-            spin = turn / dt
+            spin = turn / settings.dt
             left = max(math.pi - n_u_turn[j, 3], 0.0)
             departures[j, 0] = left / spin if spin > 0.0 else math.inf
             departures[j, 1], departures[j, 2], departures[j, 3] = (
@@ -589,18 +577,20 @@ def _continued(
                 n_u_turn[j, 1],
                 n_u_turn[j, 2],
             )
-        if error > steady_error:
+        if error > settings.steady_error:
             n_unsteady[j] = 0
         elif paired and unsteady[k] >= 0:
             n_unsteady[j] = unsteady[k] + 1
-        velocity_error[j] = error if error >= min_velocity_error else 0.0
-        turn_estimate[j] = n_turn_rate[j] if error <= steady_error else 0.0
+        velocity_error[j] = error if error >= settings.min_velocity_error else 0.0
+        turn_estimate[j] = n_turn_rate[j] if error <= settings.steady_error else 0.0
         # Unexplained by its arc of late, or last period explained by the crowd model as well.
-        n_reactive[j] = (0 <= n_unsteady[j] < reactive_memory) or (preferences and paired and reactive[k])
-        if preferences:
+        n_reactive[j] = (0 <= n_unsteady[j] < settings.reactive_memory) or (
+            settings.preferences and paired and reactive[k]
+        )
+        if settings.preferences:
             # Reactive, or held back by others (a crowd agent slowed for them; it will speed up once they pass).
             # n_top is 0 for one that stands.
-            slowed = speed < n_top[j] - slowed_speed
+            slowed = speed < n_top[j] - settings.slowed_speed
             estimated[j] = (n_reactive[j] or slowed) and paired and n_top[j] > 0.0
             if not estimated[j]:
                 n_preferred[j, 0], n_preferred[j, 1] = (vx, vy) if n_top[j] > 0.0 else (0.0, 0.0)
