@@ -33,9 +33,9 @@ def _record_episode(
     observation, info = env.reset(seed=seed)
     captured = [capture()]
     velocities = [observation["velocity"]]
-    episode_start = True
+    episode_start, state = True, None
     while True:
-        action, _ = policy.predict(observation, episode_start=np.array([episode_start]), deterministic=True)
+        action, state = policy.predict(observation, state, episode_start=np.array([episode_start]), deterministic=True)
         episode_start = False
         observation, _, terminated, truncated, info = env.step(action)
         captured.append(capture())

@@ -122,7 +122,8 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
     - `n_obstacles`: moving obstacles (default: the family's, 6 for `crossing`).
     - `n_static`: static obstacles (default: the family's, 8 for `static`, 4 for `mixed`, 3 for `crowd`, else 0).
     - `obstacle_speed`: (lo, hi) range the moving obstacles' speeds are drawn from [m/s], 0 <= lo <= hi <= 5
-      (default: the family's, 0.14-0.84 for the line families, 0.2-1.2 for `arcs`, 1 for `circle_crossing`).
+      (default: the family's, 0.14-0.84 for the line families, 0.2-1.2 for `arcs`, 1 for `circle_crossing`, 0.5-1.2
+      for `crowd`).
     - `obstacle_motion`: `"linear"`, `"unicycle"` or `"crowd"` (default: the family's own; `linear` for the
       line families, which take all three).
     - `turn_rate`: (lo, hi) range of a unicycle obstacle's turn rate magnitude [rad/s], its sign random
@@ -273,7 +274,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
 
     def _load_suite(self, scenario: object, arguments: dict[str, Any]) -> tuple[Scene, ...]:
         """Return the scenes of a scene file or mapping, refusing the arguments that only families take."""
-        if isinstance(scenario, str) and not scenario.endswith((".yml", ".yaml", ".json")):
+        if isinstance(scenario, str) and not scenario.lower().endswith((".yml", ".yaml", ".json")):
             known = ", ".join(SCENARIOS)
             raise ValueError(
                 f"unknown scenario {scenario!r}; known scenarios: {known} (or a .yml, .yaml or .json scene file)"
@@ -394,7 +395,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             goal=world.scene.goal,
             goal_radius=self.goal_radius,
             obstacles=[polygon[:k] for polygon, k in zip(polygons, vertex_counts, strict=True)],
-            obstacle_velocities=world.velocities,
+            obstacle_velocities=world.velocities.copy(),
             path=np.array(self._path).reshape(-1, 2),
             bounds=_view_bounds(world.scene),
             collision=world.collided,
@@ -494,7 +495,8 @@ def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
     for name, weight in (weights or {}).items():
         if name not in REWARD_PARTS:
             raise ValueError(f"unknown reward part {name!r}; the parts are {', '.join(REWARD_PARTS)}")
-        if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight):
+        number = isinstance(weight, int | float | np.integer | np.floating) and not isinstance(weight, bool)
+        if not (number and math.isfinite(weight)):
             raise ValueError(f"reward weight {name!r} must be a finite number, got {weight!r}")
         merged[name] = float(weight)
     return merged

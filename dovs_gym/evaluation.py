@@ -135,9 +135,10 @@ def run_episode(policy: Policy, env: gym.Env[Any, Any], seed: int) -> EpisodeRec
     min_clearance = info["clearance"]
     discomfort_steps = 0
     x, y = info["robot_pose"][:2]
+    state = None  # a recurrent policy's memory, handed back to it as SB3's evaluate_policy does
     while True:
         start = time.perf_counter()
-        action, _ = policy.predict(observation, episode_start=np.array([not decisions]), deterministic=True)
+        action, state = policy.predict(observation, state, episode_start=np.array([not decisions]), deterministic=True)
         decisions.append(1e3 * (time.perf_counter() - start))
         observation, _, terminated, truncated, info = env.step(action)
         x_new, y_new = info["robot_pose"][:2]
@@ -373,26 +374,47 @@ def _project_name(path: Path) -> str:
 
 def _imported_files(module: str, packages: set[str]) -> set[Path]:
     """Return the source files of ``module`` and of every module it imports, transitively, that belong to one of
-    the top-level ``packages`` (read from their import statements, without importing anything)."""
+    the top-level ``packages`` (read from their import statements, relative ones too, without importing anything),
+    with the ``__init__`` files of the packages they are in (which importing them runs; what those import is not
+    followed: a package's ``__init__`` gathers its modules, and each result's own imports name what it uses)."""
     folders = {top: _package_folder(top) for top in packages}
-    found: set[Path] = set()
+    found: set[Path] = set()  # read, their imports followed
+    enclosing: set[Path] = set()  # the packages' __init__ files, not followed
     pending = [module]
     while pending:
-        path = _module_file(pending.pop(), folders)
+        name = pending.pop()
+        path = _module_file(name, folders)
         if path is None or path in found:
             continue
         found.add(path)
+        parts = name.split(".")
+        enclosing |= {p for i in range(1, len(parts)) if (p := _module_file(".".join(parts[:i]), folders))}
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 pending += [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                pending += [node.module] + [f"{node.module}.{alias.name}" for alias in node.names]
-    return found
+            elif isinstance(node, ast.ImportFrom) and (base := _imported_module(node, package)):
+                pending += [base] + [f"{base}.{alias.name}" for alias in node.names]
+    return found | enclosing
+
+
+def _imported_module(node: ast.ImportFrom, package: str) -> str | None:
+    """Return the absolute name of the module a ``from ... import`` in ``package`` imports from (None: a relative
+    import beyond the top-level package)."""
+    if node.level == 0:
+        return node.module
+    try:
+        return importlib.util.resolve_name("." * node.level + (node.module or ""), package)
+    except (ImportError, ValueError):
+        return None
 
 
 def _package_folder(top: str) -> Path | None:
     """Return the folder of the top-level package ``top`` (None for a plain module or no such package)."""
-    spec = importlib.util.find_spec(top)
+    try:
+        spec = importlib.util.find_spec(top)
+    except (ImportError, ValueError):  # __main__ (a script's or a notebook's), or a module without a spec
+        return None
     if spec is None or not spec.submodule_search_locations:
         return None
     return Path(next(iter(spec.submodule_search_locations))).resolve()
@@ -608,6 +630,7 @@ def evaluate(
     made = make_policy(policy, probe, **options) if isinstance(policy, str) else policy
     # An unknown policy or option, or a bad shield option, fails here, before any worker starts.
     settings = None if shield is None else _shielded(made, probe, shield).shield.settings()  # type: ignore[attr-defined]
+    probe.close()
     name = policy if isinstance(policy, str) else type(policy).__name__
     # Both read as the run starts, before the checkout can change under a long run.
     module = None if isinstance(policy, str) else type(policy).__module__

@@ -19,7 +19,8 @@ __all__ = ["GOAL_LIMIT", "Observation", "ObstacleObservation"]
 Observation = dict[str, NDArray[np.float32]]
 
 GOAL_LIMIT = 100.0
-"""The goal's coordinates in the robot frame are clipped to [-GOAL_LIMIT, GOAL_LIMIT] [m]."""
+"""The goal in the robot frame is observed at most this far [m]: a farther goal is observed at this distance, in its
+own direction (so each coordinate stays within [-GOAL_LIMIT, GOAL_LIMIT])."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +75,7 @@ class ObstacleObservation:
         goal = (c * gx + s * gy, -s * gx + c * gy)
         observation: Observation = {
             "velocity": np.array([v, w], np.float32),
-            "goal": np.array([min(max(g, -GOAL_LIMIT), GOAL_LIMIT) for g in goal], np.float32),
+            "goal": np.array(_within_limit(goal), np.float32),
             "obstacles": np.zeros((self.n_slots, MAX_VERTICES, 2), np.float32),
             "obstacle_velocities": np.zeros((self.n_slots, 2), np.float32),
             "obstacle_mask": np.zeros(self.n_slots, np.float32),
@@ -98,3 +99,11 @@ class ObstacleObservation:
             limit = TURN_RATE_LIMIT
             observation["obstacle_turn_rates"][:m] = np.clip(world.turn_rates[seen], -limit, limit)
         return observation, float(distances[order[0]]) - self.robot.radius
+
+
+def _within_limit(goal: tuple[float, float]) -> tuple[float, float]:
+    """Return the goal (x, y) [m], or where it is farther than `GOAL_LIMIT`, the point at that distance toward it."""
+    distance = math.hypot(*goal)
+    if distance <= GOAL_LIMIT:
+        return goal
+    return goal[0] * GOAL_LIMIT / distance, goal[1] * GOAL_LIMIT / distance

@@ -63,7 +63,8 @@ class DifferentialDriveRobot:
     def __post_init__(self) -> None:
         for name in ("radius", "wheel_base", "wheel_speed_max", "wheel_accel_max"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+            if not (number and math.isfinite(value) and value > 0):
                 raise ValueError(f"DifferentialDriveRobot.{name} must be a finite number > 0, got {value!r}")
 
     @property

@@ -183,8 +183,9 @@ class ObstacleSet:
         """Return the obstacles that a disc of ``radius`` [m], starting at the origin and moving no faster than
         ``speed`` [m/s], could touch within ``horizon`` [s]: those whose gap now is at most
         ``radius + (speed + |u_n|) horizon`` (for one on a path, its farthest displacement within the horizon for
-        ``|u_n| horizon``; for a hypothesis of `with_stopped`, within its time rather than the horizon). The others
-        cannot matter to any rollout of that length."""
+        ``|u_n| horizon``; for a hypothesis of `with_stopped`, within its time rather than the horizon), plus, for
+        one that turns, how far its points turn about its centre, ``min(|w_n| r_n horizon, 2 r_n)`` (r_n its
+        bounding circle's radius). The others cannot matter to any rollout of that length."""
         gaps = point_polygon_distance(np.zeros(2), self.polygons, self.edges)
         reach = radius + (speed + np.linalg.norm(self.velocities, axis=-1)) * np.minimum(self.until, horizon)
         if self.on_path.any():
@@ -193,6 +194,7 @@ class ObstacleSet:
             last = np.linalg.norm(self.paths[:, -1] - self.paths[:, -2], axis=-1) / self.path_step
             reach = np.where(self.on_path, radius + speed * horizon + travel + last * beyond, reach)
         reach += np.minimum(self.spread * horizon**1.5, MAX_MARGIN)
+        reach += np.minimum(np.abs(self.turn_rates) * self.radii * horizon, 2.0 * self.radii)
         return self.subset(gaps <= reach)
 
 

@@ -20,7 +20,9 @@ free gaps between them kept, is the DOVS.
 The model is exact up to a certified margin ``margin`` [m]: the grown polygons are grown by ``margin`` more and
 each path is sampled at arc-length steps of at most ``2 * margin``, every sample standing for the stretch of path
 within half a step of it. Any contact of the true robot is then caught (no velocity that collides is ever called
-free), and a velocity called colliding comes within ``2 * margin`` of an obstacle.
+free), and a velocity called colliding comes within ``2 * margin`` of an obstacle on a line; of a turning one,
+within ``2 * margin`` of the discs that hold it (`_cover`), which reach a little past the polygon (by at most what
+`_excess` measures: a few centimetres for the env's octagons, up to about 0.15 m for elongated polygons).
 
 Static obstacles (zero velocity) forbid every velocity that reaches them within the horizon; an obstacle whose
 band already holds the robot, or one that will sweep over the robot where it stands, forbids even ``v = 0``.
@@ -31,7 +33,8 @@ pieces of its chord along a: at each b both ends are an offset edge or a rounded
 uniform in ``alpha`` plus the critical ones whose circles are tangent to a band's edge; the queries sample the
 queried velocity's own circle, up to where it takes the robot within the horizon. Obstacles x samples are
 measured in compiled loops (numba, each operation in numpy's order), after a coarse test of blocks of samples
-against each obstacle's band. A turning obstacle is a disc, or an elongated one several smaller discs (`_cover`).
+against each obstacle's band. A turning obstacle is a disc, or an elongated one several smaller discs (`_cover`),
+each on its orbit about the obstacle's pivot (about its centre for one that turns on the spot, without speed).
 """
 
 from __future__ import annotations
@@ -147,7 +150,9 @@ class _Turning:
         """Return which obstacles move on lines, and the discs of the others, from their polygons (n, V, 2) [m],
         velocities (n, 2) [m/s] and turn rates (n,) [rad/s], grown by ``radius`` [m]."""
         speed = np.hypot(velocities[:, 0], velocities[:, 1])
-        turning = (turn_rates != 0.0) & (speed > 1e-9)
+        # One that turns on the spot (no speed, a turn rate: a bouncing obstacle's spin) is held by discs too, on
+        # orbits about its centre (one disc of the whole polygon stands there: its swept disc).
+        turning = turn_rates != 0.0
         if not turning.any():
             return ~turning, _NO_TURNING
         index = np.flatnonzero(turning)
@@ -1032,7 +1037,7 @@ class CollisionModel:
         robot: the robot's specification.
         horizon: contacts later than this are not collisions [s].
         margin: the certified margin: no colliding velocity is called free, and one called colliding comes
-            within ``2 * margin`` of an obstacle [m].
+            within ``2 * margin`` of an obstacle on a line (of a turning one's discs, `_cover`) [m].
     """
 
     robot: DifferentialDriveRobot

@@ -11,6 +11,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 from gymnasium.utils.env_checker import check_env
 
 import dovs_gym
@@ -49,6 +50,21 @@ def test_a_suite_plays_scene_seed_mod_len_and_fits_its_largest_scene() -> None:
     env.reset(seed=1)
     observation, _ = env.reset()
     assert observation["obstacle_mask"].sum() == 2
+
+
+def test_a_goal_beyond_the_limit_is_observed_in_its_own_direction() -> None:
+    from dovs_gym.observation import GOAL_LIMIT
+
+    far = {"robot": {"start": [0.0, 0.0, 0.2]}, "goal": [300.0, 0.0], "obstacles": []}
+    observation, _ = gym.make(dovs_gym.ENV_ID, scenario=far).reset(seed=0)
+    assert np.hypot(*observation["goal"]) == pytest.approx(GOAL_LIMIT, rel=1e-6)
+    assert np.arctan2(observation["goal"][1], observation["goal"][0]) == pytest.approx(-0.2, abs=1e-6)
+
+
+def test_a_scene_files_suffix_may_be_upper_case(tmp_path: Path) -> None:
+    path = tmp_path / "scene.YML"
+    path.write_text(yaml.safe_dump(scene(1)))
+    assert gym.make(dovs_gym.ENV_ID, scenario=str(path)).reset(seed=0)[0]["obstacle_mask"].sum() == 1
 
 
 def test_a_scene_without_obstacles_plays_with_one_empty_slot() -> None:

@@ -328,6 +328,50 @@ def test_a_saved_agents_fingerprint_covers_the_planner_code_its_observation_is_b
     assert source_fingerprint("DOVSPlanner", module=module) == source_fingerprint("dovs") != source_fingerprint()
 
 
+def test_a_fingerprint_follows_relative_imports_and_skips_a_scripts_main(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dovs_gym.evaluation import _imported_files, source_fingerprint
+
+    package = tmp_path / "plug"
+    package.mkdir()
+    (package / "__init__.py").write_text("from .policy import Policy\n")
+    (package / "policy.py").write_text("from .helper import gain\n\n\nclass Policy:\n    pass\n")
+    (package / "helper.py").write_text("gain = 1.0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    found = {p.name for p in _imported_files("plug.policy", {"plug"})}
+    assert found == {"__init__.py", "policy.py", "helper.py"}
+    # A policy class of a script or a notebook (__main__) has no package to follow: the simulator's code alone.
+    assert source_fingerprint("Policy", module="__main__") == source_fingerprint()
+
+
+def test_the_harness_hands_a_recurrent_policy_its_state_back() -> None:
+    class Counting:
+        """Goes straight; its state counts its decisions since its episode began."""
+
+        def __init__(self) -> None:
+            self.seen: list[object] = []
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+            self.seen.append(state)
+            count = 0 if episode_start is not None and episode_start[0] else int(state) + 1  # type: ignore[call-overload]
+            return np.array([1.0, 0.0], dtype=np.float32), count
+
+    policy = Counting()
+    run_episode(policy, gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=3), seed=0)
+    assert policy.seen[0] is None and policy.seen[1:] == list(range(len(policy.seen) - 1))
+
+
+def test_a_frames_velocities_are_its_own() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6, obstacle_motion="unicycle")
+    env.reset(seed=0)
+    frame = env.unwrapped.frame()  # type: ignore[attr-defined]
+    before = frame.obstacle_velocities.copy()
+    for _ in range(10):
+        env.step(np.array([0.0, 0.0], dtype=np.float32))
+    np.testing.assert_array_equal(frame.obstacle_velocities, before)
+
+
 def test_a_scene_files_evaluation_counts_its_own_moving_obstacles() -> None:
     from dovs_gym.scenes import load_scenes
 

@@ -29,6 +29,12 @@ def test_bad_robot_parameters_are_rejected(field: str, value: float) -> None:
         DifferentialDriveRobot(**{field: value})
 
 
+def test_robot_parameters_take_numpys_numbers_and_not_bools() -> None:
+    assert DifferentialDriveRobot(radius=np.float32(0.3)).radius == pytest.approx(0.3)
+    with pytest.raises(ValueError, match="radius"):
+        DifferentialDriveRobot(radius=True)  # type: ignore[arg-type]
+
+
 @given(st.floats(-1, 1), st.floats(-1, 1))
 def test_action_command_round_trip(a0: float, a1: float) -> None:
     v, w = ROBOT.action_to_command([a0, a1])

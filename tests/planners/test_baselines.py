@@ -104,6 +104,20 @@ def test_gaps_to_a_hand_made_square() -> None:
     assert first_contact_time(gaps, times, margin=0.25).tolist() == [math.inf, 1.0]
 
 
+def test_a_polygon_turning_on_the_spot_is_reachable_by_its_far_end() -> None:
+    """A 5 m bar 2 m off, turning on the spot at 0.65 rad/s (a bouncing obstacle at a wall), sweeps through a
+    robot that stands still: the obstacles it can touch within the horizon keep it."""
+    bar = np.array([[-2.5, -0.05], [2.5, -0.05], [2.5, 0.05], [-2.5, 0.05]]) + np.array([0.0, 2.4])
+    spinning = observation([bar], [(0.0, 0.0)])
+    spinning["obstacle_turn_rates"] = np.array([0.65, 0.0, 0.0, 0.0], np.float32)
+    obstacles = ObstacleSet.from_observation(spinning)
+    times = clearance_times(5.0, 5.0)
+    gaps = rollout_gaps(np.zeros((1, len(times), 2)), times, obstacles, ROBOT.radius, cap=1.0)
+    assert gaps.min() < 0.0  # it reaches the standing robot
+    assert len(obstacles.reachable(ROBOT.radius, 0.0, 5.0)) == 1
+    assert len(obstacles.reachable(ROBOT.radius, 0.0, 0.5)) == 0  # not in half a second
+
+
 def test_gaps_match_brute_force() -> None:
     rng = np.random.default_rng(1)
     for _ in range(20):

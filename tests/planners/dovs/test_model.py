@@ -116,7 +116,8 @@ def brute_force_clearance(
         else:  # the robot turned back about the obstacle's pivot: the pivot's frame turns with the obstacle
             centre = 0.5 * (polygon.min(axis=0) + polygon.max(axis=0))
             speed = float(np.hypot(*velocity))
-            pivot = centre + speed / turn_rate * np.array([-velocity[1], velocity[0]]) / speed
+            left = np.array([-velocity[1], velocity[0]])
+            pivot = centre + speed / turn_rate * left / speed if speed > 0.0 else centre  # on the spot: its centre
             angle = -float(turn_rate) * t
             rx, ry = x - pivot[0], y - pivot[1]
             px = pivot[0] + np.cos(angle) * rx - np.sin(angle) * ry
@@ -243,6 +244,21 @@ def test_turning_polygons_match_brute_force_conservatively() -> None:
     assert false_free == 0.0
     # Up to 1.2 m long and half as wide, held by up to four discs (`_cover`): 4.6 % conservative here (7.9 % as
     # the one disc about each polygon).
+    assert false_colliding < 0.05, false_colliding
+
+
+def spinning_scene(rng: np.random.Generator, n_obstacles: int = 12) -> dict[str, NDArray[np.float32]]:
+    """Return `turning_scene`'s polygons (any shape) turning on the spot: no speed, their turn rates kept, as a
+    bouncing obstacle turns at a wall."""
+    obs = turning_scene(rng, n_obstacles, discs=False)
+    obs["obstacle_velocities"][:] = 0.0
+    return obs
+
+
+def test_polygons_turning_on_the_spot_match_brute_force_conservatively() -> None:
+    false_free, false_colliding, contacts, clear = error_rates(20, 300, seed=5, scene=spinning_scene)
+    assert contacts > 500 and clear > 1000
+    assert false_free == 0.0  # each is held by discs on orbits about its centre, not taken to stand still
     assert false_colliding < 0.05, false_colliding
 
 
