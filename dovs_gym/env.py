@@ -132,7 +132,8 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
       tests).
     - `observe_turn_rates`: add the `obstacle_turn_rates` key to the observation (default False).
     - `time_limit`: [s], overriding the family's or scene's.
-    - `goal_distance`: start-goal distance [m].
+    - `goal_distance`: start-goal distance [m] of the line families, `static`, `mixed` and `crowd` (`arcs`,
+      `circle_crossing`, the paper's scenes and scene files place their own goals).
     - `dt`: control period [s]; `substeps`: physics substeps per period.
     - `goal_radius`: [m]; `sensor_range`: [m]; `max_obstacles`: N, the obstacle slots (default: all obstacles).
     - `robot`: `"dovs"` (the DOVS group's robot, the default), `"crowdnav"` (CrowdNav's robot as a differential
