@@ -1168,9 +1168,11 @@ class DOVS(CollisionModel):
         t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
         t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
         Pc1, Pc2: the points of the robot's circle where v1 and v2 are decided, (n, 2) [m].
-        ttc: the earliest time any admissible speed of the interval meets its obstacle [s].
-        obstacle_order: the observation slots of the obstacles that forbid any velocity, soonest first [-].
-        obstacle_ttc: the earliest time to collision of each of those [s].
+        ttc: the earliest time any admissible speed of the interval meets its obstacle [s] (inf where none does:
+            the interval lies above the ray's admissible speeds).
+        obstacle_order: the observation slots of the obstacles that forbid any velocity, soonest first (those that
+            no admissible velocity meets last) [-].
+        obstacle_ttc: the earliest time to collision of each of those [s] (inf: no admissible velocity).
     """
 
     alpha: FloatArray
@@ -1298,9 +1300,11 @@ def _dov(
     ray = paths.path[point // _BLOCK]
     s, half_step = paths.s[point], paths.half_step[ray]
     lo, hi = _speed_bounds(s, half_step, t_in, t_out, horizon)
-    # The earliest contact of an admissible speed at each sample: the fastest that meets it, or t_in.
+    # The earliest contact of an admissible speed at each sample: the fastest that meets it, or t_in; none where
+    # every speed that meets it is above the ray's admissible one.
     top = np.minimum(hi, v_adm[ray])
     contact = np.maximum(t_in, np.divide(s - half_step, top, out=np.zeros_like(top), where=top > 0.0))
+    contact[lo > v_adm[ray]] = np.inf
     # A run: successive samples of one circle for one obstacle.
     start = np.ones(point.size, dtype=bool)
     start[1:] = (point[1:] != point[:-1] + 1) | (obstacle[1:] != obstacle[:-1]) | (ray[1:] != ray[:-1])
@@ -1326,7 +1330,7 @@ def _dov(
     slot_run = obstacles.slot[obstacle[first]]
     obstacle_ttc = np.full(obstacles.slot.size, np.inf)
     np.minimum.at(obstacle_ttc, obstacle[first], ttc)
-    hit = np.flatnonzero(np.isfinite(obstacle_ttc))
+    hit = np.unique(obstacle[first])
     by_time = hit[np.argsort(obstacle_ttc[hit], kind="stable")]
     return {
         "ray": ray_run[order],

@@ -457,6 +457,17 @@ def test_a_static_obstacle_blocks_what_reaches_it_within_the_horizon() -> None:
     assert model.obstacle_ttc == pytest.approx(model.ttc[straight])
 
 
+def test_an_obstacle_that_only_speeds_above_the_admissible_meet_has_no_time_to_collision() -> None:
+    """A fast obstacle crosses 2 m ahead in the first half second: only 3 m/s and more would meet it, so it
+    forbids velocities (its intervals) but none that the robot can drive, and no time to collision is finite."""
+    model = compute_dovs(observation([square((2.0, -1.0), 0.2)], [(0.0, 3.0)]), ROBOT, HORIZON)
+    straight = model.ray == np.flatnonzero(np.isinf(model.R))[0]
+    assert straight.any() and np.all(model.v1[straight] > ROBOT.v_max)
+    assert np.all(np.isinf(model.ttc))
+    assert model.obstacle_order.tolist() == [0] and np.isinf(model.obstacle_ttc).all()
+    assert not model.collides(np.linspace(0.0, ROBOT.v_max, 8), np.zeros(8)).any()
+
+
 def test_an_obstacle_touching_the_robot_now_forbids_everything() -> None:
     model = compute_dovs(observation([square((0.5, 0.0), 0.3)], [(0.3, 0.3)]), ROBOT, HORIZON)
     v, w = admissible_velocities(np.random.default_rng(0), 200)
