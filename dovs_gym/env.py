@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from dovs_gym.crowd import OrcaSettings
 from dovs_gym.motion import CrowdMotion
 from dovs_gym.observation import Observation, ObstacleObservation
-from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.robot import DifferentialDriveRobot, is_real
 from dovs_gym.scenarios import (
     MOTIONS,
     SCENARIOS,
@@ -454,7 +454,7 @@ def _count(name: str, value: int | None, default: int, minimum: int = 0) -> int:
 
 def _positive(name: str, value: float) -> float:
     """Return a validated finite positive number."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+    if not is_real(value):
         raise TypeError(f"{name} must be a finite number > 0, got {value!r}")
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a finite number > 0, got {value}")
@@ -496,8 +496,7 @@ def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
     for name, weight in (weights or {}).items():
         if name not in REWARD_PARTS:
             raise ValueError(f"unknown reward part {name!r}; the parts are {', '.join(REWARD_PARTS)}")
-        number = isinstance(weight, int | float | np.integer | np.floating) and not isinstance(weight, bool)
-        if not (number and math.isfinite(weight)):
+        if not (is_real(weight) and math.isfinite(weight)):
             raise ValueError(f"reward weight {name!r} must be a finite number, got {weight!r}")
         merged[name] = float(weight)
     return merged

@@ -15,13 +15,20 @@ The robot never drives backwards: commands have ``v >= 0``, the upper half of th
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["DifferentialDriveRobot", "WheelSegment"]
+__all__ = ["DifferentialDriveRobot", "WheelSegment", "is_real"]
+
+
+def is_real(value: object) -> bool:
+    """Return whether ``value`` is a real number, Python's or numpy's (a bool is not: ``True`` is no length)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
 
 Speed = TypeVar("Speed", float, NDArray[np.float64])
 
@@ -63,8 +70,7 @@ class DifferentialDriveRobot:
     def __post_init__(self) -> None:
         for name in ("radius", "wheel_base", "wheel_speed_max", "wheel_accel_max"):
             value = getattr(self, name)
-            number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-            if not (number and math.isfinite(value) and value > 0):
+            if not (is_real(value) and math.isfinite(value) and value > 0):
                 raise ValueError(f"DifferentialDriveRobot.{name} must be a finite number > 0, got {value!r}")
 
     @property

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from dovs_gym.crowd import OrcaSettings
 from dovs_gym.geometry import point_polygon_distance
 from dovs_gym.motion import CrowdMotion, LinearMotion, MotionSpec, StaticMotion, UnicycleMotion, WaypointMotion
+from dovs_gym.robot import is_real
 from dovs_gym.scenarios import MAX_VERTICES, SPEED_LIMIT, TURN_RATE_LIMIT, Obstacle, Scene
 
 __all__ = [
@@ -106,8 +107,7 @@ def load_scenes(source: str | os.PathLike[str] | Mapping[str, Any], *, robot_rad
         ValueError: the file cannot be read or is not a valid scene file; the message names the file, the scene's
             index in a suite, the obstacle's index and the field.
     """
-    valid = not isinstance(robot_radius, bool) and isinstance(robot_radius, numbers.Real)
-    if not (valid and 0.0 < robot_radius < math.inf):
+    if not (is_real(robot_radius) and 0.0 < robot_radius < math.inf):
         raise ValueError(f"robot_radius must be a finite number > 0 [m], got {robot_radius!r}")
     name = _MAPPING_NAME if isinstance(source, Mapping) else os.fspath(source)
     try:
@@ -512,7 +512,7 @@ def _number(
     value: Any, path: str, *, low: float | None = None, low_open: bool = False, high: float | None = None
 ) -> float:
     """Return a finite number (never a bool) as a float, within ``low`` (excluded if ``low_open``) and ``high``."""
-    ok = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(float(value))
+    ok = is_real(value) and math.isfinite(float(value))
     if ok and low is not None:
         ok = float(value) > low if low_open else float(value) >= low
     if ok and high is not None:

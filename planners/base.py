@@ -12,7 +12,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.robot import DifferentialDriveRobot, is_real
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -95,8 +95,7 @@ def check_number(owner: str, name: str, value: float, *, minimum: float, inclusi
         ValueError: naming ``owner``'s argument ``name`` and what is allowed.
     """
     bound = ">=" if inclusive else ">"
-    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not (number and math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
+    if not (is_real(value) and math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
         raise ValueError(f"{owner} {name} must be a finite number {bound} {minimum:g}, got {value!r}")
     return float(value)
 

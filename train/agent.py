@@ -149,14 +149,10 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any], **options: Any) -> Agen
             f"observation type {kind!r} gives {expected} on this env: the model and its config do not match "
             "(or the env has another number of obstacle slots than the model was trained on)"
         )
-    normalizer = None
-    if config.get("normalize"):
-        stats = companion(path, "vecnormalize.pkl")
-        if not stats.is_file():
-            raise ValueError(f"{path}: its config says the observations were normalised, but {stats} is missing")
-        with open(stats, "rb") as f:
-            normalizer = pickle.load(f)
-        normalizer.training = False
+    stats = companion(path, "vecnormalize.pkl")
+    if config.get("normalize") and not stats.is_file():
+        raise ValueError(f"{path}: its config says the observations were normalised, but {stats} is missing")
+    normalizer = _normalizer(stats) if config.get("normalize") else None
     return Agent(model, observation, normalizer, frame_stack, unwrapped.robot, unwrapped.dt)
 
 
@@ -187,13 +183,16 @@ def _plain_agent(path: Path, env: gym.Env[Any, Any], algo: str | None = None) ->
             f"{env.observation_space}; its policy expects {model.observation_space} (a model of python -m train "
             "needs the config.yml the run wrote beside it)"
         )
-    normalizer = None
     stats = companion(path, "vecnormalize.pkl")
-    if stats.is_file():
-        with open(stats, "rb") as f:
-            normalizer = pickle.load(f)
-        normalizer.training = False
-    return Agent(model, observation, normalizer, 1, unwrapped.robot, unwrapped.dt)
+    return Agent(model, observation, _normalizer(stats) if stats.is_file() else None, 1, unwrapped.robot, unwrapped.dt)
+
+
+def _normalizer(stats: Path) -> VecNormalize:
+    """Return the VecNormalize saved at ``stats``, its statistics frozen (only read: it is never stepped)."""
+    with open(stats, "rb") as f:
+        normalizer: VecNormalize = pickle.load(f)
+    normalizer.training = False
+    return normalizer
 
 
 def stacked_space(space: spaces.Space[Any], frame_stack: int) -> spaces.Space[Any]:
