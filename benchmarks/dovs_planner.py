@@ -1,17 +1,20 @@
 """Time per decision of the DOVS planner at 5, 12 and 25 obstacles, and the time spent in each step of Table I.
 
 Decisions are timed on the observations of real crossing episodes driven by the planner itself, after one
-episode that is not timed (the first calls of the compiled kernels load them). Each step's share comes from timing
-the planner's own functions (the tracker, the model, the strategy, the seeds and their clearance checks, the
-optimisation) with a wrapper around each. Times are the thread's CPU time (``--clock cpu``, the default), which
-other load on the machine does not inflate, or wall-clock time (``--clock wall``).
+episode that is not timed (the first calls of the compiled kernels load them). The decisions' times come from runs
+of the planner as it is; each step's share from one more run of the same episodes that times the planner's own
+functions (the tracker, the model, the strategy, the seeds and their clearance checks, the optimisation) with a
+wrapper around each, whose own cost (a few microseconds a call, tens of calls a decision) stays out of the
+decisions' times. Times are the thread's CPU time (``--clock cpu``, the default), which other load on the machine
+inflates less than wall-clock time (``--clock wall``), though a busy machine still slows every decision.
 
 The planner weighs new seeds once in ``reseed_every`` periods (3 by default: `DOVSPlanner`); ``--reseed-every 1``
 times Table I as the paper has it, new seeds every period. The ``seeded`` column is the share of decisions that
 built the DOVS and seeds.
 
 The same episodes are the same decisions, so ``--repeats N`` times them N times over: a row per run, then the
-median of the runs' medians and p95s, since a machine's speed can drift from one run to the next.
+median of the runs' medians and p95s, since a machine's speed can drift from one run to the next, and the steps'
+shares.
 
     python benchmarks/dovs_planner.py [--episodes 5] [--motion unicycle] [--counts 12] [--reseed-every 1] [--repeats 3]
 """
@@ -32,7 +35,7 @@ import dovs_gym
 import planners.dovs.planner as planner_module
 from planners import DOVSPlanner
 
-STEPS = {
+STEPS: dict[str, str | tuple[str, ...]] = {
     "tracked (the obstacle tracker)": "tracked",
     "map_obj + merge_obj (compute_dovs)": "compute_dovs",
     "detect_obj": "detect_obj",
@@ -95,12 +98,6 @@ def main() -> None:
     args = parser.parse_args()
     global clock
     clock = CLOCKS[args.clock]
-    spent: dict[str, float] = defaultdict(float)
-    for label, names in STEPS.items():
-        for name in (names,) if isinstance(names, str) else names:
-            setattr(planner_module, name, timed(spent, label, getattr(planner_module, name)))
-    DOVSPlanner._conflict_time = timed(spent, "clearance checks", DOVSPlanner._conflict_time)  # type: ignore[method-assign]
-
     columns = " | ".join(f"{k} ms" for k in [*STEPS, "clearance checks"])
     print(f"| obstacles | decisions | seeded | median ms | p95 ms | {columns} |")
     print("|---:|---:|---:|---:|---:|" + "---:|" * (len(STEPS) + 1))
@@ -112,15 +109,40 @@ def main() -> None:
         timed_decisions(env, planner, [_WARM_UP_SEED])  # numba loads its compiled code on first use: not timed
         runs = []
         for _ in range(args.repeats):
-            spent.clear()
             ms, seeded = timed_decisions(env, planner, range(args.episodes))
             runs.append((np.median(ms), np.percentile(ms, 95)))
-            shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
             share = f"{100 * seeded / len(ms):.0f} %"
-            print(f"| {n} | {len(ms)} | {share} | {runs[-1][0]:.1f} | {runs[-1][1]:.1f} | {shares} |")
+            print(f"| {n} | {len(ms)} | {share} | {runs[-1][0]:.1f} | {runs[-1][1]:.1f} |" + " |" * (len(STEPS) + 1))
         if args.repeats > 1:
             median, p95 = np.median(runs, axis=0)
             print(f"| {n}, median of {args.repeats} runs | | | {median:.1f} | {p95:.1f} |" + " |" * (len(STEPS) + 1))
+        spent = step_times(env, planner, range(args.episodes))
+        shares = " | ".join(f"{1e3 * spent[k] / len(ms):.2f}" for k in [*STEPS, "clearance checks"])
+        print(f"| {n}, steps (a run with the wrappers) | | | | | {shares} |")
+
+
+def step_times(env: gym.Env[Any, Any], planner: DOVSPlanner, seeds: Sequence[int]) -> dict[str, float]:
+    """Return the time [s] spent in each of `STEPS` (and the clearance checks) over the episodes of ``env`` reset
+    with ``seeds``, timed by wrappers around the planner's functions, which are put back afterwards."""
+    spent: dict[str, float] = defaultdict(float)
+    originals = {name: getattr(planner_module, name) for names in STEPS.values() for name in _names(names)}
+    conflict_time = DOVSPlanner._conflict_time
+    try:
+        for label, names in STEPS.items():
+            for name in _names(names):
+                setattr(planner_module, name, timed(spent, label, originals[name]))
+        DOVSPlanner._conflict_time = timed(spent, "clearance checks", conflict_time)  # type: ignore[method-assign]
+        timed_decisions(env, planner, seeds)
+    finally:
+        for name, function in originals.items():
+            setattr(planner_module, name, function)
+        DOVSPlanner._conflict_time = conflict_time  # type: ignore[method-assign]
+    return spent
+
+
+def _names(names: str | tuple[str, ...]) -> tuple[str, ...]:
+    """Return a `STEPS` entry's function names."""
+    return (names,) if isinstance(names, str) else names
 
 
 def timed_decisions(
