@@ -82,6 +82,7 @@ def demo(args: argparse.Namespace) -> None:
 
 def evaluate(args: argparse.Namespace) -> None:
     """Score a policy on seeded episodes, print the metrics and optionally write them as JSON and CSV."""
+    from dovs_gym.evaluation import RecordLog
     from dovs_gym.evaluation import evaluate as run
 
     env_kwargs = _json_object("evaluate", "--env-kwargs", args.env_kwargs)
@@ -112,11 +113,14 @@ def evaluate(args: argparse.Namespace) -> None:
     except (ValueError, TypeError) as error:
         raise SystemExit(f"dovs-gym evaluate: {error}") from error
     print(result.table())
-    if args.json:
+    if records is not None:
         result.write_json(args.json)
-        if records is not None:
-            records.unlink()  # the JSON holds them all now
         print(f"wrote {args.json}")
+        others = RecordLog.seeds(records) - {record.seed for record in result.records}
+        if others:  # a resumed file's records of other seeds stay for a later run of those
+            print(f"kept {records}: it also holds the records of {len(others)} seeds outside {args.json}")
+        else:
+            records.unlink(missing_ok=True)  # the JSON holds them all now
     if args.csv:
         result.write_csv(args.csv)
         print(f"wrote {args.csv}")

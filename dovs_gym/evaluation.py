@@ -18,11 +18,13 @@ from __future__ import annotations
 import ast
 import csv
 import hashlib
+import importlib
 import importlib.util
 import json
 import math
 import os
 import subprocess
+import sys
 import tempfile
 import time
 import uuid
@@ -39,6 +41,7 @@ import numpy as np
 
 import dovs_gym
 from dovs_gym import ENV_ID
+from dovs_gym.scenarios import SCENARIOS
 
 __all__ = [
     "BACKENDS",
@@ -55,6 +58,7 @@ __all__ = [
     "policy_names",
     "run_episode",
     "run_seeds",
+    "scene_fingerprint",
     "source_commit",
     "source_fingerprint",
     "summarize",
@@ -216,6 +220,7 @@ class Evaluation:
         version: the version of dovs_gym that ran it.
         commit: the git commit of the source that ran it, None where it is not a git checkout.
         source: the fingerprint of the code that ran it (`source_fingerprint`).
+        scene: where ``scenario`` is a scene file, the fingerprint of its contents (`scene_fingerprint`); else None.
     """
 
     policy: str
@@ -230,6 +235,7 @@ class Evaluation:
     version: str = dovs_gym.__version__
     commit: str | None = None
     source: str | None = None
+    scene: str | None = None
 
     @property
     def metrics(self) -> dict[str, float]:
@@ -250,6 +256,7 @@ class Evaluation:
             "version": self.version,
             "commit": self.commit,
             "source": self.source,
+            "scene": self.scene,
             # JSON has no NaN or inf: a metric without data (no success to time, no obstacle to clear) is null.
             "metrics": {name: value if math.isfinite(value) else None for name, value in self.metrics.items()},
             "records": [
@@ -353,8 +360,12 @@ def source_fingerprint(policy: str | None = None, shielded: bool = False, module
     elif policy is not None and Path(policy).is_file():
         loader = _entry_points(POLICY_FILES_GROUP).get(Path(policy).suffix.lstrip("."))
         module = None if loader is None else loader.module
-        digest.update(Path(policy).read_bytes())
-    if module is not None:
+        for path in _saved_files(Path(policy), module):
+            digest.update(path.name.encode())
+            digest.update(path.read_bytes())
+    if module == "__main__":
+        files |= _script_files()
+    elif module is not None:
         files |= _imported_files(module, {*_PROJECT_PACKAGES, module.partition(".")[0]})
     if shielded:
         files |= _imported_files("planners.shield", set(_PROJECT_PACKAGES))
@@ -362,6 +373,28 @@ def source_fingerprint(policy: str | None = None, shielded: bool = False, module
         digest.update(_project_name(path).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
+
+
+def scene_fingerprint(scenario: str | os.PathLike[str] | Mapping[str, Any]) -> str | None:
+    """Return a SHA-256 (16 hex digits) of a scene file's contents, None for a family's name or a scene mapping
+    (which the run's ``env_kwargs`` hold): a run on an edited scene file is another run."""
+    if isinstance(scenario, Mapping) or scenario in SCENARIOS or not Path(scenario).is_file():
+        return None
+    return hashlib.sha256(Path(scenario).read_bytes()).hexdigest()[:16]
+
+
+def _saved_files(path: Path, module: str | None) -> list[Path]:
+    """Return the files that loading the policy saved at ``path`` reads: those its loader's module names with
+    ``saved_files(path)`` (a trained agent's config and normalisation beside its model), else the file alone."""
+    files = None if module is None else getattr(importlib.import_module(module), "saved_files", None)
+    return [path] if files is None else list(files(path))
+
+
+def _script_files() -> set[Path]:
+    """Return the script that runs as ``__main__`` (a policy class defined in it), none for a notebook or a shell,
+    which have no file (their classes are fingerprinted by the simulator's code alone)."""
+    script = getattr(sys.modules.get("__main__"), "__file__", None)
+    return {Path(script).resolve()} if script is not None and Path(script).is_file() else set()
 
 
 def _project_name(path: Path) -> str:
@@ -522,15 +555,7 @@ class RecordLog:
         Raises:
             ValueError: the file holds another run's records (with ``"error"``).
         """
-        if not self.path.is_file():
-            return {}
-        lines = []
-        with open(self.path) as f:
-            for text in f:
-                try:
-                    lines.append(json.loads(text))
-                except json.JSONDecodeError:
-                    break  # the line an interruption cut short, the last
+        lines = _json_lines(self.path)
         if not lines or lines[0] != {"run": self.run}:
             if other_run == "ignore":
                 return {}
@@ -555,6 +580,26 @@ class RecordLog:
         """Add one record to the file."""
         with open(self.path, "a") as f:
             f.write(json.dumps(asdict(record)) + "\n")
+
+    @staticmethod
+    def seeds(path: str | os.PathLike[str]) -> set[int]:
+        """Return the seeds of the records in the file at ``path``, whatever run they are of (none if it is missing)."""
+        return {line["seed"] for line in _json_lines(Path(path))[1:]}
+
+
+def _json_lines(path: Path) -> list[Any]:
+    """Return the values of a JSON-lines file's lines ([] if it is missing), up to a last line cut short (a run
+    killed while writing it)."""
+    if not path.is_file():
+        return []
+    lines = []
+    with open(path) as f:
+        for text in f:
+            try:
+                lines.append(json.loads(text))
+            except json.JSONDecodeError:
+                break
+    return lines
 
 
 def evaluate(
@@ -601,6 +646,8 @@ def evaluate(
     """
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     if not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     if backend not in BACKENDS:
@@ -635,12 +682,15 @@ def evaluate(
     # Both read as the run starts, before the checkout can change under a long run.
     module = None if isinstance(policy, str) else type(policy).__module__
     source, commit = source_fingerprint(name, shielded=shield is not None, module=module), source_commit()
+    scene = scene_fingerprint(scenario)
     work = Work(policy, kwargs, options, None if shield is None else dict(shield))
     seeds = list(range(seed, seed + episodes))
     log = None
     kept: dict[int, EpisodeRecord] = {}
     if records_file is not None:
         what = {"policy": name, "env_kwargs": kwargs, "policy_kwargs": options, "shield": settings, "source": source}
+        if scene is not None:  # a scene file's run is its contents' (and the records of a family stay as they were)
+            what["scene"] = scene
         log = RecordLog(records_file, what)
         kept = log.read(other_run) if resume else {}
         log.start(kept)  # every record of the same run stays, these seeds' or not
@@ -664,6 +714,7 @@ def evaluate(
         shield=settings,
         commit=commit,
         source=source,
+        scene=scene,
     )
 
 

@@ -32,6 +32,11 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--eval-every", type=int, default=50_000, help="env steps between evaluations (0: none)")
     parser.add_argument("--eval-episodes", type=int, default=50)
     parser.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps between checkpoints")
+    parser.add_argument(
+        "--save-replay-buffer",
+        action="store_true",
+        help="SAC, TD3: save the replay buffer with each checkpoint and the model, for --resume to load",
+    )
     parser.add_argument("--vec-env", default="auto", choices=("auto", "subproc", "dummy"))
     parser.add_argument("--hyperparams", default=None, help="another hyperparameter file")
     parser.add_argument("--shield", action="store_true", help="train behind the DOVS safety shield (ShieldWrapper)")
@@ -97,6 +102,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         eval_every=args.eval_every,
         eval_episodes=args.eval_episodes,
         checkpoint_every=args.checkpoint_every,
+        save_replay_buffer=args.save_replay_buffer,
         vec_env=args.vec_env,
         hyperparams=Path(args.hyperparams) if args.hyperparams else None,
         shield=args.shield,

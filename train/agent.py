@@ -28,7 +28,7 @@ from planners.base import episode_starts, unbatched
 from train.config import ALGOS, companion, read_config
 from train.observations import make_observation
 
-__all__ = ["Agent", "load_agent", "stacked_space"]
+__all__ = ["Agent", "load_agent", "saved_files", "stacked_space"]
 
 
 class Agent:
@@ -154,6 +154,13 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any], **options: Any) -> Agen
         raise ValueError(f"{path}: its config says the observations were normalised, but {stats} is missing")
     normalizer = _normalizer(stats) if config.get("normalize") else None
     return Agent(model, observation, normalizer, frame_stack, unwrapped.robot, unwrapped.dt)
+
+
+def saved_files(model_path: str | Path) -> list[Path]:
+    """Return the files that loading the agent saved at ``model_path`` reads (`load_agent`): the model,
+    and its config and VecNormalize statistics where they exist (the harness's fingerprint of a saved agent)."""
+    path = Path(model_path)
+    return [path, *(file for name in ("config.yml", "vecnormalize.pkl") if (file := companion(path, name)).is_file())]
 
 
 def _plain_agent(path: Path, env: gym.Env[Any, Any], algo: str | None = None) -> Agent:

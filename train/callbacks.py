@@ -67,6 +67,19 @@ class HarnessEvalCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._next = (self.num_timesteps // self.every + 1) * self.every
+        self._drop_later_rows()
+
+    def _drop_later_rows(self) -> None:
+        """Drop the csv's rows of steps past the model's: a run resumed from a checkpoint older than its last
+        evaluation (after a crash) trains those steps again, and evaluates them anew."""
+        if not self.csv_path.is_file():
+            return
+        with open(self.csv_path, newline="") as f:
+            header, *rows = list(csv.reader(f))
+        kept = [row for row in rows if int(row[0]) <= self.num_timesteps]
+        if len(kept) < len(rows):
+            with open(self.csv_path, "w", newline="") as f:
+                csv.writer(f).writerows([header, *kept])
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:

@@ -2,7 +2,8 @@
 
 ``train/hyperparams/ALGO.yml`` maps a key to a section: the algorithm's own constructor arguments plus the zoo's
 keys (`ZOO_KEYS`). The section for a run is ``SCENARIO-OBS`` if the file has it (``crossing-dovs``), else
-``SCENARIO``, else ``default``. As in the zoo, ``learning_rate`` and ``clip_range`` may be ``lin_X`` (a linear
+``default-OBS`` (the observation's defaults, ``default-dovs``: a scenario's own section is the raw observation's),
+else ``SCENARIO``, else ``default``. As in the zoo, ``learning_rate`` and ``clip_range`` may be ``lin_X`` (a linear
 decay from X to 0), and ``policy_kwargs`` a mapping whose ``activation_fn`` names a torch activation.
 """
 
@@ -11,6 +12,7 @@ from __future__ import annotations
 import importlib.metadata
 import inspect
 import platform
+import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 __all__ = [
     "ALGOS",
+    "CHECKPOINT",
     "HYPERPARAMS_DIR",
     "ZOO_KEYS",
     "algorithm",
@@ -123,11 +126,10 @@ def load_hyperparams(algo: str, scenario: str, obs: str, path: str | Path | None
         sections = yaml.safe_load(f) or {}
     if not isinstance(sections, dict):
         raise ValueError(f"{file}: expected a mapping of keys to sections, got {type(sections).__name__}")
-    for key in (f"{scenario}-{obs}", scenario, "default"):
-        if key in sections:
-            break
-    else:
-        raise ValueError(f"{file} has no section {scenario}-{obs}, {scenario} or default; it has {sorted(sections)}")
+    keys = (f"{scenario}-{obs}", f"default-{obs}", scenario, "default")
+    key = next((key for key in keys if key in sections), None)
+    if key is None:
+        raise ValueError(f"{file} has no section {', '.join(keys)}; it has {sorted(sections)}")
     section = dict(sections[key] or {})
     unknown = sorted(set(section) - algorithm_kwargs_allowed(algo))
     if unknown:
@@ -191,13 +193,28 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def companion(model_path: str | Path, name: str) -> Path:
-    """Return the file ``name`` (``config.yml``, ``vecnormalize.pkl``) that belongs to a model file.
+CHECKPOINT = re.compile(r"model_(\d+)_steps")
+"""The stem of a run's checkpoint (``checkpoints/model_N_steps.zip``, SB3's `CheckpointCallback` named ``model``)."""
 
-    ``DIR/model.zip`` has ``DIR/config.yml``; any other ``DIR/NAME.zip`` (a shipped agent) has ``DIR/NAME.config.yml``.
+
+def companion(model_path: str | Path, name: str) -> Path:
+    """Return the file ``name`` (``config.yml``, ``vecnormalize.pkl``, ``replay_buffer.pkl``) that belongs to a model
+    file.
+
+    ``DIR/model.zip`` has ``DIR/config.yml``; a checkpoint of its run, ``DIR/checkpoints/model_N_steps.zip``, has the
+    run's ``DIR/config.yml`` and the checkpoint's own ``DIR/checkpoints/model_vecnormalize_N_steps.pkl`` (SB3's
+    names); any other ``DIR/NAME.zip`` (a shipped agent) has ``DIR/NAME.config.yml``.
     """
     path = Path(model_path)
-    return path.with_name(name) if path.stem == "model" else path.with_name(f"{path.stem}.{name}")
+    if path.stem == "model":
+        return path.with_name(name)
+    checkpoint = CHECKPOINT.fullmatch(path.stem)
+    if checkpoint is not None and path.parent.name == "checkpoints":
+        if name == "config.yml":
+            return path.parent.parent / name
+        stem, _, suffix = name.rpartition(".")
+        return path.with_name(f"model_{stem}_{checkpoint.group(1)}_steps.{suffix}")
+    return path.with_name(f"{path.stem}.{name}")
 
 
 def write_config(path: str | Path, config: Mapping[str, Any]) -> None:

@@ -1,16 +1,17 @@
 """One training run: build the vectorised env, the algorithm and the callbacks, learn, and save what rebuilds it.
 
 A run's folder holds ``model.zip``, ``config.yml`` (everything that rebuilds the run), ``vecnormalize.pkl``
-(with normalisation), ``checkpoints/``, ``tb/`` (TensorBoard), ``evaluations.csv`` and ``learning_curve.png``
-(the harness's rates against env steps).
+(with normalisation), ``replay_buffer.pkl`` (SAC and TD3 with ``save_replay_buffer``), ``checkpoints/``, ``tb/``
+(TensorBoard), ``evaluations.csv`` and ``learning_curve.png`` (the harness's rates against env steps).
 """
 
 from __future__ import annotations
 
+import ast
 import functools
-import re
 import shutil
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecFrameStack, VecNormalize
 
 from dovs_gym import ENV_ID
@@ -27,6 +29,7 @@ from dovs_gym.scenarios import SCENARIOS
 from train.agent import stacked_space
 from train.callbacks import HarnessEvalCallback, UpdateThreads, available_cores
 from train.config import (
+    CHECKPOINT,
     algorithm,
     algorithm_kwargs,
     check_algo,
@@ -46,6 +49,7 @@ ARTIFACTS = (
     "model.zip",
     "config.yml",
     "vecnormalize.pkl",
+    "replay_buffer.pkl",
     "checkpoints",
     "tb",
     "evaluations.csv",
@@ -58,7 +62,6 @@ EVAL_SEED = 1_000_000
 
 _VEC_ENVS = ("auto", "subproc", "dummy")
 _SUBPROC_CORES = 2  # subprocess envs only on machines with more cores than this (`default_vec_env`)
-_CHECKPOINT = re.compile(r"model_(\d+)_steps\.zip")
 _IDENTITY = ("algo", "env_kwargs", "observation", "normalize", "n_envs", "seed", "hyperparams", "shield")
 
 
@@ -82,6 +85,9 @@ class RunSettings:
         eval_every: env steps between the harness evaluations (0: none) [-].
         eval_episodes: episodes per evaluation [-].
         checkpoint_every: env steps between checkpoints [-].
+        save_replay_buffer: SAC and TD3 save their replay buffer with each checkpoint and the final model, and a
+            resume loads the one saved with the state it continues (several GB with the DOVS grid: off by
+            default; a resume without one refills an empty buffer for ``learning_starts`` steps before it updates).
         vec_env: ``subproc``, ``dummy`` or ``auto`` (`default_vec_env`).
         hyperparams: another hyperparameter file than ``train/hyperparams/ALGO.yml``.
         shield: train behind the DOVS safety shield (`planners.shield.ShieldWrapper`, its default options); the
@@ -105,6 +111,7 @@ class RunSettings:
     eval_every: int = 50_000
     eval_episodes: int = 50
     checkpoint_every: int = 100_000
+    save_replay_buffer: bool = False
     vec_env: str = "auto"
     hyperparams: Path | None = None
     shield: bool = False
@@ -129,6 +136,8 @@ def train(settings: RunSettings) -> Path:
     for name in ("eval_every", "eval_episodes", "checkpoint_every"):
         if getattr(settings, name) < 0:
             raise ValueError(f"{name} must be >= 0, got {getattr(settings, name)}")
+    if settings.save_replay_buffer and not issubclass(algorithm(settings.algo), OffPolicyAlgorithm):
+        raise ValueError(f"save_replay_buffer: {settings.algo} is on-policy and keeps no replay buffer")
     if settings.scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {settings.scenario!r}; known scenarios: {', '.join(SCENARIOS)}")
     key, section = load_hyperparams(settings.algo, settings.scenario, settings.obs, settings.hyperparams)
@@ -152,7 +161,13 @@ def train(settings: RunSettings) -> Path:
     env_kwargs["n_obstacles"] = unwrapped.config.n_moving
     observation = make_observation(settings.obs, unwrapped.robot, section.get("observation_kwargs"), unwrapped.dt)
     shield = _shield_config(settings, probe)
-    stacked_space(observation.space(probe.observation_space), frame_stack)  # only flat observations stack
+    space = stacked_space(observation.space(probe.observation_space), frame_stack)  # only flat observations stack
+    policy = _policy_name(section, settings.obs)
+    if (policy == "MultiInputPolicy") != isinstance(space, gym.spaces.Dict):
+        raise ValueError(
+            f"{key}: policy {policy} does not take the {settings.obs} observation ({type(space).__name__}): "
+            "MultiInputPolicy takes the raw Dict, MlpPolicy the DOVS grid's Box"
+        )
     cloning = _pretrain_settings(section, normalize)
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else default_vec_env(n_envs)
@@ -187,13 +202,21 @@ def train(settings: RunSettings) -> Path:
     try:
         model = _make_model(settings, section, config, venv, start, out)
         if cloning is not None and start is None:
-            wrap = None if shield is None else functools.partial(_wrap, observation=None, shield=shield)
+            wrap = None if shield is None else functools.partial(_shielded, shield=shield)
             config["pretrained"] = imitate(model, env_kwargs, observation, cloning, wrap, frame_stack)
         # First: the callbacks after it (the evaluation's last run at the training's end) then run on one thread.
         callbacks: list[BaseCallback] = [UpdateThreads()]
         if settings.checkpoint_every:
             save_freq = max(settings.checkpoint_every // n_envs, 1)
-            callbacks.append(CheckpointCallback(save_freq, str(out / "checkpoints"), "model", save_vecnormalize=True))
+            callbacks.append(
+                CheckpointCallback(
+                    save_freq,
+                    str(out / "checkpoints"),
+                    "model",
+                    save_replay_buffer=settings.save_replay_buffer,
+                    save_vecnormalize=True,
+                )
+            )
         if settings.eval_every and settings.eval_episodes:
             callbacks.append(
                 HarnessEvalCallback(
@@ -224,6 +247,8 @@ def train(settings: RunSettings) -> Path:
             status = "interrupted"
         wall = time.perf_counter() - began
         model.save(out / "model.zip")
+        if settings.save_replay_buffer:
+            model.save_replay_buffer(out / "replay_buffer.pkl")  # type: ignore[attr-defined]
         normalizer = model.get_vec_normalize_env()
         if normalizer is not None:
             normalizer.save(str(out / "vecnormalize.pkl"))
@@ -269,7 +294,18 @@ def _pretrain_settings(section: dict[str, Any], normalize: dict[str, Any] | bool
 
 
 def _normalize_kwargs(flag: bool | None, value: Any) -> dict[str, Any] | bool:
-    """Return VecNormalize's arguments (a mapping) or False; the command line's flag wins over the file."""
+    """Return VecNormalize's arguments (a mapping) or False; the command line's flag wins over the file.
+
+    The file's ``normalize`` is true or false, a mapping of VecNormalize's arguments, or, as rl-baselines3-zoo writes
+    it, a string of such a Python mapping (``"{'norm_obs': True, 'norm_reward': False}"``)."""
+    given = value
+    if isinstance(value, str):
+        try:
+            value = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            value = given
+    if not isinstance(value, bool | dict) and value is not None:
+        raise ValueError(f"normalize: expected true, false or a mapping of VecNormalize's arguments, got {given!r}")
     if flag is False or (flag is None and not value):
         return False
     kwargs = dict(value) if isinstance(value, dict) else {}
@@ -311,7 +347,7 @@ def _latest_state(out: Path, config: dict[str, Any]) -> Path:
     """Return the model file of the run's latest state: its last checkpoint or its final model."""
     candidates: list[tuple[int, Path]] = []
     for path in (out / "checkpoints").glob("model_*_steps.zip"):
-        match = _CHECKPOINT.fullmatch(path.name)
+        match = CHECKPOINT.fullmatch(path.stem)
         if match:
             candidates.append((int(match.group(1)), path))
     if (out / "model.zip").is_file() and config.get("status") in ("done", "interrupted"):
@@ -321,21 +357,24 @@ def _latest_state(out: Path, config: dict[str, Any]) -> Path:
     return max(candidates)[1]
 
 
-def _make_env(**kwargs: Any) -> gym.Env[Any, Any]:
-    """Return the env. Passed by reference, so that a worker process imports this module, and so dovs_gym, which
-    registers the env (a worker's ``__main__`` need not have imported it)."""
-    return gym.make(ENV_ID, **kwargs)
+def _make_env(shield: dict[str, Any] | None = None, **kwargs: Any) -> gym.Env[Any, Any]:
+    """Return the env, behind the shield where ``shield`` (the config's) is given: inside SB3's Monitor, so that
+    the episode rewards it logs count the shield's penalty, as the learner does. Passed by reference, so that a
+    worker process imports this module, and so dovs_gym, which registers the env (a worker's ``__main__`` need not
+    have imported it)."""
+    env = gym.make(ENV_ID, **kwargs)
+    return env if shield is None else _shielded(env, shield)
 
 
-def _wrap(
-    env: gym.Env[Any, Any], observation: tuple[str, dict[str, Any]] | None, shield: dict[str, Any] | None
-) -> gym.Env[Any, Any]:
-    """Return the env behind the shield (config's ``shield``, None: none), then giving the learning observation
-    (``(name, params)``, None: the raw one): the shield reads the raw observation."""
-    if shield is not None:
-        from planners.shield import ShieldWrapper
+def _shielded(env: gym.Env[Any, Any], shield: dict[str, Any]) -> gym.Env[Any, Any]:
+    """Return the env behind the shield of the config's ``shield`` (its options and penalty)."""
+    from planners.shield import ShieldWrapper
 
-        env = ShieldWrapper(env, shield["penalty"], **shield["options"])
+    return ShieldWrapper(env, shield["penalty"], **shield["options"])
+
+
+def _learning(env: gym.Env[Any, Any], observation: tuple[str, dict[str, Any]] | None) -> gym.Env[Any, Any]:
+    """Return the env giving the learning observation (``(name, params)``; None: the raw one)."""
     return env if observation is None else LearningObservation(env, *observation)
 
 
@@ -364,11 +403,11 @@ def make_venv(
     """
     learning = None if observation.name == "raw" else (observation.name, observation.params())
     return make_vec_env(
-        _make_env,
+        functools.partial(_make_env, shield=shield),
         n_envs=n_envs,
         seed=seed,
         env_kwargs=env_kwargs,
-        wrapper_class=functools.partial(_wrap, observation=learning, shield=shield),
+        wrapper_class=functools.partial(_learning, observation=learning),
         vec_env_cls=SubprocVecEnv if kind == "subproc" else DummyVecEnv,
     )
 
@@ -382,14 +421,32 @@ def _make_model(
         env: VecEnv = venv
         if normalize:
             env = VecNormalize(venv, gamma=float(section.get("gamma", 0.99)), **normalize)
-        policy = section.get("policy", "MultiInputPolicy" if settings.obs == "raw" else "MlpPolicy")
+        policy = _policy_name(section, settings.obs)
         kwargs = algorithm_kwargs(section, venv.action_space.shape[0])  # type: ignore[index]
         return algo(policy, env, seed=settings.seed, tensorboard_log=str(out / "tb"), device="cpu", **kwargs)
     if normalize:
-        stats = (
-            companion(start, "vecnormalize.pkl")
-            if start.name == "model.zip"
-            else start.with_name(start.name.replace("model_", "model_vecnormalize_").replace(".zip", ".pkl"))
-        )
-        venv = VecNormalize.load(str(stats), venv)
-    return algo.load(start, env=venv, tensorboard_log=str(out / "tb"), device="cpu")
+        venv = VecNormalize.load(str(companion(start, "vecnormalize.pkl")), venv)
+    model = algo.load(start, env=venv, tensorboard_log=str(out / "tb"), device="cpu")
+    if isinstance(model, OffPolicyAlgorithm):
+        _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"))
+    return model
+
+
+def _policy_name(section: dict[str, Any], obs: str) -> str:
+    """Return the section's policy class name (default: ``MultiInputPolicy`` on the raw Dict, else ``MlpPolicy``)."""
+    return str(section.get("policy", "MultiInputPolicy" if obs == "raw" else "MlpPolicy"))
+
+
+def _restore_replay_buffer(model: OffPolicyAlgorithm, path: Path) -> None:
+    """Load the replay buffer saved at ``path`` with the state a run resumes from; where there is none, warn, and
+    let the model collect ``learning_starts`` steps again before it updates, as a fresh run does (SB3 would
+    otherwise update at once from the few transitions of the emptied buffer)."""
+    if path.is_file():
+        model.load_replay_buffer(path)
+        return
+    warnings.warn(
+        f"--resume: no replay buffer at {path} (--save-replay-buffer): {type(model).__name__} refills an empty "
+        f"buffer for its learning_starts of {model.learning_starts} steps before it updates again",
+        stacklevel=3,
+    )
+    model.learning_starts += model.num_timesteps

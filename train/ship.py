@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from stable_baselines3.common.save_util import recursive_getattr
+
 from train.config import ALGOS, companion, read_config, write_config
 
 __all__ = ["AGENTS_DIR", "ship"]
@@ -37,7 +39,7 @@ def ship(run: str | Path, name: str, agents: str | Path = AGENTS_DIR, checkpoint
     stats = companion(model, "vecnormalize.pkl")
     if checkpoint is not None:
         model = Path(run) / "checkpoints" / f"model_{checkpoint}_steps.zip"
-        stats = model.with_name(f"model_vecnormalize_{checkpoint}_steps.pkl")
+        stats = companion(model, "vecnormalize.pkl")
         if not model.is_file():
             raise ValueError(f"{run} holds no checkpoint of {checkpoint} steps ({model})")
         config.update(shipped_checkpoint=checkpoint, trained_timesteps=checkpoint, status="checkpoint")
@@ -54,12 +56,14 @@ def ship(run: str | Path, name: str, agents: str | Path = AGENTS_DIR, checkpoint
 
 
 def _drop_optimizer_state(target: Path, config: dict[str, Any]) -> None:
-    """Re-save the model with a fresh optimizer: the policy is unchanged, the file a third of the size (Adam keeps
-    two moments per weight). Resuming from a shipped agent restarts Adam's moments; a run's own files keep them."""
+    """Re-save the model with its optimizers' state emptied (PPO's one, SAC's and TD3's actor's and critic's, SAC's
+    entropy coefficient's): the policy is unchanged, the file a third of the size (Adam keeps two moments per
+    weight). Resuming from a shipped agent restarts Adam's moments; a run's own files keep them."""
     model = ALGOS[config["algo"]].load(target, device="cpu")
-    policy = model.policy
-    kwargs: dict[str, Any] = {"lr": model.lr_schedule(1.0), **policy.optimizer_kwargs}
-    policy.optimizer = policy.optimizer_class(policy.parameters(), **kwargs)
+    state_dicts, _ = model._get_torch_save_params()
+    for name in state_dicts:
+        if name.endswith("optimizer"):
+            recursive_getattr(model, name).state.clear()
     model.save(target)
 
 

@@ -58,8 +58,14 @@ def test_the_cli_resumes_beside_its_json(tmp_path: Path) -> None:
     document = json.loads(out.read_text())
     assert [r["seed"] for r in document["records"]] == [0, 1, 2, 3]
     assert not Path(f"{out}.records.jsonl").exists()  # the JSON holds them all
+    # A file that also holds other seeds' records stays for a later run of those.
+    evaluate("goal", n_obstacles=6, episodes=6, seed=0, records_file=f"{out}.records.jsonl")
+    main([*argv, "--resume"])
+    assert len(Path(f"{out}.records.jsonl").read_text().splitlines()) == 1 + 6
     with pytest.raises(SystemExit, match="give --json too"):
         main(["evaluate", "--policy", "goal", "--episodes", "1", "--quiet", "--resume"])
+    with pytest.raises(SystemExit, match="seed must be an integer >= 0"):
+        main(["evaluate", "--policy", "goal", "--episodes", "1", "--quiet", "--seed", "-1"])
     with pytest.raises(SystemExit, match="backend='ray'"):
         main([*argv, "--address", "127.0.0.1:1"])
 
@@ -70,3 +76,16 @@ def test_a_missing_ray_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now fails as it does where Ray is not installed
     with pytest.raises(SystemExit, match=r"pip install 'dovs-gym\[ray\]'"):
         ray_backend.init_ray()
+
+
+def test_a_resumed_run_on_an_edited_scene_file_is_another_run(tmp_path: Path) -> None:
+    scene = tmp_path / "scene.yml"
+    scene.write_text("goal: [6, 0]\nobstacles:\n  - {shape: {circle: 0.3}, position: [3, 0], motion: {type: static}}\n")
+    log = tmp_path / "scene.records.jsonl"
+    first = evaluate("goal", scenario=str(scene), episodes=1, seed=0, records_file=log)
+    assert first.scene is not None and first.to_dict()["scene"] == first.scene
+    assert evaluate("goal", scenario=str(scene), episodes=1, seed=0).scene == first.scene
+    scene.write_text(scene.read_text().replace("[3, 0]", "[3, 2]"))
+    with pytest.raises(ValueError, match="another run"):
+        evaluate("goal", scenario=str(scene), episodes=1, seed=0, records_file=log, resume=True)
+    assert evaluate("goal", n_obstacles=3, episodes=1, seed=0).scene is None  # a family: its arguments say it all

@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import types
 from pathlib import Path
 
 import gymnasium as gym
@@ -328,7 +329,22 @@ def test_a_saved_agents_fingerprint_covers_the_planner_code_its_observation_is_b
     assert source_fingerprint("DOVSPlanner", module=module) == source_fingerprint("dovs") != source_fingerprint()
 
 
-def test_a_fingerprint_follows_relative_imports_and_skips_a_scripts_main(
+def test_a_saved_agents_fingerprint_covers_its_config_and_normalisation(tmp_path: Path) -> None:
+    from dovs_gym.evaluation import source_fingerprint
+
+    shipped = Path(dovs_gym.__file__).resolve().parents[1] / "train" / "agents"
+    for name in ("ppo_raw.zip", "ppo_raw.config.yml", "ppo_raw.vecnormalize.pkl"):
+        (tmp_path / name).write_bytes((shipped / name).read_bytes())
+    agent = str(tmp_path / "ppo_raw.zip")
+    before = source_fingerprint(agent)
+    config = tmp_path / "ppo_raw.config.yml"
+    config.write_text(config.read_text().replace("normalize:", "normalize: false\nnormalize_was:", 1))
+    edited = source_fingerprint(agent)
+    (tmp_path / "ppo_raw.vecnormalize.pkl").unlink()
+    assert len({before, edited, source_fingerprint(agent)}) == 3
+
+
+def test_a_fingerprint_follows_relative_imports_and_a_scripts_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from dovs_gym.evaluation import _imported_files, source_fingerprint
@@ -341,7 +357,15 @@ def test_a_fingerprint_follows_relative_imports_and_skips_a_scripts_main(
     monkeypatch.syspath_prepend(str(tmp_path))
     found = {p.name for p in _imported_files("plug.policy", {"plug"})}
     assert found == {"__init__.py", "policy.py", "helper.py"}
-    # A policy class of a script or a notebook (__main__) has no package to follow: the simulator's code alone.
+    # A policy class of a script (__main__) is fingerprinted by the script's file; of a notebook or a shell, which
+    # have no file, by the simulator's code alone.
+    script = tmp_path / "run_policy.py"
+    script.write_text("class Policy:\n    speed = 1.0\n")
+    monkeypatch.setitem(sys.modules, "__main__", types.SimpleNamespace(__file__=str(script)))
+    before = source_fingerprint("Policy", module="__main__")
+    script.write_text("class Policy:\n    speed = -1.0\n")
+    assert source_fingerprint("Policy", module="__main__") not in (before, source_fingerprint())
+    monkeypatch.setitem(sys.modules, "__main__", types.SimpleNamespace())
     assert source_fingerprint("Policy", module="__main__") == source_fingerprint()
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -72,3 +73,17 @@ def test_torch_threads_gives_back_the_number_it_had() -> None:
         assert torch.get_num_threads() == before + 1
         raise RuntimeError
     assert torch.get_num_threads() == before
+
+
+def test_a_resumed_evaluation_drops_the_rows_past_its_checkpoint(tmp_path: Path) -> None:
+    from train.callbacks import EVALUATION_FIELDS, HarnessEvalCallback
+    from train.observations import make_observation
+
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    csv_path = tmp_path / "evaluations.csv"
+    rows = [[steps, 1.0, 0.0, 0.0, 15.0] for steps in (128, 256, 384)]
+    csv_path.write_text("\n".join(",".join(map(str, row)) for row in [list(EVALUATION_FIELDS), *rows]) + "\n")
+    callback = HarnessEvalCallback(make_observation("raw", env.unwrapped.robot), {}, 128, 1, 0, csv_path)  # type: ignore[attr-defined]
+    callback.num_timesteps = 256  # the checkpoint's: the evaluation at 384 came after it
+    callback._drop_later_rows()
+    assert [line.split(",")[0] for line in csv_path.read_text().splitlines()] == ["timesteps", "128", "256"]

@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from stable_baselines3.common.save_util import recursive_getattr
 
 import dovs_gym
 from dovs_gym.evaluation import evaluate
 from train.__main__ import main
 from train.agent import Agent, load_agent
-from train.run import RunSettings, default_vec_env, train
+from train.config import companion, load_hyperparams
+from train.run import RunSettings, _restore_replay_buffer, default_vec_env, train
 
 TINY = """
 crossing:
@@ -207,6 +209,10 @@ def test_shipped_agent_loads_from_its_companion_files(tiny_run: Path, tmp_path: 
     np.testing.assert_array_equal(
         load_agent(shipped, env).predict(observation)[0], load_agent(tiny_run, env).predict(observation)[0]
     )
+    # A run's own checkpoint loads with the run's config and its own normalisation, as shipping it does.
+    own = load_agent(tiny_run.parent / "checkpoints" / "model_1024_steps.zip", env)
+    assert own.normalizer is not None
+    np.testing.assert_array_equal(own.predict(observation)[0], load_agent(checkpoint, env).predict(observation)[0])
 
 
 OFF_POLICY = """
@@ -228,8 +234,55 @@ crossing:
 def test_off_policy_algorithms_train_and_reload(algo: str, tmp_path: Path) -> None:
     file = tmp_path / f"{algo}.yml"
     file.write_text(OFF_POLICY if algo == "td3" else OFF_POLICY.replace("  noise_type: normal\n  noise_std: 0.2\n", ""))
-    path = train(settings(tmp_path / algo, file, algo=algo, timesteps=160))
+    path = train(
+        settings(tmp_path / algo, file, algo=algo, timesteps=160, checkpoint_every=80, save_replay_buffer=True)
+    )
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
     agent = load_agent(path, env)
     assert type(agent.model).__name__ == algo.upper() and agent.model.num_timesteps == 160
     assert evaluate(agent, scenario="crossing", n_obstacles=6, episodes=1, seed=0).episodes == 1
+    # A resume loads the replay buffer saved with the state it continues: the checkpoint's of 80 steps of 2 envs,
+    # saved by SB3's callback before the 40th vector step's transitions are stored...
+    checkpoint = path.parent / "checkpoints" / "model_80_steps.zip"
+    resumed = type(agent.model).load(checkpoint)
+    _restore_replay_buffer(resumed, companion(checkpoint, "replay_buffer.pkl"))
+    assert resumed.replay_buffer.size() == 39
+    # ... and without one refills the empty buffer for learning_starts steps before it updates.
+    with pytest.warns(UserWarning, match="no replay buffer"):
+        _restore_replay_buffer(resumed, tmp_path / "missing.pkl")
+    assert resumed.learning_starts == 64 + 80
+    # A shipped agent leaves out the state of every optimizer (the actor's and the critic's, SAC's entropy's).
+    from train.ship import ship
+
+    shipped = type(agent.model).load(ship(path.parent, algo, tmp_path / "agents"))
+    optimizers = [name for name in shipped._get_torch_save_params()[0] if name.endswith("optimizer")]
+    assert len(optimizers) == (3 if algo == "sac" else 2)
+    assert all(not recursive_getattr(shipped, name).state for name in optimizers)
+
+
+def test_a_scenarios_dovs_run_falls_back_to_the_grids_defaults(tmp_path: Path) -> None:
+    key, section = load_hyperparams("ppo", "head_on", "dovs")
+    assert key == "default-dovs" and section["policy"] == "MlpPolicy" and section["normalize"] is False
+    assert load_hyperparams("ppo", "crossing", "dovs")[1] == section  # crossing's is the grid's defaults
+    assert load_hyperparams("ppo", "head_on", "raw")[0] == "default"
+    file = tmp_path / "ppo.yml"
+    # No section of the grid: crossing's, for the raw Dict.
+    file.write_text(TINY.split("crossing-dovs:")[0].replace("crossing:\n", "crossing:\n  policy: MultiInputPolicy\n"))
+    with pytest.raises(ValueError, match="MultiInputPolicy does not take the dovs observation"):
+        train(settings(tmp_path / "run", file, obs="dovs"))
+
+
+def test_zoo_style_normalize_strings_are_read_or_refused() -> None:
+    from train.run import _normalize_kwargs
+
+    assert _normalize_kwargs(None, "{'norm_obs': True, 'norm_reward': True, 'clip_obs': 5.0}") == {
+        "norm_obs": True,
+        "norm_reward": True,
+        "clip_obs": 5.0,
+    }
+    assert _normalize_kwargs(None, "False") is False
+    for bad in ("yes please", 3, [1]):
+        with pytest.raises(ValueError, match="normalize: expected"):
+            _normalize_kwargs(None, bad)
+    with pytest.raises(ValueError, match="save_replay_buffer"):
+        train(RunSettings(algo="ppo", out=Path("unused"), save_replay_buffer=True))

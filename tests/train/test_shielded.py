@@ -70,3 +70,24 @@ def test_cli_trains_behind_the_shield(tmp_path: Path) -> None:
     assert action.shape == (2,)
     with pytest.raises(SystemExit, match="--shield too"):
         main([*args, "--shield-penalty", "0.2", "--force"])
+
+
+def test_the_monitor_counts_the_shields_penalty_as_the_learner_does() -> None:
+    from train.observations import make_observation
+    from train.run import make_venv
+
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
+    observation = make_observation("raw", env.unwrapped.robot)  # type: ignore[attr-defined]
+    shield = {"options": {}, "penalty": 1.0}
+    venv = make_venv({"scenario": "crossing", "n_obstacles": 12}, observation, 1, 0, "dummy", shield)
+    venv.reset()
+    learned, interventions = 0.0, 0
+    while True:  # full speed ahead: the shield turns it away from the crossers
+        _, reward, done, infos = venv.step(np.array([[1.0, 0.0]], dtype=np.float32))
+        learned += float(reward[0])
+        interventions += infos[0]["shield"]["intervened"]
+        if done[0]:
+            break
+    venv.close()
+    assert interventions > 0
+    assert infos[0]["episode"]["r"] == pytest.approx(learned, abs=1e-4)

@@ -1,5 +1,5 @@
-# PPO hyperparameters, rl-baselines3-zoo's format, keyed by scenario (SCENARIO-OBS first, then SCENARIO, then
-# default). Started from the zoo's continuous-control PPO (normalize, 2048 steps a rollout, gae_lambda 0.95,
+# PPO hyperparameters, rl-baselines3-zoo's format, keyed by scenario (SCENARIO-OBS first, then default-OBS, then
+# SCENARIO, then default). Started from the zoo's continuous-control PPO (normalize, 2048 steps a rollout, gae_lambda 0.95,
 # 10 epochs, clip 0.2), with larger minibatches so that one update costs less than its rollout on 2 cores.
 default: &default
   n_envs: 8
@@ -27,10 +27,13 @@ crossing:
 
 # The DOVS grid (RL-DOVS): 20 x 40 cells of the collision model over a 3 s horizon, plus goal and velocity.
 # Its entries are already of order 1 (the grid is 0/1), so no normalisation.
-crossing-dovs:
+default-dovs: &dovs
   <<: *default
   n_timesteps: 1000000
   policy: MlpPolicy
   normalize: false
   policy_kwargs: {net_arch: {pi: [256, 128], vf: [256, 128]}, activation_fn: tanh}
   observation_kwargs: {horizon: 3.0, n_v: 20, n_w: 40, margin: 0.03}
+
+crossing-dovs:
+  <<: *dovs

@@ -1,4 +1,4 @@
-# TD3 hyperparameters, rl-baselines3-zoo's format, keyed by scenario (SCENARIO-OBS, SCENARIO, default).
+# TD3 hyperparameters, rl-baselines3-zoo's format, keyed by scenario (SCENARIO-OBS, default-OBS, SCENARIO, default).
 # From the zoo's continuous-control TD3 (Gaussian exploration noise 0.1, gamma 0.98, a 256-sample batch).
 default: &default
   n_envs: 4
@@ -21,8 +21,11 @@ default: &default
 crossing:
   <<: *default
 
-crossing-dovs:
+default-dovs: &dovs
   <<: *default
   policy: MlpPolicy
   normalize: false
   observation_kwargs: {horizon: 3.0, n_v: 20, n_w: 40, margin: 0.03}
+
+crossing-dovs:
+  <<: *dovs
