@@ -17,8 +17,9 @@ from numpy.typing import NDArray
 from dovs_gym.crowd import OrcaSettings
 from dovs_gym.motion import CrowdMotion
 from dovs_gym.observation import Observation, ObstacleObservation
-from dovs_gym.robot import DifferentialDriveRobot, is_real
+from dovs_gym.robot import DifferentialDriveRobot, is_finite_real, is_real
 from dovs_gym.scenarios import (
+    DEFAULT_GOAL_DISTANCE,
     MOTIONS,
     SCENARIOS,
     SPEED_LIMIT,
@@ -108,7 +109,8 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
     Terminates when the robot's centre comes within `goal_radius` of the goal (`info["is_success"]`) or its disc
     touches an obstacle (`info["collision"]`). Truncated by the env itself at the time limit: `time_limit` if
     given, else the scene file's, else the family's (50 s for the line families, about 4x the free-space time of
-    8 m: 250 steps of the default dt; 60 s for `arcs`, 25 s for `circle_crossing`), whatever dt is. The id is
+    8 m: 250 steps of the default dt, and as many times more as a longer `goal_distance` is; 60 s for `arcs`, 25 s
+    for `circle_crossing`), whatever dt is. The id is
     registered without a `TimeLimit` wrapper, so that a scene's own limit holds; `max_episode_steps` passed to
     `gym.make` adds one, and the earlier of the two ends the episode. `env.unwrapped.max_episode_steps` is the
     current episode's limit in steps.
@@ -129,11 +131,11 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
     - `turn_rate`: (lo, hi) range of a unicycle obstacle's turn rate magnitude [rad/s], its sign random
       (default (0, 0.52)); only with unicycle motion.
     - `robot_visible`: whether crowd agents avoid the robot (default: the scene file's, else False, as CrowdNav
-      tests).
+      tests); refused where there are no crowd agents.
     - `observe_turn_rates`: add the `obstacle_turn_rates` key to the observation (default False).
     - `time_limit`: [s], overriding the family's or scene's.
-    - `goal_distance`: start-goal distance [m] of the line families, `static`, `mixed` and `crowd` (`arcs`,
-      `circle_crossing`, the paper's scenes and scene files place their own goals).
+    - `goal_distance`: start-goal distance [m] of the line families, `static`, `mixed` and `crowd` (default 8 m;
+      refused by `arcs`, `circle_crossing`, the paper's scenes and scene files, which place their own goals).
     - `dt`: control period [s]; `substeps`: physics substeps per period.
     - `goal_radius`: [m]; `sensor_range`: [m]; `max_obstacles`: N, the obstacle slots (default: all obstacles).
     - `robot`: `"dovs"` (the DOVS group's robot, the default), `"crowdnav"` (CrowdNav's robot as a differential
@@ -159,7 +161,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
         n_obstacles: int | None = None,
         n_static: int | None = None,
         obstacle_speed: tuple[float, float] | None = None,
-        goal_distance: float = 8.0,
+        goal_distance: float | None = None,
         dt: float = DEFAULT_DT,
         substeps: int = 4,
         goal_radius: float = 0.3,
@@ -206,6 +208,8 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             n_total = max(len(scene.obstacles) for scene in self.suite)
             widest = max([MAX_OBSTACLE_WIDTH, *(_width(o.vertices) for sc in self.suite for o in sc.obstacles)])
             crowd = any(isinstance(o.model, CrowdMotion) for sc in self.suite for o in sc.obstacles)
+        if robot_visible is not None and not crowd:
+            raise ValueError("robot_visible applies to crowd agents (obstacle_motion='crowd'): this scenario has none")
         if crowd:
             _require_crowd_extra()
         self.time_limit = None if time_limit is None else _positive("time_limit", time_limit)
@@ -234,7 +238,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
         n_obstacles: int | None,
         n_static: int | None,
         obstacle_speed: tuple[float, float] | None,
-        goal_distance: float,
+        goal_distance: float | None,
         obstacle_motion: str | None,
         turn_rate: tuple[float, float] | None,
         time_limit: float | None,
@@ -260,17 +264,22 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             raise ValueError(f"scenario {name!r} takes obstacle_motion {' or '.join(family.motions)}, got {motion!r}")
         if turn_rate is not None and motion != "unicycle":
             raise ValueError(f"turn_rate applies to obstacle_motion='unicycle', not {motion!r}")
+        if goal_distance is not None and not family.takes_goal_distance:
+            raise ValueError(f"scenario {name!r} places its own goal; goal_distance applies to the other families")
+        distance = DEFAULT_GOAL_DISTANCE if goal_distance is None else _goal_distance(goal_distance)
+        # The default limit is for the default distance: a farther goal gets as much more time (a nearer one keeps it).
+        stretch = max(1.0, distance / DEFAULT_GOAL_DISTANCE)
         return ScenarioConfig(
             n_moving=n_moving,
             n_static=n_fixed,
             speed_range=speed_range,
-            goal_distance=_goal_distance(goal_distance),
+            goal_distance=distance,
             robot_radius=self.robot.radius,
             robot_speed=self.robot.v_max,
             robot_accel=self.robot.a_v,
             motion=motion,
             turn_rate_range=_DEFAULT_TURN_RATES if turn_rate is None else _turn_rate_range(turn_rate),
-            time_limit=family.time_limit if time_limit is None else _positive("time_limit", time_limit),
+            time_limit=family.time_limit * stretch if time_limit is None else _positive("time_limit", time_limit),
         )
 
     def _load_suite(self, scenario: object, arguments: dict[str, Any]) -> tuple[Scene, ...]:
@@ -282,7 +291,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             )
         if not isinstance(scenario, str | os.PathLike | Mapping):
             raise TypeError(f"scenario must be a name, a scene file's path or a mapping, got {scenario!r}")
-        family_only = ("n_obstacles", "n_static", "obstacle_speed", "obstacle_motion", "turn_rate")
+        family_only = ("n_obstacles", "n_static", "obstacle_speed", "obstacle_motion", "turn_rate", "goal_distance")
         given = [name for name in family_only if arguments[name] is not None]
         if given:
             raise ValueError(f"{', '.join(given)} apply to scenario families, not to a scene file or mapping")
@@ -307,6 +316,8 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             scene = self._draw_scene(seed)
         elif not isinstance(scene, Scene):
             raise TypeError(f"options['scene'] must be a dovs_gym.scenarios.Scene, got {type(scene).__name__}")
+        else:
+            _check_scene(scene, self.robot.radius)
         if self.robot_visible is not None:
             scene = replace(scene, crowd=replace(scene.crowd or OrcaSettings(), robot_visible=self.robot_visible))
         self.world = World(scene, self.robot, self.dt, self.substeps, self.goal_radius)
@@ -370,6 +381,11 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the env's state to pickle (or copy) without its renderer, which holds pygame's surfaces and window:
+        the copy draws afresh on its first ``render()``."""
+        return {**self.__dict__, "_renderer": None}
 
     # --- helpers ----------------------------------------------------------------------------------------------
 
@@ -456,7 +472,7 @@ def _positive(name: str, value: float) -> float:
     """Return a validated finite positive number."""
     if not is_real(value):
         raise TypeError(f"{name} must be a finite number > 0, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
+    if not (is_finite_real(value) and value > 0):
         raise ValueError(f"{name} must be a finite number > 0, got {value}")
     return float(value)
 
@@ -473,7 +489,7 @@ def _range(name: str, value: tuple[float, float], limit: float, unit: str, what:
     """Return a validated range (lo, hi) with 0 <= lo <= hi <= ``limit`` [``unit``] of argument ``name``."""
     try:
         lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, OverflowError) as error:
         raise ValueError(f"{name} must be a pair (lo, hi) of {what} in {unit}, got {value!r}") from error
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi <= limit):
         raise ValueError(f"{name} must satisfy 0 <= lo <= hi <= {limit} {unit}, got ({lo}, {hi})")
@@ -496,7 +512,7 @@ def _reward_weights(weights: Mapping[str, float] | None) -> dict[str, float]:
     for name, weight in (weights or {}).items():
         if name not in REWARD_PARTS:
             raise ValueError(f"unknown reward part {name!r}; the parts are {', '.join(REWARD_PARTS)}")
-        if not (is_real(weight) and math.isfinite(weight)):
+        if not is_finite_real(weight):
             raise ValueError(f"reward weight {name!r} must be a finite number, got {weight!r}")
         merged[name] = float(weight)
     return merged
@@ -534,6 +550,17 @@ def _view_bounds(scene: Scene) -> tuple[float, float, float, float]:
         min(sy, gy) - 0.5 * distance - 1.0,
         max(sy, gy) + 0.5 * distance + 1.0,
     )
+
+
+def _check_scene(scene: Scene, robot_radius: float) -> None:
+    """Check a hand-made scene (``reset``'s ``options["scene"]``) as a scene file is checked: speeds within the
+    observation's bounds, no obstacle at the robot's start, convex polygons of at most 8 vertices, and so on."""
+    from dovs_gym.scenes import load_scenes, scene_to_mapping
+
+    try:
+        load_scenes(scene_to_mapping(scene), robot_radius=robot_radius)
+    except ValueError as error:
+        raise ValueError(f"options['scene']: {str(error).removeprefix('<mapping>: ')}") from None
 
 
 def _require_crowd_extra() -> None:

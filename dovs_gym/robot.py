@@ -22,12 +22,21 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["DifferentialDriveRobot", "WheelSegment", "is_real"]
+__all__ = ["DifferentialDriveRobot", "WheelSegment", "is_finite_real", "is_real"]
 
 
 def is_real(value: object) -> bool:
     """Return whether ``value`` is a real number, Python's or numpy's (a bool is not: ``True`` is no length)."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def is_finite_real(value: object) -> bool:
+    """Return whether ``value`` is a real number (`is_real`) that is a finite float: not NaN or infinite, nor an
+    integer too large for a float (``10**400``)."""
+    try:
+        return is_real(value) and math.isfinite(value)  # type: ignore[arg-type]
+    except OverflowError:
+        return False
 
 
 Speed = TypeVar("Speed", float, NDArray[np.float64])
@@ -70,7 +79,7 @@ class DifferentialDriveRobot:
     def __post_init__(self) -> None:
         for name in ("radius", "wheel_base", "wheel_speed_max", "wheel_accel_max"):
             value = getattr(self, name)
-            if not (is_real(value) and math.isfinite(value) and value > 0):
+            if not (is_finite_real(value) and value > 0):
                 raise ValueError(f"DifferentialDriveRobot.{name} must be a finite number > 0, got {value!r}")
 
     @property

@@ -30,6 +30,7 @@ from dovs_gym.motion import (
 )
 
 __all__ = [
+    "DEFAULT_GOAL_DISTANCE",
     "MOTIONS",
     "SCENARIOS",
     "Obstacle",
@@ -155,6 +156,10 @@ class Scene:
     crowd: OrcaSettings | None = None
 
 
+DEFAULT_GOAL_DISTANCE = 8.0
+"""The start-goal distance of the families that take ``goal_distance`` [m], when none is given."""
+
+
 @dataclass(frozen=True)
 class ScenarioConfig:
     """The parameters every scenario generator reads.
@@ -180,7 +185,7 @@ class ScenarioConfig:
     n_moving: int = 6
     n_static: int = 0
     speed_range: tuple[float, float] = (0.14, 0.84)
-    goal_distance: float = 8.0
+    goal_distance: float = DEFAULT_GOAL_DISTANCE
     size_range: tuple[float, float] = (0.3, 1.2)
     vertex_range: tuple[int, int] = (3, MAX_VERTICES)
     robot_radius: float = 0.3
@@ -344,7 +349,7 @@ def _place(
         else:
             raise RuntimeError(
                 f"could not place {len(samplers)} obstacles without overlap after {attempts} draws each: "
-                "ask for fewer obstacles or a longer goal distance"
+                "ask for fewer obstacles (or, where the family takes one, a longer goal_distance)"
             )
     return tuple(placed)
 
@@ -584,6 +589,8 @@ class ScenarioFamily:
         fixed: its scene is fixed: counts and speeds cannot be changed.
         takes_static: it can hold static obstacles (``n_static``).
         description: one line for listings.
+        takes_goal_distance: its goal is ``goal_distance`` ahead (else it places its own: ``goal_distance`` is
+            refused), and its default time limit grows with a longer one.
     """
 
     name: str
@@ -596,6 +603,7 @@ class ScenarioFamily:
     fixed: bool = False
     takes_static: bool = True
     description: str = ""
+    takes_goal_distance: bool = True
 
 
 SCENARIOS: dict[str, ScenarioFamily] = {}
@@ -614,6 +622,7 @@ def register(
     fixed: bool = False,
     takes_static: bool = True,
     description: str = "",
+    takes_goal_distance: bool = True,
 ) -> ScenarioFamily:
     """Add a family of scenes that ``gym.make(..., scenario=name)`` then draws from; return it.
 
@@ -629,7 +638,17 @@ def register(
     if not motions or unknown:
         raise ValueError(f"motions must be a non-empty subset of {MOTIONS}, got {motions}")
     family = ScenarioFamily(
-        name, generate, n_moving, n_static, speed_range, motions, time_limit, fixed, takes_static, description
+        name,
+        generate,
+        n_moving,
+        n_static,
+        speed_range,
+        motions,
+        time_limit,
+        fixed,
+        takes_static,
+        description,
+        takes_goal_distance,
     )
     SCENARIOS[name] = family
     return family
@@ -648,10 +667,22 @@ register("random", _line_scene(_random_mover), n_moving=10, description="movers 
 register("static", _line_scene(_random_mover), n_moving=0, n_static=8, description="a field of static polygons")
 register("mixed", _line_scene(_crossing_obstacle), n_moving=4, n_static=4, description="a static field, crossed")
 register(
-    "paper_1", _paper_scene(PAPER_1), n_moving=5, motions=("linear",), fixed=True, description="the paper's Fig. 4"
+    "paper_1",
+    _paper_scene(PAPER_1),
+    n_moving=5,
+    motions=("linear",),
+    fixed=True,
+    description="the paper's Fig. 4",
+    takes_goal_distance=False,
 )
 register(
-    "paper_2", _paper_scene(PAPER_2), n_moving=5, motions=("linear",), fixed=True, description="the paper's Fig. 5"
+    "paper_2",
+    _paper_scene(PAPER_2),
+    n_moving=5,
+    motions=("linear",),
+    fixed=True,
+    description="the paper's Fig. 5",
+    takes_goal_distance=False,
 )
 register(
     "arcs",
@@ -662,6 +693,7 @@ register(
     time_limit=60.0,
     takes_static=False,
     description="the DOVS group's test: turning discs in an 8 x 8 m room",
+    takes_goal_distance=False,
 )
 register(
     "circle_crossing",
@@ -672,6 +704,7 @@ register(
     time_limit=25.0,
     takes_static=False,
     description="CrowdNav's test: ORCA humans crossing a 4 m circle",
+    takes_goal_distance=False,
 )
 register(
     "crowd",

@@ -21,6 +21,7 @@ import json
 import math
 import numbers
 import os
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, fields
 from importlib import resources
@@ -33,7 +34,7 @@ from numpy.typing import NDArray
 from dovs_gym.crowd import OrcaSettings
 from dovs_gym.geometry import point_polygon_distance
 from dovs_gym.motion import CrowdMotion, LinearMotion, MotionSpec, StaticMotion, UnicycleMotion, WaypointMotion
-from dovs_gym.robot import is_real
+from dovs_gym.robot import is_finite_real
 from dovs_gym.scenarios import MAX_VERTICES, SPEED_LIMIT, TURN_RATE_LIMIT, Obstacle, Scene
 
 __all__ = [
@@ -107,7 +108,7 @@ def load_scenes(source: str | os.PathLike[str] | Mapping[str, Any], *, robot_rad
         ValueError: the file cannot be read or is not a valid scene file; the message names the file, the scene's
             index in a suite, the obstacle's index and the field.
     """
-    if not (is_real(robot_radius) and 0.0 < robot_radius < math.inf):
+    if not (is_finite_real(robot_radius) and robot_radius > 0.0):
         raise ValueError(f"robot_radius must be a finite number > 0 [m], got {robot_radius!r}")
     name = _MAPPING_NAME if isinstance(source, Mapping) else os.fspath(source)
     try:
@@ -246,7 +247,20 @@ def _yaml_loader() -> Any:
                     seen.add(key)
             return super().construct_mapping(node, deep)
 
+    # YAML 1.2's floats, as JSON writes them too: PyYAML (YAML 1.1) reads 5e1 and 2.5e3 (no dot, or no sign on the
+    # exponent) as text.
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
     return Loader
+
+
+_YAML12_FLOAT = re.compile(
+    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.X,
+)
 
 
 def _count_values(content: Any) -> None:
@@ -512,7 +526,7 @@ def _number(
     value: Any, path: str, *, low: float | None = None, low_open: bool = False, high: float | None = None
 ) -> float:
     """Return a finite number (never a bool) as a float, within ``low`` (excluded if ``low_open``) and ``high``."""
-    ok = is_real(value) and math.isfinite(float(value))
+    ok = is_finite_real(value)
     if ok and low is not None:
         ok = float(value) > low if low_open else float(value) >= low
     if ok and high is not None:

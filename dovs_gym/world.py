@@ -56,6 +56,11 @@ _CHORDS_PER_SUBSTEP = 8
 """Chords of the robot's path per substep in the exact contact check: their sagitta is at most
 v * w * (substep / 8)^2 / 8, about 10 micrometres at 0.7 m/s, 3.1 rad/s and 0.05 s substeps."""
 
+_SAGITTA = 1e-4
+"""[m] Where a substep's chords would stray farther than this from the robot's path in the frame of an obstacle
+(a long substep: ``dt / substeps`` of 0.2 s or more, or an obstacle turning fast), each is cut into as many as
+bring them within it: a chord cuts inside the arc it spans, toward what it turns about, by up to this."""
+
 
 @dataclass(frozen=True)
 class StepEvents:
@@ -220,8 +225,8 @@ class World:
             self.space.step(h)
             if self._near and self._touches(start, segments, h * k, h, (previous, pose), speed_bound):
                 self.collided = True
-            elif math.hypot(pose[0] - goal_x, pose[1] - goal_y) <= self.goal_radius:
-                self.reached_goal = True
+            elif _distance_to_chord((goal_x, goal_y), previous, pose) <= self.goal_radius:
+                self.reached_goal = True  # at the substep's end: its path passed the goal (a long one may go through)
             previous = pose
             if self.collided or self.reached_goal:
                 break
@@ -316,10 +321,11 @@ class World:
         suspects = np.flatnonzero(gaps[0] + gaps[1] <= closing)
         if not suspects.size:
             return False
-        chords = h * np.arange(_CHORDS_PER_SUBSTEP + 1) / _CHORDS_PER_SUBSTEP
+        chords = _chord_times(h, _robot_sagitta(ends))
         for i in map(int, suspects):
             if i in driven:
-                if self._touches_driven(start, segments, t0, chords, *driven[i], local[i]):
+                reach = float(np.hypot(local[i][:, 0], local[i][:, 1]).max()) + self.robot.radius + closing[i]
+                if self._touches_driven(start, segments, t0, chords, *driven[i], local[i], reach):
                     return True
                 continue
             chord_times = t0 + chords
@@ -340,14 +346,22 @@ class World:
         driver: MotionDriver,
         k: int,
         local: FloatArray,
+        reach: float,
     ) -> bool:
         """Return whether the robot touches obstacle ``k`` of ``driver`` within the substep from ``t0`` [s]:
         the robot's chords in the frame of the obstacle's body, which moves and turns with it, broken where its
-        motion kinks."""
+        motion kinks, and cut finer where the body turns so far over a chord that the robot, within ``reach`` [m]
+        of the point it turns about, strays more than `_SAGITTA` from its chord in that frame."""
         kinks = driver.kinks(k)
         times = np.union1d(chords, kinks) if kinks.size else chords
-        path = np.array(poses_along(start, segments, list(t0 + times)))[:, :2]
         positions, angles = driver.trace(k, times)
+        turn = float(np.abs(np.diff(angles)).max(initial=0.0))
+        pieces = math.ceil(turn / math.sqrt(8.0 * _SAGITTA / reach))
+        if pieces > 1:
+            finer = np.linspace(0.0, chords[-1], pieces * (len(chords) - 1) + 1)
+            times = np.union1d(finer, kinks) if kinks.size else finer
+            positions, angles = driver.trace(k, times)
+        path = np.array(poses_along(start, segments, list(t0 + times)))[:, :2]
         relative = rotate(path - positions, -angles)
         return bool(np.isfinite(first_contact_fraction(relative[:-1], relative[1:], local, self.robot.radius)).any())
 
@@ -428,3 +442,27 @@ def _drivers(obstacles: list[Obstacle], scene: Scene, robot: DifferentialDriveRo
         motions = [obstacles[i].model for i in agents]
         drivers.append(CrowdDriver(agents, positions[agents], radii[agents], motions, settings, dt, statics, seen))  # type: ignore[arg-type]
     return drivers
+
+
+def _robot_sagitta(ends: tuple[Pose, Pose]) -> float:
+    """Return how far [m] the robot's path strays from a `_CHORDS_PER_SUBSTEP`-th chord of the substep between the
+    poses ``ends``: the chord's length times its turn over 8, the path an arc over so short a stretch."""
+    (x0, y0, theta0), (x1, y1, theta1) = ends[0][:3], ends[1][:3]
+    return math.hypot(x1 - x0, y1 - y0) * abs(theta1 - theta0) / (8.0 * _CHORDS_PER_SUBSTEP**2)
+
+
+def _chord_times(h: float, sagitta: float) -> FloatArray:
+    """Return the times [s] within a substep of length ``h`` that end the robot's chords: `_CHORDS_PER_SUBSTEP`
+    of them, or as many times more as bring a chord's ``sagitta`` [m] within `_SAGITTA` (it falls with the
+    square of their number)."""
+    count = _CHORDS_PER_SUBSTEP * max(1, math.ceil(math.sqrt(sagitta / _SAGITTA)))
+    return h * np.arange(count + 1) / count
+
+
+def _distance_to_chord(point: tuple[float, float], a: Pose, b: Pose) -> float:
+    """Return the distance [m] from ``point`` to the segment between the positions of poses ``a`` and ``b``."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    px, py = point[0] - a[0], point[1] - a[1]
+    length_sq = dx * dx + dy * dy
+    along = min(max((px * dx + py * dy) / length_sq, 0.0), 1.0) if length_sq > 0.0 else 0.0
+    return math.hypot(px - along * dx, py - along * dy)

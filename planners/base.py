@@ -12,7 +12,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from dovs_gym.robot import DifferentialDriveRobot, is_real
+from dovs_gym.robot import DifferentialDriveRobot, is_finite_real
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -95,7 +95,7 @@ def check_number(owner: str, name: str, value: float, *, minimum: float, inclusi
         ValueError: naming ``owner``'s argument ``name`` and what is allowed.
     """
     bound = ">=" if inclusive else ">"
-    if not (is_real(value) and math.isfinite(value) and (value >= minimum if inclusive else value > minimum)):
+    if not (is_finite_real(value) and (value >= minimum if inclusive else value > minimum)):
         raise ValueError(f"{owner} {name} must be a finite number {bound} {minimum:g}, got {value!r}")
     return float(value)
 

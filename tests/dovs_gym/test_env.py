@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import hashlib
 import pickle
@@ -18,7 +19,8 @@ from gymnasium.wrappers import FlattenObservation
 
 import dovs_gym
 from dovs_gym.env import DynamicObstaclesEnv
-from dovs_gym.scenarios import SCENARIOS
+from dovs_gym.motion import LinearMotion
+from dovs_gym.scenarios import SCENARIOS, Obstacle
 
 ALL_SCENARIOS = sorted(SCENARIOS)
 
@@ -206,7 +208,15 @@ def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
         ({"scenario": "nowhere.yml"}, ValueError, "nowhere.yml"),
         ({"scenario": "crossing.txt"}, ValueError, "known scenarios"),
         ({"robot_visible": 1}, TypeError, "robot_visible"),
+        ({"robot_visible": True}, ValueError, "applies to crowd agents"),
+        ({"scenario": "arcs", "robot_visible": False}, ValueError, "applies to crowd agents"),
         ({"time_limit": -1.0}, ValueError, "time_limit"),
+        ({"scenario": "paper_1", "goal_distance": 14.0}, ValueError, "places its own goal"),
+        ({"scenario": "circle_crossing", "goal_distance": 6.0}, ValueError, "places its own goal"),
+        ({"scenario": "examples/scenes/waypoints.yml", "goal_distance": 6.0}, ValueError, "goal_distance apply"),
+        ({"dt": 10**400}, ValueError, "dt must be a finite number"),
+        ({"obstacle_speed": (0, 10**400)}, ValueError, "obstacle_speed"),
+        ({"scenario": {"goal": [10**400, 0], "obstacles": []}}, ValueError, r"goal\[0\]: must be a finite number"),
     ],
 )
 def test_bad_arguments_fail_at_make(kwargs: dict, error: type[Exception], message: str) -> None:
@@ -258,8 +268,9 @@ def test_go_to_goal_reaches_goal_without_obstacles_in_about_free_space_time() ->
     ],
 )
 def test_pickled_env_continues_identically(kwargs: dict[str, object]) -> None:
-    env = DynamicObstaclesEnv(**kwargs)  # type: ignore[arg-type]
+    env = DynamicObstaclesEnv(**kwargs, render_mode="rgb_array")  # type: ignore[arg-type]
     env.reset(seed=2)
+    env.render()  # its renderer (pygame's surfaces) stays behind: the copy draws afresh
     for _ in range(5):
         env.step(np.array([0.6, -0.2], np.float32))
     twin = pickle.loads(pickle.dumps(env))
@@ -327,3 +338,27 @@ def test_memory_does_not_grow_over_steps_and_resets(rounds: int, steps: int) -> 
     finally:
         tracemalloc.stop()
     assert last - first < 20_000, f"memory grew by {last - first} bytes"
+
+
+def test_a_longer_goal_distance_stretches_the_default_time_limit() -> None:
+    steps = {}
+    for distance in (4.0, 8.0, 20.0):
+        env = DynamicObstaclesEnv(goal_distance=distance)
+        env.reset(seed=0)
+        steps[distance] = env.max_episode_steps
+    assert steps == {4.0: 250, 8.0: 250, 20.0: 625}  # 50 s at 8 m or nearer; 125 s at 20 m
+    env = DynamicObstaclesEnv(goal_distance=20.0, time_limit=30.0)
+    env.reset(seed=0)
+    assert env.max_episode_steps == 150  # a given limit is kept
+
+
+def test_a_hand_made_scene_is_checked_as_a_scene_file_is() -> None:
+    env = DynamicObstaclesEnv()
+    env.reset(seed=0)
+    assert env.world is not None
+    scene = env.world.scene
+    first = scene.obstacles[0]
+    too_fast = Obstacle.moving(first.vertices, first.position, LinearMotion((9.0, 0.0)))
+    with pytest.raises(ValueError, match=r"options\['scene'\]: obstacles\[0\].motion.velocity: its speed 9"):
+        env.reset(options={"scene": dataclasses.replace(scene, obstacles=(too_fast, *scene.obstacles[1:]))})
+    env.reset(options={"scene": scene})  # the family's own scene passes

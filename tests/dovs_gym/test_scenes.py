@@ -637,3 +637,11 @@ def test_a_mapping_may_hold_numpy_arrays() -> None:
     }
     (scene,) = load_scenes(content)
     assert scene.goal == (3.0, 0.0) and scene.obstacles[0].motion == LinearMotion((0.1, 0.0))
+
+
+def test_yaml_reads_numbers_as_yaml_1_2_and_json_do(tmp_path: Path) -> None:
+    path = tmp_path / "exponents.yml"
+    obstacle = "{shape: {circle: 2.5e-1}, position: [4, 1], motion: {type: static}}"
+    path.write_text(f"goal: [8e0, 0]\ntime_limit: 5e1\nobstacles:\n  - {obstacle}\n")
+    (scene,) = load_scenes(path)
+    assert (scene.goal, scene.time_limit) == ((8.0, 0.0), 50.0)

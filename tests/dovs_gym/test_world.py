@@ -121,3 +121,42 @@ def test_a_graze_between_substeps_is_caught() -> None:
     for _ in range(5):
         *_, terminated, _, info = env.step(env.robot.command_to_action(0.0, 0.0))
     assert not info["collision"] and not terminated
+
+
+def _spinning_bar(gap: float) -> dict[str, object]:
+    """A 3 m bar turning on the spot at 10 rad/s, its tip's circle ``gap`` [m] clear of the resting robot."""
+    bar = [[-1.5, -0.1], [1.5, -0.1], [1.5, 0.1], [-1.5, 0.1]]
+    centre = 0.3 + gap + float(np.hypot(1.5, 0.1))
+    motion = {"type": "unicycle", "speed": 0.0, "heading": 0.0, "turn_rate": 10.0}
+    return {
+        "goal": [-5.0, 0.0],
+        "obstacles": [{"shape": {"polygon": bar}, "position": [0.0, centre], "motion": motion}],
+    }
+
+
+@pytest.mark.parametrize(("dt", "substeps"), [(0.2, 4), (1.0, 1)])
+def test_long_substeps_among_fast_turns_find_contact_exactly(dt: float, substeps: int) -> None:
+    # In the turning bar's frame the resting robot's path is an arc: chords cut finer keep it to its arc (with 8
+    # chords per substep of 1 s, each spanned 1.25 rad and cut 16 cm inside it: a contact that never happened).
+    outcomes = []
+    for gap in (0.01, -0.01):
+        env = DynamicObstaclesEnv(scenario=_spinning_bar(gap), dt=dt, substeps=substeps)
+        env.reset(seed=0)
+        for _ in range(round(3.0 / dt)):
+            _, _, terminated, _, info = env.step(np.array([-1.0, 0.0], dtype=np.float32))  # stands still
+            if terminated:
+                break
+        outcomes.append(info["collision"])
+    assert outcomes == [False, True]
+
+
+def test_a_long_substep_does_not_drive_through_the_goal() -> None:
+    # Substeps of 1 s at up to 0.7 m/s end 0.7 m apart: the goal's 5 cm circle lies between two ends, reached on
+    # the way, not only at a substep's end.
+    env = DynamicObstaclesEnv(scenario={"goal": [3.0, 0.0], "obstacles": []}, dt=1.0, substeps=1, goal_radius=0.05)
+    env.reset(seed=0)
+    for _ in range(10):
+        _, _, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        if terminated:
+            break
+    assert info["is_success"]
