@@ -666,24 +666,16 @@ register("overtaking", _line_scene(_overtaking_obstacle), n_moving=3, descriptio
 register("random", _line_scene(_random_mover), n_moving=10, description="movers anywhere, any heading")
 register("static", _line_scene(_random_mover), n_moving=0, n_static=8, description="a field of static polygons")
 register("mixed", _line_scene(_crossing_obstacle), n_moving=4, n_static=4, description="a static field, crossed")
-register(
-    "paper_1",
-    _paper_scene(PAPER_1),
-    n_moving=5,
-    motions=("linear",),
-    fixed=True,
-    description="the paper's Fig. 4",
-    takes_goal_distance=False,
-)
-register(
-    "paper_2",
-    _paper_scene(PAPER_2),
-    n_moving=5,
-    motions=("linear",),
-    fixed=True,
-    description="the paper's Fig. 5",
-    takes_goal_distance=False,
-)
+for _name, _layout, _figure in (("paper_1", PAPER_1, 4), ("paper_2", PAPER_2, 5)):
+    register(
+        _name,
+        _paper_scene(_layout),
+        n_moving=5,
+        motions=("linear",),
+        fixed=True,
+        description=f"the paper's Fig. {_figure}",
+        takes_goal_distance=False,
+    )
 register(
     "arcs",
     _arcs,
