@@ -556,7 +556,9 @@ class RecordLog:
             ValueError: the file holds another run's records (with ``"error"``).
         """
         lines = _json_lines(self.path)
-        if not lines or lines[0] != {"run": self.run}:
+        if not lines:  # no file, or one killed before its first line: nothing to keep
+            return {}
+        if lines[0] != {"run": self.run}:
             if other_run == "ignore":
                 return {}
             raise ValueError(f"{self.path} holds the records of another run: remove it, or run without resume")

@@ -19,12 +19,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from dovs_gym.geometry import first_contact_fraction
+from dovs_gym.geometry import first_contact_fraction, point_polygon_distance
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, Planner, check_number
 from planners.rollout import ObstacleSet
 
 __all__ = ["VelocityObstaclePlanner", "choose_velocity", "contact_times", "to_unicycle", "velocity_candidates"]
+
+_GAP_STEP = 1e-6  # [m] how far each relative motion is followed to tell whether it widens the gap it starts with
 
 FloatArray = NDArray[np.float64]
 
@@ -62,7 +64,15 @@ def contact_times(velocities: FloatArray, obstacles: ObstacleSet, radius: float,
     for n in np.nonzero(near.any(axis=0))[0]:
         k = np.nonzero(near[:, n])[0]
         ends = np.stack([end_x[k, n], end_y[k, n]], axis=-1)
-        fraction = first_contact_fraction(np.zeros_like(ends), ends, obstacles.polygons[n], radius)
+        polygon = obstacles.polygons[n]
+        fraction = first_contact_fraction(np.zeros_like(ends), ends, polygon, radius)
+        gap = float(point_polygon_distance(np.zeros((1, 2)), polygon)[0])
+        if 0.0 < gap <= radius:
+            # Already within the grown polygon (inside the margin, clear of the obstacle itself): the velocities
+            # that take the gap wider leave it for good (it is convex) and meet nothing; the others meet it now.
+            step = _GAP_STEP / np.maximum(np.hypot(ends[:, 0], ends[:, 1]), _GAP_STEP)
+            wider = point_polygon_distance(step[:, None] * ends, polygon) >= gap
+            fraction = np.where(wider, np.inf, fraction)
         times[k] = np.minimum(times[k], fraction * tau)
     return times
 

@@ -58,6 +58,8 @@ def test_the_cli_resumes_beside_its_json(tmp_path: Path) -> None:
     document = json.loads(out.read_text())
     assert [r["seed"] for r in document["records"]] == [0, 1, 2, 3]
     assert not Path(f"{out}.records.jsonl").exists()  # the JSON holds them all
+    main([*argv, "--resume"])  # nothing to resume from: a fresh run
+    assert [r["seed"] for r in json.loads(out.read_text())["records"]] == [0, 1, 2, 3]
     # A file that also holds other seeds' records stays for a later run of those.
     evaluate("goal", n_obstacles=6, episodes=6, seed=0, records_file=f"{out}.records.jsonl")
     main([*argv, "--resume"])

@@ -215,6 +215,19 @@ def test_contact_times_against_a_square() -> None:
     assert times == pytest.approx([1.4, math.inf, 3.2 / 1.5, 3.2, math.inf])
 
 
+def test_contact_times_from_within_the_margin_let_the_robot_back_away() -> None:
+    # The robot 0.13 m from a wall ahead, inside its 0.15 m margin: driving toward it meets it now, driving along
+    # or away from it (or standing) never does, so the VO planner does not head on into the wall.
+    wall = np.array([[0.43, -1.0], [0.73, -1.0], [0.73, 1.0], [0.43, 1.0]])
+    obstacles = ObstacleSet.from_observation(observation([wall], [(0.0, 0.0)]))
+    velocities = np.array([[0.3, 0.0], [0.2, 0.2], [0.0, 0.3], [-0.3, 0.0], [0.0, 0.0]])
+    times = contact_times(velocities, obstacles, ROBOT.radius + 0.15, tau=2.0)
+    assert times.tolist() == [0.0, 0.0, math.inf, math.inf, math.inf]
+    planner = VelocityObstaclePlanner(ROBOT, 0.2)
+    v, _ = ROBOT.action_to_command(planner.predict(observation([wall], [(0.0, 0.0)], velocity=(0.3, 0.0)))[0])
+    assert v < 0.3  # it brakes (before the fix, every candidate met the wall at once, and it sped up toward it)
+
+
 def test_contact_times_match_sampled_motion() -> None:
     rng = np.random.default_rng(2)
     tau, radius = 3.0, ROBOT.radius
