@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import Any
@@ -98,6 +99,17 @@ def check_number(owner: str, name: str, value: float, *, minimum: float, inclusi
     if not (is_finite_real(value) and (value >= minimum if inclusive else value > minimum)):
         raise ValueError(f"{owner} {name} must be a finite number {bound} {minimum:g}, got {value!r}")
     return float(value)
+
+
+def check_count(owner: str, name: str, value: int, *, minimum: int) -> int:
+    """Return ``value`` if it is an integer (not a bool) of at least ``minimum``.
+
+    Raises:
+        ValueError: naming ``owner``'s argument ``name`` and what is allowed.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ValueError(f"{owner} {name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
 
 
 def unbatched(observation: Mapping[str, NDArray[np.float32]], batch: int) -> list[Observation]:

@@ -16,11 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner, check_number
+from planners.base import Observation, Planner, check_count, check_number
 from planners.rollout import ObstacleSet, first_contact_time, rollout_gaps
 from planners.velocity_space import arc_rollout, dynamic_window, window_bounds
 
 __all__ = ["DWAPlanner", "choose", "dwa_scores", "free_heading", "goal_heading_error"]
+
+_MAX_SAMPLES = 10_000  # [-] the most samples of a rollout over the horizon (time_step at least horizon / this)
 
 FloatArray = NDArray[np.float64]
 
@@ -166,8 +168,9 @@ class DWAPlanner(Planner):
         ):
             check_number("DWAPlanner", name, value, minimum=0.0)
         for name, count in (("n_v", n_v), ("n_w", n_w)):
-            if count < 2:
-                raise ValueError(f"DWAPlanner {name} must be at least 2, got {count!r}")
+            check_count("DWAPlanner", name, count, minimum=2)
+        if horizon / time_step > _MAX_SAMPLES:
+            raise ValueError(f"DWAPlanner time_step must be at least horizon / {_MAX_SAMPLES}, got {time_step!r}")
         weights = (heading_weight, clearance_weight, speed_weight)
         for name, value in zip(("heading_weight", "clearance_weight", "speed_weight"), weights, strict=True):
             check_number("DWAPlanner", name, value, minimum=0.0, inclusive=True)

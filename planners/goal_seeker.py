@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner
+from planners.base import Observation, Planner, check_number
 
 __all__ = ["GoalSeeker"]
 
@@ -24,7 +24,7 @@ class GoalSeeker(Planner):
 
     def __init__(self, robot: DifferentialDriveRobot, dt: float, heading_gain: float = 2.0) -> None:
         super().__init__(robot, dt)
-        self.heading_gain = heading_gain
+        self.heading_gain = check_number("GoalSeeker", "heading_gain", heading_gain, minimum=0.0)
 
     def act(self, observation: Observation) -> NDArray[np.float32]:
         """Return the action that turns toward the goal, slowing while the goal is off to the side."""

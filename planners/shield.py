@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.env import DEFAULT_DT, ROBOTS
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, batch_size, check_number, checked, episode_starts, unbatched
+from planners.base import Observation, batch_size, check_count, check_number, checked, episode_starts, unbatched
 from planners.dovs.model import CollisionModel, compute_collision_model
 from planners.tracking import LastPeriod, ObstacleTracker, tracked
 from planners.velocity_space import STOPPING_MARGIN, stopping_horizon
@@ -43,6 +43,8 @@ from planners.velocity_space import STOPPING_MARGIN, stopping_horizon
 __all__ = ["DOVSShield", "Intervention", "Shield", "ShieldMemory", "ShieldWrapper"]
 
 FloatArray = NDArray[np.float64]
+
+_ROUNDING = 1e-6  # [-] an observed velocity's wheel speed may exceed the limit by this (float32), and be as it is
 
 
 @dataclass(frozen=True)
@@ -121,8 +123,7 @@ class Shield:
         margin = check_number("Shield", "margin", margin, minimum=0.0, inclusive=True)
         default = stopping_horizon(robot, margin)
         self.horizon = check_number("Shield", "horizon", default if horizon is None else horizon, minimum=0.0)
-        if isinstance(wheel_steps, bool) or not isinstance(wheel_steps, int) or wheel_steps < 2:
-            raise ValueError(f"Shield wheel_steps must be an integer >= 2, got {wheel_steps!r}")
+        check_count("Shield", "wheel_steps", wheel_steps, minimum=2)
         self.wheel_steps = wheel_steps
         self.track_obstacles = track_obstacles
 
@@ -160,7 +161,7 @@ class Shield:
             tracker, observation, _ = tracked(tracker, observation, memory.last, self.robot)
         velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
         command = self.robot.action_to_command(action)
-        reached = self.robot.track(*velocity, *command, self.dt)[1]
+        reached = self.robot.track(*_possible(self.robot, velocity), *command, self.dt)[1]
         model = compute_collision_model(observation, self.robot, self.horizon)
         time = float(model.time_to_collision(*reached))
         if time > self.horizon:
@@ -207,6 +208,15 @@ class Shield:
         # The commands of the float32 actions themselves: what the env will be sent, exactly.
         v_sent, w_sent = robot.actions_to_commands(actions)
         return actions, v_sent, w_sent
+
+
+def _possible(robot: DifferentialDriveRobot, velocity: tuple[float, float]) -> tuple[float, float]:
+    """Return an observed velocity (v [m/s], w [rad/s]) as it is where the robot can have it (to rounding: the
+    observation is float32), else made admissible (`DifferentialDriveRobot.admissible`), as the window's is."""
+    v, w = velocity
+    if v >= 0.0 and robot.outer_wheel_speed(v, w) <= robot.wheel_speed_max * (1.0 + _ROUNDING):
+        return velocity
+    return robot.admissible(v, w)
 
 
 class DOVSShield:

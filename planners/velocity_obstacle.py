@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from dovs_gym.geometry import first_contact_fraction, point_polygon_distance
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner, check_number
+from planners.base import Observation, Planner, check_count, check_number
 from planners.rollout import ObstacleSet
 
 __all__ = ["VelocityObstaclePlanner", "choose_velocity", "contact_times", "to_unicycle", "velocity_candidates"]
@@ -142,8 +142,7 @@ class VelocityObstaclePlanner(Planner):
         for name, value in (("tau", tau), ("heading_gain", heading_gain)):
             check_number("VelocityObstaclePlanner", name, value, minimum=0.0)
         for name, count in (("n_speeds", n_speeds), ("n_headings", n_headings)):
-            if count < 1:
-                raise ValueError(f"VelocityObstaclePlanner {name} must be at least 1, got {count!r}")
+            check_count("VelocityObstaclePlanner", name, count, minimum=1)
         check_number("VelocityObstaclePlanner", "margin", margin, minimum=0.0, inclusive=True)
         self.tau = tau
         self.margin = margin

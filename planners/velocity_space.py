@@ -140,10 +140,14 @@ def arc_rollout(v: FloatArray, w: FloatArray, times: FloatArray) -> tuple[FloatA
 def window_bounds(
     robot: DifferentialDriveRobot, velocity: tuple[float, float], dt: float
 ) -> tuple[float, float, float, float]:
-    """Return the box (v_lo, v_hi, w_lo, w_hi) [m/s, rad/s] of velocities reachable in one period ``dt`` [s].
+    """Return the box (v_lo, v_hi, w_lo, w_hi) [m/s, rad/s] of velocities reachable in one period ``dt`` [s] by
+    each of v and w alone: Fox et al.'s dynamic window of separate limits on the two accelerations.
 
     From ``velocity`` made admissible, ``(v0, w0)``: ``[v0 - a_v dt, v0 + a_v dt] x [w0 - a_w dt, w0 + a_w dt]``,
-    clipped to ``[0, v_max] x [-w_max, w_max]``.
+    clipped to ``[0, v_max] x [-w_max, w_max]``. With this robot's limits on each wheel's acceleration, what one
+    period reaches is the diamond inside it, ``|dv| / a_v + |dw| / a_w <= dt``: a change of both at once (toward a
+    corner) takes up to two periods, which the env's tracking of the command then drives (as `planners.shield`'s
+    window, sampled on the wheels' speeds, does not ask).
     """
     v0, w0 = robot.admissible(*velocity)
     v_lo, v_hi = max(0.0, v0 - robot.a_v * dt), min(robot.v_max, v0 + robot.a_v * dt)

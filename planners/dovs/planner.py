@@ -44,7 +44,16 @@ from numpy.typing import NDArray
 
 from dovs_gym.crowd import require_pyrvo
 from dovs_gym.robot import DifferentialDriveRobot
-from planners.base import Observation, Planner, batch_size, check_number, checked, episode_starts, unbatched
+from planners.base import (
+    Observation,
+    Planner,
+    batch_size,
+    check_count,
+    check_number,
+    checked,
+    episode_starts,
+    unbatched,
+)
 from planners.crowd_prediction import crowd_paths
 from planners.dovs.model import DOVS, compute_dovs
 from planners.dovs.optimize import optimize
@@ -288,10 +297,8 @@ class DOVSPlanner(Planner):
         for subgoal in subgoals:
             for coordinate in subgoal:
                 check_number("DOVSPlanner", "subgoals", coordinate, minimum=-math.inf)
-        if max_candidates < 1:
-            raise ValueError(f"max_candidates must be >= 1, got {max_candidates}")
-        if isinstance(reseed_every, bool) or not isinstance(reseed_every, int) or reseed_every < 1:
-            raise ValueError(f"reseed_every must be an integer >= 1, got {reseed_every!r}")
+        check_count("DOVSPlanner", "max_candidates", max_candidates, minimum=1)
+        check_count("DOVSPlanner", "reseed_every", reseed_every, minimum=1)
         self.horizon = horizon
         self._holds = (*sorted(h for h in holds if h < horizon), horizon)
         self._evasion_targets = _evasion_targets(robot)

@@ -4,6 +4,8 @@ slots and wrong shapes are errors, the same for all."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -90,3 +92,33 @@ def test_wrong_shapes_are_an_error(planner_class: type[Planner]) -> None:
     }
     with pytest.raises(ValueError, match="shapes"):
         planner_class(ROBOT, DT).predict(observation)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: GoalSeeker(ROBOT, DT, heading_gain=float("nan")), "GoalSeeker heading_gain"),
+        (lambda: GoalSeeker(ROBOT, DT, heading_gain=-2.0), "GoalSeeker heading_gain"),
+        (lambda: DOVSPlanner(ROBOT, DT, max_candidates=2.5), "DOVSPlanner max_candidates must be an integer"),
+        (lambda: DWAPlanner(ROBOT, DT, n_v=3.5), "DWAPlanner n_v must be an integer >= 2"),
+        (lambda: DWAPlanner(ROBOT, DT, time_step=1e-12), "DWAPlanner time_step must be at least"),
+        (lambda: VelocityObstaclePlanner(ROBOT, DT, n_speeds=2.5), "VelocityObstaclePlanner n_speeds"),
+    ],
+)
+def test_bad_options_fail_on_construction(make: Callable[[], Planner], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_the_shield_takes_a_velocity_no_robot_has() -> None:
+    from planners.shield import Shield
+
+    observation = {
+        "velocity": np.array([1e10, 0.0], np.float32),  # it tracked from there, over 6.87 TiB of path samples
+        "goal": np.array([3.0, 0.0], np.float32),
+        "obstacles": np.zeros((1, 8, 2), np.float32),
+        "obstacle_velocities": np.zeros((1, 2), np.float32),
+        "obstacle_mask": np.zeros(1, np.float32),
+    }
+    action, intervention, _ = Shield(ROBOT, DT).filter(observation, np.array([1.0, 0.0], np.float32))
+    assert action.tolist() == [1.0, 0.0] and not intervention.intervened
