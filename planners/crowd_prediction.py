@@ -77,6 +77,7 @@ def preferred_velocities(
     estimate: NDArray[np.bool_],
     dt: float,
     settings: OrcaSettings | None = None,
+    fixed: tuple[NDArray[np.bool_], FloatArray] | None = None,
 ) -> Preferences:
     """Return the preferred velocities [m/s] of the agents where ``estimate`` (their ``velocities`` elsewhere), by
     ORCA's step run backwards, and what the ``priors`` [m/s] (the last estimates) predicted.
@@ -89,7 +90,9 @@ def preferred_velocities(
 
     Of an agent's step, only its last part, a linear program over its ORCA lines, reads its preferred velocity: one
     RVO2 step gives every agent's lines, and each candidate costs one program (`planners.orca_program`, RVO2's
-    own, bit for bit). Agents that stand (zero last velocity and velocity) are in the step like the others.
+    own, bit for bit). Agents that stand (zero last velocity and velocity) are in the step like the others, but for
+    those of ``fixed`` (a mask, and every obstacle's polygon ``(N, V, 2)`` [m]: the static obstacles), which are in
+    it as RVO2's polygon obstacles, as the env's crowd and `crowd_paths` have them.
     """
     preferred, expected = np.array(velocities, dtype=np.float64), np.array(velocities, dtype=np.float64)
     rows = np.flatnonzero(estimate)
@@ -97,7 +100,7 @@ def preferred_velocities(
         return Preferences(preferred, expected)
     walking = np.maximum(speeds, WALKING_SPEED)
     lines = _orca_lines(
-        centres, radii, np.maximum(walking, np.hypot(*velocities.T)), last_velocities, rows, dt, settings
+        centres, radii, np.maximum(walking, np.hypot(*velocities.T)), last_velocities, rows, dt, settings, fixed
     )
     agents = np.arange(len(rows))
     expected[rows] = lines.velocities(agents, priors[rows])
@@ -141,16 +144,21 @@ def _orca_lines(
     rows: NDArray[np.intp],
     dt: float,
     settings: OrcaSettings | None,
+    fixed: tuple[NDArray[np.bool_], FloatArray] | None = None,
 ) -> OrcaLines:
     """Return the ORCA lines of the ``rows`` agents in a step of every agent from where they are (``centres`` [m],
-    ``radii`` [m]) and how they last moved (``last_velocities`` [m/s]), each at its top speed ``max_speeds`` [m/s]:
-    what fixes the rows' step for any preferred velocities (`planners.orca_program`)."""
+    ``radii`` [m]) and how they last moved (``last_velocities`` [m/s]), each at its top speed ``max_speeds`` [m/s],
+    the ``fixed`` ones (a mask and the polygons, `preferred_velocities`) RVO2's polygon obstacles instead: what fixes
+    the rows' step for any preferred velocities (`planners.orca_program`)."""
     settings = settings if settings is not None else OrcaSettings()
     sim = new_simulator(settings, dt)
-    agents = [
-        add_agent(sim, settings, c, r, s, u)
-        for c, r, s, u in zip(centres, radii, max_speeds, last_velocities, strict=True)
-    ]
+    walls = np.zeros(len(centres), dtype=bool) if fixed is None else fixed[0]
+    agents = {
+        k: add_agent(sim, settings, centres[k], radii[k], max_speeds[k], last_velocities[k])
+        for k in np.flatnonzero(~walls).tolist()
+    }
+    if fixed is not None and walls.any():
+        add_polygons(sim, [distinct_vertices(polygon) for polygon in fixed[1][walls]])
     sim.do_step()
     return orca_lines(sim, [agents[k] for k in rows.tolist()], max_speeds[rows].tolist())
 

@@ -137,6 +137,8 @@ class _Tracks(NamedTuple):
         model_errors: (n, H) the crowd model's velocity errors of its last periods [m/s] (the last
             ``model_count``; `crowd_prediction.Preferences.expected`).
         reactive: (n,) whether it is taken to react to others (`Estimates.reactive`).
+        moved: (n,) whether its track has ever been seen moving (one that never has is a static obstacle to the
+            crowd model, `_prefer`).
     """
 
     centre: FloatArray
@@ -157,6 +159,7 @@ class _Tracks(NamedTuple):
     model_errors: FloatArray
     model_count: IntArray
     reactive: NDArray[np.bool_]
+    moved: NDArray[np.bool_]
 
     @staticmethod
     def none(history: int) -> _Tracks:
@@ -165,6 +168,7 @@ class _Tracks(NamedTuple):
         return _Tracks(
             vectors, vectors, vectors, windows, windows, counts, np.zeros(0), windows, counts, vectors, np.zeros(0),
             np.zeros(0), np.zeros((0, 4)), vectors, counts, windows, counts, np.zeros(0, dtype=bool),
+            np.zeros(0, dtype=bool),
         )  # fmt: skip
 
 
@@ -320,6 +324,7 @@ class ObstacleTracker:
             tracks.preferred,
             estimated,
             self.dt,
+            fixed=(~tracks.moved, polygons),  # never seen moving: a static obstacle, a polygon as in the env's crowd
         )
         model_errors, model_count = tracks.model_errors.copy(), tracks.model_count.copy()
         preferred, reactive = tracks.preferred.copy(), tracks.reactive.copy()
@@ -511,12 +516,13 @@ def _continued(
         previous.orientation,
         previous.u_turn,
     )
-    preferred, unsteady, model_errors, model_count, reactive = (
+    preferred, unsteady, model_errors, model_count, reactive, moved = (
         previous.preferred,
         previous.unsteady,
         previous.model_errors,
         previous.model_count,
         previous.reactive,
+        previous.moved,
     )
     m, h = len(centres), headings.shape[1]
     n_headings, n_times, n_heading_count = np.zeros((m, h)), np.zeros((m, h)), np.zeros(m, dtype=np.intp)
@@ -526,11 +532,13 @@ def _continued(
     n_model_errors, n_model_count, n_reactive = np.zeros((m, h)), np.zeros(m, dtype=np.intp), np.zeros(m, np.bool_)
     turn_estimate, velocity_error, departures = np.zeros(m), np.zeros(m), np.full((m, 4), np.nan)
     last_centroids, estimated = np.full((m, 2), np.nan), np.zeros(m, dtype=np.bool_)
+    n_moved = np.zeros(m, dtype=np.bool_)
     for j in range(m):
         k = old[j]
         paired = k >= 0
         vx, vy = velocities[j, 0], velocities[j, 1]
         speed = math.hypot(vx, vy)
+        n_moved[j] = speed >= settings.min_speed or (paired and moved[k])
         if paired:
             last_centroids[j] = seen[k]
             n_headings[j], n_heading_count[j] = headings[k], heading_count[k]
@@ -614,6 +622,7 @@ def _continued(
         model_errors=n_model_errors,
         model_count=n_model_count,
         reactive=n_reactive,
+        moved=n_moved,
     )
     return tracks, turn_estimate, velocity_error, departures, last_centroids, estimated
 

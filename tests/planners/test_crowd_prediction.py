@@ -175,6 +175,51 @@ def test_the_backward_steps_are_steps_of_every_agent() -> None:
             assert np.array_equal(lines.velocities(np.arange(len(rows)), preferred), fresh)
 
 
+def test_the_backward_step_has_the_static_obstacles_as_polygons() -> None:
+    """A static obstacle is in the backward step as RVO2's polygon obstacle, as the env's crowd has it (as a disc
+    agent it constrained the agents otherwise: a fifth to a half of their steps off on the crowd family)."""
+    from dovs_gym.crowd import OrcaSettings, add_agent, add_polygons, distinct_vertices, new_simulator
+    from planners.crowd_prediction import _orca_lines
+
+    rng = np.random.default_rng(6)
+    settings, dt = OrcaSettings(), 0.25
+    square = 0.4 * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    for _ in range(10):
+        n = 6
+        centres, radii = rng.uniform(-2.0, 2.0, (n, 2)), np.full(n, 0.3)
+        lasts, top = rng.normal(0.0, 0.6, (n, 2)), rng.uniform(0.5, 1.5, n)
+        walls = np.arange(n) >= 4
+        lasts[walls] = 0.0
+        polygons = centres[:, None, :] + square
+        rows = np.arange(4)
+        lines = _orca_lines(centres, np.where(walls, 0.57, radii), top, lasts, rows, dt, settings, (walls, polygons))
+        preferred = rng.normal(0.0, 0.8, (len(rows), 2))
+        sim = new_simulator(settings, dt)
+        people = zip(centres[rows], radii[rows], top[rows], lasts[rows], strict=True)
+        agents = [add_agent(sim, settings, *row) for row in people]
+        add_polygons(sim, [distinct_vertices(polygon) for polygon in polygons[walls]])
+        for agent, velocity in zip(agents, preferred, strict=True):
+            sim.set_agent_pref_velocity(agent, tuple(velocity))
+        sim.do_step()
+        fresh = np.array([sim.get_agent_velocity(agent).to_tuple() for agent in agents])
+        assert np.array_equal(lines.velocities(np.arange(len(rows)), preferred), fresh)
+
+
+def test_the_tracker_knows_the_obstacles_never_seen_moving() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="crowd", n_static=3)
+    observation, _ = env.reset(seed=0)
+    tracker = ObstacleTracker(env.unwrapped.dt, preferences=True)  # type: ignore[attr-defined]
+    stand = env.unwrapped.robot.command_to_action(0.0, 0.0)  # type: ignore[attr-defined]
+    for _ in range(5):
+        tracker.update(observation, (0.0, 0.0, 0.0))
+        observation, *_ = env.step(stand)
+    tracker.update(observation, (0.0, 0.0, 0.0))
+    real = observation["obstacle_mask"] > 0.5
+    static = ~np.any(observation["obstacle_velocities"][real] != 0.0, axis=1)
+    # The statics (and only they, the agents all walking by now) have never moved.
+    assert static.sum() == 3 and np.array_equal(~tracker._tracks.moved, static)
+
+
 def tracked_periods(
     seeds: range, periods: int, **tracker: float
 ) -> Iterator[tuple[int, int, gym.Env, Observation, Estimates]]:  # type: ignore[type-arg]
