@@ -553,21 +553,26 @@ def combined(paths: Sequence[str]) -> list[SeedResult]:
     """Return, per seed, the fastest of the results of several runs' JSON files (each a feasible plan, replayed),
     with every run's policy outcomes; a seed is doomed if any run proved it so."""
     best: dict[int, SeedResult] = {}
+    worlds = set()
     for path in paths:
         with open(path) as f:
-            for row in json.load(f)["results"]:
-                new = SeedResult(**row)
-                old = best.get(new.seed)
-                if old is None:
-                    best[new.seed] = new
-                    continue
-                faster = new if math.isfinite(new.time) and not new.time >= old.time else old
-                best[new.seed] = replace(
-                    faster,
-                    doomed=old.doomed or new.doomed,
-                    outcomes={**old.outcomes, **new.outcomes},
-                    times={**old.times, **new.times},
-                )
+            document = json.load(f)
+        worlds.add(json.dumps([document["scenario"], document["n_obstacles"], document["env_kwargs"]], sort_keys=True))
+        if len(worlds) > 1:
+            raise SystemExit(f"--combine: {path} holds another world's seeds than {paths[0]}")
+        for row in document["results"]:
+            new = SeedResult(**row)
+            old = best.get(new.seed)
+            if old is None:
+                best[new.seed] = new
+                continue
+            faster = new if math.isfinite(new.time) and not new.time >= old.time else old
+            best[new.seed] = replace(
+                faster,
+                doomed=old.doomed or new.doomed,
+                outcomes={**old.outcomes, **new.outcomes},
+                times={**old.times, **new.times},
+            )
     return [best[seed] for seed in sorted(best)]
 
 
@@ -586,7 +591,9 @@ def main() -> None:
     parser.add_argument("--combine", nargs="+", metavar="JSON", help="report the fastest of these runs per seed")
     args = parser.parse_args()
     if args.combine:
-        print(report(combined(args.combine), args.policies))
+        results = combined(args.combine)
+        ran = {policy for result in results for policy in result.outcomes}
+        print(report(results, [p for p in args.policies if p in ran] + sorted(ran - set(args.policies))))
         return
     MARGIN = args.margin
     env_kwargs = json.loads(args.env_kwargs)

@@ -10,7 +10,7 @@ centimetre. Crossing starts the robot at rest facing the goal, so the line needs
 oracle by leaving the line.
 
     python benchmarks/straight_line_oracle.py [--n-obstacles 12] [--episodes 200] \\
-        [--results results/dovs__crossing-12.json]
+        [--results results/dovs__crossing-12.json]   (default: the DOVS planner's leaderboard run of that count)
 """
 
 from __future__ import annotations
@@ -73,11 +73,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n-obstacles", type=int, default=12)
     parser.add_argument("--episodes", type=int, default=200, help="seeds 0, 1, ...")
-    parser.add_argument("--results", default="results/dovs__crossing-12.json", help="a harness JSON to compare")
+    parser.add_argument(
+        "--results", default=None, help="a harness JSON to compare (default: results/dovs__crossing-N.json)"
+    )
     args = parser.parse_args()
-    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=args.n_obstacles)
-    with open(args.results) as f:
+    path = args.results or f"results/dovs__crossing-{args.n_obstacles}.json"
+    with open(path) as f:
         run = json.load(f)
+    # Its episodes must be these: crossing with as many obstacles, and any other env arguments it ran with.
+    if run["scenario"] != "crossing" or run["n_obstacles"] != args.n_obstacles:
+        raise SystemExit(
+            f"{path} holds {run['scenario']}-{run['n_obstacles']} episodes, not crossing-{args.n_obstacles}'s"
+        )
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=args.n_obstacles, **run.get("env_kwargs", {}))
     planner = {r["seed"]: r["time"] for r in run["records"] if r["outcome"] == "success"}
     oracle, theirs = [], []
     for seed in range(args.episodes):

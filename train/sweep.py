@@ -36,6 +36,7 @@ import hashlib
 import itertools
 import json
 import math
+import shutil
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -45,7 +46,7 @@ import yaml
 
 from dovs_gym.evaluation import evaluate
 from train.config import algorithm_kwargs_allowed, load_hyperparams, read_config
-from train.run import RunSettings, train
+from train.run import ARTIFACTS, RunSettings, train
 
 __all__ = ["RUN_KEYS", "Sweep", "load_sweep", "run_sweep", "run_trial", "trials_table"]
 
@@ -107,7 +108,7 @@ def load_sweep(path: str | Path) -> Sweep:
     cpus = resources.pop("cpu", 1)
     if resources or not (isinstance(cpus, int | float) and cpus > 0):
         raise ValueError(f"{path}: resources has only cpu, a number > 0, got {spec.get('resources')}")
-    trials = tuple({**base, **dict(zip(grid, values, strict=True))} for values in itertools.product(*grid.values()))
+    trials = tuple(_merged(base, dict(zip(grid, values, strict=True))) for values in itertools.product(*grid.values()))
     for trial in trials:
         if trial.get("hyperparams") is not None:  # a trial on Ray runs in its own working directory
             trial["hyperparams"] = str(Path(trial["hyperparams"]).resolve())
@@ -129,10 +130,22 @@ def _section(trial: Mapping[str, Any]) -> dict[str, Any]:
         raise ValueError(f"unknown keys {unknown}: neither settings of a run ({sorted(RUN_KEYS)}) nor {algo}'s")
     for key, value in trial.items():
         if key == "env_kwargs":
-            section["env_kwargs"] = {**dict(section.get("env_kwargs") or {}), **dict(value)}
+            section["env_kwargs"] = _merged(dict(section.get("env_kwargs") or {}), dict(value))
         elif key not in RUN_KEYS:
             section[key] = value
     return section
+
+
+def _merged(under: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``over`` merged into ``under``, mappings key by key at every depth (a trial's ``env_kwargs:
+    {reward_weights: {goal: 20}}`` changes that weight alone, over a base's or a file's other arguments and
+    weights), anything else replaced."""
+    merged = dict(under)
+    for key, value in over.items():
+        below = merged.get(key)
+        both = isinstance(value, Mapping) and isinstance(below, Mapping)
+        merged[key] = _merged(below, value) if both else value  # type: ignore[arg-type]
+    return merged
 
 
 def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
@@ -144,19 +157,26 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
         KeyboardInterrupt: the training was interrupted (the run is saved as it stands, and not validated).
     """
     trial, folder = _jsonable(sweep.trials[index]), sweep.folder(index)
+    key = f"{trial.get('scenario', 'crossing')}-{trial.get('obs', 'raw')}"
+    # What the trial trains: its settings and its section as the hyperparameter file now gives it.
+    section = {key: _jsonable(_section(trial))}
     validation_file = folder / "validation.json"
     if validation_file.is_file():
         document = json.loads(validation_file.read_text())
-        if document.get("trial") == trial and document.get("validation") == sweep.validation:
+        same_run = document.get("trial") == trial and document.get("section") == section
+        if same_run and document.get("validation") == sweep.validation:
             return dict(document["metrics"])
     folder.mkdir(parents=True, exist_ok=True)
-    recorded = folder / "trial.yml"
-    same = recorded.is_file() and yaml.safe_load(recorded.read_text()) == trial
+    recorded, hyperparams = folder / "trial.yml", folder / "hyperparams.yml"
+    same = all(
+        path.is_file() and yaml.safe_load(path.read_text()) == value
+        for path, value in ((recorded, trial), (hyperparams, section))
+    )
+    if not same:  # the folder's run is another trial's (or another section's): it goes before this one is named
+        _remove_run(folder)
     status = read_config(folder / "model.zip").get("status") if (folder / "config.yml").is_file() else None
     recorded.write_text(yaml.safe_dump(trial, sort_keys=False))
-    hyperparams = folder / "hyperparams.yml"
-    key = f"{trial.get('scenario', 'crossing')}-{trial.get('obs', 'raw')}"
-    hyperparams.write_text(yaml.safe_dump({key: _section(trial)}, sort_keys=False))
+    hyperparams.write_text(yaml.safe_dump(section, sort_keys=False))
     settings = {k: v for k, v in trial.items() if k in RUN_KEYS and k != "hyperparams"}
     if not (same and status == "done"):
         resume = same and (status == "interrupted" or any((folder / "checkpoints").glob("model_*_steps.zip")))
@@ -183,14 +203,26 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
         env_kwargs=env_kwargs,
         shield={} if config.get("shield") else None,
     )
+    imitation = config.get("pretrained") or {}
     metrics = {
         **{k: v for k, v in result.metrics.items() if math.isfinite(v)},
         "trained_timesteps": float(config["trained_timesteps"]),
-        "wall_time_s": float(config.get("wall_time_s", 0.0)),
+        # The RL's wall time and the imitation's before it.
+        "wall_time_s": float(config.get("wall_time_s", 0.0)) + float(imitation.get("wall_time_s", 0.0)),
     }
-    document = {"trial": trial, "validation": sweep.validation, "metrics": metrics}
+    document = {"trial": trial, "section": section, "validation": sweep.validation, "metrics": metrics}
     validation_file.write_text(json.dumps(document, indent=2))
     return metrics
+
+
+def _remove_run(folder: Path) -> None:
+    """Remove what a run and its validation wrote into a trial's folder (`train.run.ARTIFACTS`), nothing else."""
+    for name in (*ARTIFACTS, "validation.json"):
+        path = folder / name
+        if path.is_dir():
+            shutil.rmtree(path)
+        elif path.exists():
+            path.unlink()
 
 
 def _jsonable(value: Any) -> Any:
@@ -228,7 +260,9 @@ def _tune(sweep: Sweep, address: str | None) -> list[dict[str, float]]:
 
     resourced = tune.with_resources(trainable, {"cpu": sweep.cpus})
     # The Tune run of these very trials (a changed sweep file is another run: Tune keeps a run's trials as they were).
-    digest = hashlib.sha256(json.dumps([sweep.trials, sweep.validation], sort_keys=True).encode()).hexdigest()[:8]
+    sections = [_section(trial) for trial in sweep.trials]
+    identity = json.dumps([sweep.trials, sections, sweep.validation], sort_keys=True, default=str)
+    digest = hashlib.sha256(identity.encode()).hexdigest()[:8]
     name, storage = f"{sweep.name}-{digest}", sweep.out / "tune"
     if tune.Tuner.can_restore(storage / name):
         tuner = tune.Tuner.restore(str(storage / name), resourced, resume_errored=True)

@@ -76,6 +76,30 @@ def test_a_sweep_continues_interrupted_trials_and_retrains_changed_ones(tmp_path
     run_sweep(changed)
     assert yaml.safe_load((changed.folder(1) / "config.yml").read_text())["seed"] == 5
     assert json.loads((changed.folder(1) / "validation.json").read_text())["trial"]["seed"] == 5
+    # An edit of the hyperparameter file changes what every trial trains: each trains afresh.
+    (tmp_path / "ppo.yml").write_text(TINY.replace("n_epochs: 1", "n_epochs: 2"))
+    edited = load_sweep(sweep_file(tmp_path, 128, seed=[0, 5]))
+    (tmp_path / "ppo.yml").write_text(TINY.replace("n_epochs: 1", "n_epochs: 2"))  # sweep_file wrote it anew
+    run_sweep(edited)
+    for index in range(2):
+        assert yaml.safe_load((edited.folder(index) / "config.yml").read_text())["hyperparams"]["n_epochs"] == 2
+
+
+def test_a_trials_env_arguments_merge_into_the_base_and_the_file_at_every_depth(tmp_path: Path) -> None:
+    hyperparams = tmp_path / "ppo.yml"
+    hyperparams.write_text(TINY + "  env_kwargs: {reward_weights: {time: -0.3}, goal_distance: 6.0}\n")
+    base = {"algo": "ppo", "hyperparams": str(hyperparams), "env_kwargs": {"obstacle_speed": [0.2, 0.4]}}
+    spec = {"base": base, "grid": {"env_kwargs": [{"reward_weights": {"goal": 20.0}}]}}
+    (tmp_path / "merge.yml").write_text(yaml.safe_dump(spec))
+    (trial,) = load_sweep(tmp_path / "merge.yml").trials
+    assert trial["env_kwargs"] == {"obstacle_speed": [0.2, 0.4], "reward_weights": {"goal": 20.0}}
+    from train.sweep import _section
+
+    assert _section(trial)["env_kwargs"] == {
+        "reward_weights": {"time": -0.3, "goal": 20.0},
+        "goal_distance": 6.0,
+        "obstacle_speed": [0.2, 0.4],
+    }
 
 
 def test_a_bad_sweep_file_fails_before_any_trial(tmp_path: Path) -> None:
