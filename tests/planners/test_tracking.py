@@ -280,11 +280,13 @@ def test_discs_that_turn_back_at_a_wall_are_predicted_to_drive_off() -> None:
                 order = [int(np.argmin(np.hypot(*(now - c).T))) for c in obstacles.centres]
                 future, truth = copy.deepcopy(world), [world.obstacle_positions()[order]]
                 for _ in range(paths.displacements.shape[1] - 1):
-                    future.step(0.0, 0.0)
+                    # A copy that meets the robot ends its periods early (one substep each): the truth ends there.
+                    if future.step(0.0, 0.0).elapsed < dt - 1e-12:
+                        break
                     truth.append(future.obstacle_positions()[order])
                 truly = ((np.array(truth) - truth[0]) @ to_robot).transpose(1, 0, 2)
                 for n in np.flatnonzero(paths.on_path):
-                    errors.append(np.hypot(*(paths.displacements[n] - truly[n]).T).max())
+                    errors.append(np.hypot(*(paths.displacements[n, : len(truth)] - truly[n]).T).max())
                     standing.append(np.hypot(*truly[n].T).max())
             last = velocity
             observation, *_ = env.step(action)
