@@ -324,8 +324,7 @@ class World:
         chords = _chord_times(h, _robot_sagitta(ends))
         for i in map(int, suspects):
             if i in driven:
-                reach = float(np.hypot(local[i][:, 0], local[i][:, 1]).max()) + self.robot.radius + closing[i]
-                if self._touches_driven(start, segments, t0, chords, *driven[i], local[i], reach):
+                if self._touches_driven(start, segments, t0, chords, *driven[i], local[i], closing[i]):
                     return True
                 continue
             chord_times = t0 + chords
@@ -346,15 +345,17 @@ class World:
         driver: MotionDriver,
         k: int,
         local: FloatArray,
-        reach: float,
+        closing: float,
     ) -> bool:
         """Return whether the robot touches obstacle ``k`` of ``driver`` within the substep from ``t0`` [s]:
         the robot's chords in the frame of the obstacle's body, which moves and turns with it, broken where its
-        motion kinks, and cut finer where the body turns so far over a chord that the robot, within ``reach`` [m]
-        of the point it turns about, strays more than `_SAGITTA` from its chord in that frame."""
+        motion kinks, and cut finer where the body turns so far over a chord that the robot (within the shape's
+        radius, its own and the substep's ``closing`` [m] of the point the body turns about) strays more than
+        `_SAGITTA` from its chord in that frame."""
         kinks = driver.kinks(k)
         times = np.union1d(chords, kinks) if kinks.size else chords
         positions, angles = driver.trace(k, times)
+        reach = float(driver.radii[k]) + self.robot.radius + closing
         turn = float(np.abs(np.diff(angles)).max(initial=0.0))
         pieces = math.ceil(turn / math.sqrt(8.0 * _SAGITTA / reach))
         if pieces > 1:
