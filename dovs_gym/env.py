@@ -131,7 +131,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
     - `turn_rate`: (lo, hi) range of a unicycle obstacle's turn rate magnitude [rad/s], its sign random
       (default (0, 0.52)); only with unicycle motion.
     - `robot_visible`: whether crowd agents avoid the robot (default: the scene file's, else False, as CrowdNav
-      tests); refused where there are no crowd agents.
+      tests); True is refused where there are no crowd agents.
     - `observe_turn_rates`: add the `obstacle_turn_rates` key to the observation (default False).
     - `time_limit`: [s], overriding the family's or scene's.
     - `goal_distance`: start-goal distance [m] of the line families, `static`, `mixed` and `crowd` (default 8 m;
@@ -208,7 +208,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             n_total = max(len(scene.obstacles) for scene in self.suite)
             widest = max([MAX_OBSTACLE_WIDTH, *(_width(o.vertices) for sc in self.suite for o in sc.obstacles)])
             crowd = any(isinstance(o.model, CrowdMotion) for sc in self.suite for o in sc.obstacles)
-        if robot_visible is not None and not crowd:
+        if robot_visible and not crowd:  # False, the contract's default, asks nothing of any scenario
             raise ValueError("robot_visible applies to crowd agents (obstacle_motion='crowd'): this scenario has none")
         if crowd:
             _require_crowd_extra()

@@ -209,7 +209,7 @@ def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
         ({"scenario": "crossing.txt"}, ValueError, "known scenarios"),
         ({"robot_visible": 1}, TypeError, "robot_visible"),
         ({"robot_visible": True}, ValueError, "applies to crowd agents"),
-        ({"scenario": "arcs", "robot_visible": False}, ValueError, "applies to crowd agents"),
+        ({"scenario": "arcs", "robot_visible": True}, ValueError, "applies to crowd agents"),
         ({"time_limit": -1.0}, ValueError, "time_limit"),
         ({"scenario": "paper_1", "goal_distance": 14.0}, ValueError, "places its own goal"),
         ({"scenario": "circle_crossing", "goal_distance": 6.0}, ValueError, "places its own goal"),
@@ -362,3 +362,8 @@ def test_a_hand_made_scene_is_checked_as_a_scene_file_is() -> None:
     with pytest.raises(ValueError, match=r"options\['scene'\]: obstacles\[0\].motion.velocity: its speed 9"):
         env.reset(options={"scene": dataclasses.replace(scene, obstacles=(too_fast, *scene.obstacles[1:]))})
     env.reset(options={"scene": scene})  # the family's own scene passes
+
+
+def test_robot_visible_false_the_default_is_taken_by_any_scenario() -> None:
+    for scenario in ("crossing", "arcs", "circle_crossing"):
+        DynamicObstaclesEnv(scenario=scenario, robot_visible=False).reset(seed=0)
