@@ -258,13 +258,14 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
 
 
 def mean_interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
-    """Return the mean of ``values`` and its Student t interval (the mean alone for one value; NaN for none)."""
+    """Return the mean of ``values`` and its Student t interval (NaN bounds for one value, which has none; NaN for
+    none)."""
     n = len(values)
     if n == 0:
         return math.nan, math.nan, math.nan
     mean = float(np.mean(values))
     if n == 1:
-        return mean, mean, mean
+        return mean, math.nan, math.nan
     half = float(stats.t.ppf(0.5 + 0.5 * confidence, n - 1) * np.std(values, ddof=1) / math.sqrt(n))
     return mean, mean - half, mean + half
 
@@ -319,7 +320,9 @@ def _rate_cell(document: Mapping[str, Any], outcome: str) -> str:
 def _time_cell(document: Mapping[str, Any]) -> str:
     times = [r["time"] for r in document["records"] if r["outcome"] == "success"]
     mean, lo, hi = mean_interval(times)
-    return "-" if math.isnan(mean) else f"{mean:.1f} [{lo:.1f}, {hi:.1f}]"
+    if math.isnan(mean):
+        return "-"
+    return f"{mean:.1f} (n = 1)" if math.isnan(lo) else f"{mean:.1f} [{lo:.1f}, {hi:.1f}]"
 
 
 def ladder_table(documents: dict[tuple[str, str], dict[str, Any]], episodes: int, seed: int) -> str:
@@ -463,12 +466,14 @@ _PANELS = {
 def plot_ladder(documents: dict[tuple[str, str], dict[str, Any]], out: Path) -> None:
     """Write ``ladder_success.png`` (success against density, one panel per motion, a line per policy and speed
     range, with the Wilson intervals as bands) and ``ladder_time.png`` (mean time to goal against density)."""
+    import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     groups = list(_PANELS)
     policies = sorted({policy for policy, _ in documents})
-    colors = {policy: f"C{i}" for i, policy in enumerate(policies)}
+    palette = matplotlib.colormaps["tab10" if len(policies) <= 10 else "tab20"]
+    colors = {policy: palette(i % palette.N) for i, policy in enumerate(policies)}
     for stem, ylabel, value in (
         ("ladder_success", "success rate", _success_and_band),
         ("ladder_time", "time to goal [s] (successes)", _time_and_band),
@@ -496,7 +501,11 @@ def plot_ladder(documents: dict[tuple[str, str], dict[str, Any]], out: Path) -> 
         panels[0].set_ylabel(ylabel)
         if stem == "ladder_success":
             panels[0].set_ylim(-0.02, 1.02)
-        handles, names = panels[0].get_legend_handles_labels()
+        # Every panel's lines: a policy's arcs or crowd cells may be the only ones it has.
+        legend = {
+            name: handle for axes in panels for handle, name in zip(*axes.get_legend_handles_labels(), strict=True)
+        }
+        handles, names = list(legend.values()), list(legend)
         figure.legend(handles, names, loc="outside lower center", ncols=min(4, max(len(names), 1)), fontsize="small")
         figure.savefig(out / f"{stem}.png", dpi=120)
 

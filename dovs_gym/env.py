@@ -419,6 +419,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             obstacle_turn_rates=world.turn_rates.copy(),
             obstacle_goals=world.obstacle_goals(),
             arena=world.scene.arena,
+            static=np.arange(len(world.obstacles)) >= world.n_moving,
         )
 
     def _require_world(self) -> World:
@@ -538,18 +539,19 @@ def _width(vertices: NDArray[np.float64]) -> float:
 
 def _view_bounds(scene: Scene) -> tuple[float, float, float, float]:
     """Return the (x_min, x_max, y_min, y_max) [m] a picture of the scene shows: its arena with the room's 0.5 m
-    beyond, or the start and goal with as much again as their distance across."""
+    beyond, or the box around the start-goal line with 1.5 m beyond its ends and half its length plus 1 m to
+    either side, whichever way the line runs."""
     if scene.arena is not None:
         x_min, y_min, x_max, y_max = scene.arena
         return x_min - 0.5, x_max + 0.5, y_min - 0.5, y_max + 0.5
-    (sx, sy, _), (gx, gy) = scene.start, scene.goal
-    distance = math.hypot(gx - sx, gy - sy)
-    return (
-        min(sx, gx) - 1.5,
-        max(sx, gx) + 1.5,
-        min(sy, gy) - 0.5 * distance - 1.0,
-        max(sy, gy) + 0.5 * distance + 1.0,
-    )
+    start, goal = np.array(scene.start[:2]), np.array(scene.goal)
+    distance = math.dist(start, goal)
+    along = (goal - start) / distance if distance > 0.0 else np.array([1.0, 0.0])
+    across = np.array([-along[1], along[0]]) * (0.5 * distance + 1.0)
+    ends = (start - 1.5 * along, goal + 1.5 * along)
+    corners = np.array([end + side * across for end in ends for side in (-1.0, 1.0)])
+    (x_min, y_min), (x_max, y_max) = corners.min(axis=0), corners.max(axis=0)
+    return float(x_min), float(x_max), float(y_min), float(y_max)
 
 
 def _check_scene(scene: Scene, robot_radius: float) -> None:

@@ -71,6 +71,7 @@ POLICY_FILES_GROUP = "dovs_gym.policy_files"
 """The entry-point group of the loaders of saved policies, by file suffix: ``(path, env, **options) -> policy``."""
 
 _PROJECT_PACKAGES = ("dovs_gym", "planners", "train")  # whose imports a result's fingerprint follows
+_PICTURES = frozenset({"plotting.py", "rendering.py"})  # the simulator's files that only draw: no result reads them
 
 
 DISCOMFORT_DISTANCE = 0.2
@@ -346,15 +347,16 @@ def _entry_points(group: str) -> dict[str, EntryPoint]:
 
 def source_fingerprint(policy: str | None = None, shielded: bool = False, module: str | None = None) -> str:
     """Return a SHA-256 (16 hex digits) of the code that makes a result of ``policy``: every Python file of the
-    simulator, the files of the policy's own module and of the modules it imports, transitively, from its own
-    top-level package and from the project's (`_PROJECT_PACKAGES`: a saved agent's loader in ``train`` imports the
-    DOVS grid of ``planners``) (for a named policy, its entry point's module; for a saved one, its loader's module
-    and the file itself; for a policy object, its class's ``module``), and ``shielded``, the files of the DOVS
-    shield's module and its imports, so that a change to one planner leaves the other planners' results standing.
-    Other packages (numpy, pymunk, ...) are not read: their versions are the environment's, not the source's."""
+    simulator but those that only draw (`_PICTURES`), the files of the policy's own module and of the modules it
+    imports, transitively, from its own top-level package and from the project's (`_PROJECT_PACKAGES`: a saved
+    agent's loader in ``train`` imports the DOVS grid of ``planners``) (for a named policy, its entry point's
+    module; for a saved one, its loader's module and the file itself; for a policy object, its class's
+    ``module``), and ``shielded``, the files of the DOVS shield's module and its imports, so that a change to one
+    planner leaves the other planners' results standing. Other packages (numpy, pymunk, ...) are not read: their
+    versions are the environment's, not the source's."""
     digest = hashlib.sha256()
     simulator = Path(__file__).resolve().parent
-    files = set(simulator.rglob("*.py"))
+    files = {path for path in simulator.rglob("*.py") if path.name not in _PICTURES}
     if policy is not None and policy in _entry_points(POLICY_GROUP):
         module = _entry_points(POLICY_GROUP)[policy].module
     elif policy is not None and Path(policy).is_file():

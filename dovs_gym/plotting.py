@@ -133,9 +133,10 @@ def _plot_obstacles(ax: Axes, frames: Sequence[Frame], snapshots: list[int]) -> 
     from matplotlib.patches import Polygon
 
     last = frames[-1]
-    # Only the first obstacle of each kind is labelled: one legend entry per kind.
+    # Only the first obstacle of each kind is labelled: one legend entry per kind. One that moved in any frame is a
+    # moving one (a crowd agent that has stopped at its goal still is).
     labelled: set[str] = set()
-    for i, moving in enumerate(last.moving):
+    for i, moving in enumerate(np.logical_or.reduce([frame.moving for frame in frames])):
         kind = "moving obstacle" if moving else "static obstacle"
         label = None if kind in labelled else kind
         labelled.add(kind)

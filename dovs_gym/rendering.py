@@ -56,6 +56,8 @@ _TEXT: Final[RGB] = (40, 40, 40)
 _MARGIN: Final = 0.03  # fraction of the picture's smaller side left free around the bounds
 _ARROW_HEAD: Final = 9.0  # length of an arrow's head [px]
 _RENDER_MODES: Final = ("human", "rgb_array")
+_windows = 0
+"""How many renderers show in pygame's one display window (it is shut when the last closes)."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,7 @@ class Frame:
         goal_radius: the goal counts as reached within this distance of it [m].
         obstacles: each obstacle's (V_i, 2) polygon vertices, counter-clockwise [m]; obstacle i must be the
             same body in every frame of an episode, so that it keeps its colour.
-        obstacle_velocities: (N, 2) each obstacle's velocity [m/s]; zero rows are static obstacles.
+        obstacle_velocities: (N, 2) each obstacle's velocity [m/s] (zero rows stand now).
         path: (K, 2) the robot's positions so far [m].
         bounds: x_min, x_max, y_min, y_max of the view [m].
         collision: whether the robot touches an obstacle (it is drawn red).
@@ -78,6 +80,8 @@ class Frame:
             as an arc), or None for straight lines.
         obstacle_goals: (N, 2) each crowd agent's current goal [m], NaN rows for the other obstacles, or None.
         arena: (x_min, y_min, x_max, y_max) where bouncing obstacles turn back [m], or None.
+        static: (N,) whether each obstacle is a static one of the scene (drawn grey), or None: those that stand
+            now (zero velocity and turn rate). Given, an obstacle that stops for a while keeps its colour.
     """
 
     time: float
@@ -93,6 +97,7 @@ class Frame:
     obstacle_turn_rates: NDArray[np.float64] | None = None
     obstacle_goals: NDArray[np.float64] | None = None
     arena: tuple[float, float, float, float] | None = None
+    static: NDArray[np.bool_] | None = None
 
     def __post_init__(self) -> None:
         x_min, x_max, y_min, y_max = self.bounds
@@ -110,7 +115,10 @@ class Frame:
 
     @property
     def moving(self) -> NDArray[np.bool_]:
-        """Return (N,) whether each obstacle moves (a non-zero velocity, or turning on the spot)."""
+        """Return (N,) whether each obstacle is drawn as a moving one: not static in the scene (`static`), or
+        where that is not given, moving now (a non-zero velocity, or turning on the spot)."""
+        if self.static is not None:
+            return ~np.asarray(self.static, dtype=bool)
         moving = np.any(np.asarray(self.obstacle_velocities) != 0.0, axis=1)
         if self.obstacle_turn_rates is not None:
             moving |= np.asarray(self.obstacle_turn_rates) != 0.0
@@ -211,10 +219,12 @@ class Renderer:
         self._window: pygame.Surface | None = None
         self._clock: pygame.time.Clock | None = None
         if render_mode == "human":
+            global _windows
             pygame.display.init()
             pygame.display.set_caption("dovs-gym")
             self._window = pygame.display.set_mode(self.size)
             self._clock = pygame.time.Clock()
+            _windows += 1
 
     def render(self, frame: Frame) -> NDArray[np.uint8] | None:
         """Return the frame as an (H, W, 3) uint8 array ("rgb_array"), or show it, return None ("human")."""
@@ -232,11 +242,14 @@ class Renderer:
         return None
 
     def close(self) -> None:
-        """Close the window, if one is open."""
+        """Close the window, if one is open (pygame's one display, shut once no other renderer shows in it)."""
         import pygame
 
         if self._window is not None:
-            pygame.display.quit()
+            global _windows
+            _windows -= 1
+            if _windows == 0:
+                pygame.display.quit()
             self._window = None
             self._clock = None
 

@@ -312,6 +312,19 @@ def test_rgb_array_render_is_a_frame_that_is_not_blank(monkeypatch: pytest.Monke
     env.close()
 
 
+@pytest.mark.parametrize("scenario", ["crossing", "circle_crossing", "arcs"])
+def test_the_picture_shows_every_obstacle_whichever_way_the_robot_drives(scenario: str) -> None:
+    # circle_crossing's robot drives up the y axis; its humans stand on a 4 m circle around it.
+    env = gym.make(dovs_gym.ENV_ID, scenario=scenario)
+    env.reset(seed=0)
+    frame = env.unwrapped.frame()
+    x_min, x_max, y_min, y_max = frame.bounds
+    for polygon in frame.obstacles:
+        assert x_min <= polygon[:, 0].min() and polygon[:, 0].max() <= x_max
+        assert y_min <= polygon[:, 1].min() and polygon[:, 1].max() <= y_max
+    assert not frame.static[: env.unwrapped.world.n_moving].any()
+
+
 @pytest.mark.parametrize(
     ("rounds", "steps"), [(3, 2000), pytest.param(25, 4000, marks=pytest.mark.slow)], ids=["6k", "100k"]
 )

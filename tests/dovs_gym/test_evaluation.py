@@ -260,6 +260,9 @@ def test_intervals() -> None:
     assert wilson_interval(50, 100) == pytest.approx((0.4038, 0.5962), abs=1e-4)
     mean, lo, hi = mean_interval([1.0, 2.0, 3.0])
     assert (mean, hi - mean, mean - lo) == pytest.approx((2.0, 4.303 / 3**0.5, 4.303 / 3**0.5), abs=1e-3)
+    # One value has a mean but no interval: not one of zero width.
+    mean, lo, hi = mean_interval([12.2])
+    assert mean == 12.2 and math.isnan(lo) and math.isnan(hi)
 
 
 def test_the_ladder_runs_resumes_and_reruns_what_changed(tmp_path: Path) -> None:

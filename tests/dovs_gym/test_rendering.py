@@ -135,6 +135,31 @@ def test_human_mode_shows_a_window() -> None:
         renderer.close()
 
 
+def test_closing_one_window_leaves_the_others_showing() -> None:
+    import pygame
+
+    first, second = Renderer("human", size=SIZE, fps=1000), Renderer("human", size=SIZE, fps=1000)
+    first.close()
+    try:
+        assert pygame.display.get_init()
+        assert second.render(make_frame()) is None
+    finally:
+        second.close()
+    assert not pygame.display.get_init()
+
+
+def test_an_obstacle_that_stops_keeps_its_colour() -> None:
+    from dataclasses import replace
+
+    from dovs_gym.rendering import MOVING_OBSTACLE_COLORS, STATIC_OBSTACLE_COLOR
+
+    stopped = replace(make_frame(), obstacle_velocities=np.zeros((3, 2)))
+    centre = (2.5, -1.0)  # of obstacle 1, which moves in make_frame's frame
+    assert pixel(render(stopped), centre) == STATIC_OBSTACLE_COLOR  # standing, and nothing says it moves
+    flagged = replace(stopped, static=np.array([True, False, False]))
+    assert pixel(render(flagged), centre) == MOVING_OBSTACLE_COLORS[1]
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [({"render_mode": "ansi"}, "render_mode"), ({"render_mode": "rgb_array", "size": (0, 10)}, "size")],
