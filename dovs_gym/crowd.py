@@ -38,7 +38,7 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class OrcaSettings:
-    """RVO2's parameters shared by a scene's crowd agents (the defaults are CrowdNav's).
+    """RVO2's parameters shared by a scene's crowd agents (the defaults are CrowdNav's ORCA parameters).
 
     Attributes:
         neighbor_dist: how far an agent looks for other agents [m].
@@ -46,6 +46,10 @@ class OrcaSettings:
         time_horizon: how far ahead it avoids other agents [s].
         time_horizon_obst: how far ahead it avoids static obstacles [s].
         robot_visible: whether the agents avoid the robot too (CrowdNav's tests: no).
+        arrival_time: [s] an agent heads for its goal at its preferred speed, and from where it is nearer than
+            that speed times ``arrival_time`` at its distance over ``arrival_time``: it slows onto its goal. 0
+            (the default) slows it over its last period only; CrowdNav's humans (the ``circle_crossing``
+            family) slow over 1 s, their last metre.
     """
 
     neighbor_dist: float = 10.0
@@ -53,6 +57,7 @@ class OrcaSettings:
     time_horizon: float = 5.0
     time_horizon_obst: float = 5.0
     robot_visible: bool = False
+    arrival_time: float = 0.0
 
 
 def require_pyrvo() -> Any:
@@ -194,8 +199,9 @@ class CrowdDriver(MotionDriver):
             if not advance.any():
                 break
             self.goal_index = self.goal_index + advance
-        # Head for the goal at the preferred speed, slowing down onto it rather than overshoot it within a period.
-        speeds = np.minimum(self.preferred_speeds, distances / sim.get_time_step())
+        # Head for the goal at the preferred speed, slowing down onto it over the arrival time (at least a period,
+        # so as not to overshoot it within one).
+        speeds = np.minimum(self.preferred_speeds, distances / max(self.settings.arrival_time, sim.get_time_step()))
         preferred = offsets * np.divide(speeds, distances, out=np.zeros_like(speeds), where=distances > 1e-9)[:, None]
         for k, (position, velocity) in enumerate(zip(self.positions.tolist(), preferred.tolist(), strict=True)):
             sim.set_agent_position(k, position)

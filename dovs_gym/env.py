@@ -317,7 +317,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
         elif not isinstance(scene, Scene):
             raise TypeError(f"options['scene'] must be a dovs_gym.scenarios.Scene, got {type(scene).__name__}")
         else:
-            _check_scene(scene, self.robot.radius)
+            scene = self._checked_scene(scene)
         if self.robot_visible is not None:
             scene = replace(scene, crowd=replace(scene.crowd or OrcaSettings(), robot_visible=self.robot_visible))
         self.world = World(scene, self.robot, self.dt, self.substeps, self.goal_radius)
@@ -421,6 +421,25 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             arena=world.scene.arena,
             static=np.arange(len(world.obstacles)) >= world.n_moving,
         )
+
+    def _checked_scene(self, scene: Scene) -> Scene:
+        """Return a hand-made scene (``reset``'s ``options["scene"]``) checked and made as a scene file is: speeds
+        within the observation's bounds, no obstacle at the robot's start, convex polygons of at most 8 vertices
+        (counter-clockwise), and so on; and no obstacle wider than this env's observation space bounds."""
+        from dovs_gym.scenes import load_scenes, scene_to_mapping
+
+        try:
+            (checked,) = load_scenes(scene_to_mapping(scene), robot_radius=self.robot.radius)
+        except ValueError as error:
+            raise ValueError(f"options['scene']: {str(error).removeprefix('<mapping>: ')}") from None
+        widest = self.observer.max_obstacle_width
+        for k, obstacle in enumerate(checked.obstacles):
+            if _width(obstacle.vertices) > widest:
+                raise ValueError(
+                    f"options['scene']: obstacle {k} is {_width(obstacle.vertices):.2f} m wide, wider than the "
+                    f"{widest:g} m that this env's observation space bounds (make the env of a scene file of it)"
+                )
+        return checked
 
     def _require_world(self) -> World:
         if self.world is None:
@@ -552,17 +571,6 @@ def _view_bounds(scene: Scene) -> tuple[float, float, float, float]:
     corners = np.array([end + side * across for end in ends for side in (-1.0, 1.0)])
     (x_min, y_min), (x_max, y_max) = corners.min(axis=0), corners.max(axis=0)
     return float(x_min), float(x_max), float(y_min), float(y_max)
-
-
-def _check_scene(scene: Scene, robot_radius: float) -> None:
-    """Check a hand-made scene (``reset``'s ``options["scene"]``) as a scene file is checked: speeds within the
-    observation's bounds, no obstacle at the robot's start, convex polygons of at most 8 vertices, and so on."""
-    from dovs_gym.scenes import load_scenes, scene_to_mapping
-
-    try:
-        load_scenes(scene_to_mapping(scene), robot_radius=robot_radius)
-    except ValueError as error:
-        raise ValueError(f"options['scene']: {str(error).removeprefix('<mapping>: ')}") from None
 
 
 def _require_crowd_extra() -> None:

@@ -503,15 +503,18 @@ def _arcs(rng: np.random.Generator, config: ScenarioConfig) -> Scene:
 
 CIRCLE_RADIUS = 4.0
 """The radius of CrowdNav's circle crossing [m]."""
+_DISCOMFORT = 0.2  # [m] CrowdNav's discomfort distance, kept between agents' starts and goals
 
 
 def _circle_crossing(rng: np.random.Generator, config: ScenarioConfig) -> Scene:
     """CrowdNav's test: humans on a circle of 4 m (each point moved by up to 0.5 m in x and y) heading for the
-    antipodal point, where they stop; the robot crosses the circle's diameter from (0, -4) to (0, 4)."""
+    antipodal point, slowing onto it over their last metre, and stop there; the robot crosses the circle's diameter
+    from (0, -4) to (0, 4)."""
     start, goal = (0.0, -CIRCLE_RADIUS, 0.5 * math.pi), (0.0, CIRCLE_RADIUS)
     shape = disc(HUMAN_RADIUS)
-    # CrowdNav's own rule: no two humans within their radii plus 0.2 m of each other at their starts or goals.
-    discomfort = 2.0 * HUMAN_RADIUS + 0.2
+    # CrowdNav's own rule: a human starts no nearer to another agent's (the robot's or a human's) start or goal
+    # than their radii and its discomfort distance, 0.2 m.
+    taken: list[tuple[tuple[float, ...], float]] = [(start[:2], config.robot_radius), (goal, config.robot_radius)]
 
     def sample(rng: np.random.Generator, config: ScenarioConfig) -> Obstacle:
         angle = rng.uniform(0.0, 2.0 * math.pi)
@@ -526,15 +529,16 @@ def _circle_crossing(rng: np.random.Generator, config: ScenarioConfig) -> Scene:
         for _attempt in range(2000):
             candidate = sample(rng, config)
             if _fits(candidate, [], robot, goal_point, config) and all(
-                math.dist(candidate.position, human.position) >= discomfort
-                and math.dist(_first_goal(candidate), _first_goal(human)) >= discomfort
-                for human in humans
+                math.dist(candidate.position, point) >= HUMAN_RADIUS + radius + _DISCOMFORT for point, radius in taken
             ):
                 humans.append(candidate)
+                taken += [(tuple(candidate.position), HUMAN_RADIUS), (_first_goal(candidate), HUMAN_RADIUS)]
                 break
         else:
             raise RuntimeError(f"could not place {config.n_moving} humans on the circle: ask for fewer")
-    return Scene(start, goal, tuple(humans), time_limit=config.time_limit)
+    # CrowdNav's humans slow onto their goals over their last metre (a preferred velocity of the offset to the
+    # goal, capped at 1 m/s).
+    return Scene(start, goal, tuple(humans), time_limit=config.time_limit, crowd=OrcaSettings(arrival_time=1.0))
 
 
 def _first_goal(obstacle: Obstacle) -> tuple[float, float]:
@@ -627,7 +631,10 @@ def register(
     """Add a family of scenes that ``gym.make(..., scenario=name)`` then draws from; return it.
 
     ``generate(rng, config)`` must draw everything from ``rng`` (so that an episode is a function of its seed)
-    and read the counts, speeds, motion and time limit from ``config`` (a `ScenarioConfig`).
+    and read the counts, speeds, motion and time limit from ``config`` (a `ScenarioConfig`). The env's
+    observation space bounds what its scenes may hold: obstacles at most `SPEED_LIMIT` fast and
+    ``dovs_gym.env.MAX_OBSTACLE_WIDTH`` wide (a wider or faster one is observed outside the space; a scene file
+    takes any width up to `dovs_gym.scenes.MAX_SHAPE_WIDTH`).
 
     Raises:
         ValueError: the name is taken, or a motion is unknown.

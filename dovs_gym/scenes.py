@@ -39,6 +39,7 @@ from dovs_gym.scenarios import MAX_VERTICES, SPEED_LIMIT, TURN_RATE_LIMIT, Obsta
 
 __all__ = [
     "CIRCLE_VERTICES",
+    "MAX_CIRCLE_RADIUS",
     "MAX_FILE_BYTES",
     "MAX_OBSTACLES",
     "MAX_SCENES",
@@ -69,6 +70,8 @@ of a file takes at least one byte, so only YAML aliases that repeat content can 
 
 MAX_SHAPE_WIDTH = 20.0
 """The widest an obstacle's shape may be, and the farthest a vertex may lie from its reference point [m]."""
+MAX_CIRCLE_RADIUS = 9.2387
+"""The largest circle a shape may be [m]: its octagon (circumradius r / cos(pi/8)) is `MAX_SHAPE_WIDTH` wide."""
 
 CIRCLE_VERTICES = 8
 """The vertex count of the regular polygon that stands for a circle (`circle_polygon`)."""
@@ -247,20 +250,37 @@ def _yaml_loader() -> Any:
                     seen.add(key)
             return super().construct_mapping(node, deep)
 
-    # YAML 1.2's floats, as JSON writes them too: PyYAML (YAML 1.1) reads 5e1 and 2.5e3 (no dot, or no sign on the
-    # exponent) as text.
+    # YAML 1.2's numbers and booleans (its core schema), as JSON writes them too, in place of PyYAML's YAML 1.1
+    # ones: 1.1 reads 5e1 and 2.5e3 (no dot, or no sign on the exponent) as text, 010 as 8, 1:30 as 90, 1_000 as
+    # 1000 and yes, no, on and off as booleans; 1.2 reads 0o17 as 15.
+    Loader.yaml_implicit_resolvers = {
+        first: [(tag, pattern) for tag, pattern in resolvers if tag not in _YAML11_TAGS]
+        for first, resolvers in Loader.yaml_implicit_resolvers.items()
+    }
+    Loader.add_implicit_resolver("tag:yaml.org,2002:bool", _YAML12_BOOL, list("tTfF"))
+    Loader.add_implicit_resolver("tag:yaml.org,2002:int", _YAML12_INT, list("-+0123456789"))
     Loader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
+    Loader.add_constructor("tag:yaml.org,2002:int", _yaml12_int)
     return Loader
 
 
+_YAML11_TAGS = frozenset({"tag:yaml.org,2002:bool", "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"})
+_YAML12_BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_YAML12_INT = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
 _YAML12_FLOAT = re.compile(
-    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
     |[-+]?\.(?:inf|Inf|INF)
     |\.(?:nan|NaN|NAN))$""",
     re.X,
 )
+
+
+def _yaml12_int(loader: Any, node: Any) -> int:
+    """Return a YAML 1.2 integer: decimal (a leading zero is no octal), 0o octal or 0x hexadecimal."""
+    text = loader.construct_scalar(node)
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
 
 
 def _count_values(content: Any) -> None:
@@ -344,12 +364,15 @@ def _arena(value: Any, path: str) -> tuple[float, float, float, float]:
     return (x_min, y_min, x_max, y_max)
 
 
+_MAX_NEIGHBORS = 2**31 - 1  # what RVO2 takes on every platform
+
 _ORCA_FIELDS: dict[str, Callable[[Any, str], Any]] = {
     "neighbor_dist": lambda value, path: _number(value, path, low=0.0, low_open=True),
-    "max_neighbors": lambda value, path: _integer(value, path, low=0),
+    "max_neighbors": lambda value, path: _integer(value, path, low=0, high=_MAX_NEIGHBORS),
     "time_horizon": lambda value, path: _number(value, path, low=0.0, low_open=True),
     "time_horizon_obst": lambda value, path: _number(value, path, low=0.0, low_open=True),
     "robot_visible": lambda value, path: _flag(value, path),
+    "arrival_time": lambda value, path: _number(value, path, low=0.0),
 }
 """How each of `OrcaSettings`' fields is read."""
 
@@ -384,7 +407,7 @@ def _shape(value: Any, path: str) -> FloatArray:
     if len(content) != 1:
         raise _FieldError(path, "must have exactly one of polygon: [[x, y], ...] or circle: r")
     if "circle" in content:
-        radius = _number(content["circle"], f"{path}.circle", low=0.0, low_open=True, high=0.5 * MAX_SHAPE_WIDTH)
+        radius = _number(content["circle"], f"{path}.circle", low=0.0, low_open=True, high=MAX_CIRCLE_RADIUS)
         return circle_polygon(radius)
     return _polygon(content["polygon"], f"{path}.polygon")
 
@@ -540,9 +563,11 @@ def _number(
     return float(value)
 
 
-def _integer(value: Any, path: str, *, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
-        raise _FieldError(path, f"must be an integer >= {low}, got {_show(value)}")
+def _integer(value: Any, path: str, *, low: int, high: int) -> int:
+    """Return an integer in [low, high]; an integral float (10.0, which JSON Schema counts an integer) is one."""
+    integral = isinstance(value, numbers.Integral) or (isinstance(value, float) and value.is_integer())
+    if isinstance(value, bool) or not integral or not low <= value <= high:
+        raise _FieldError(path, f"must be an integer from {low} to {high}, got {_show(value)}")
     return int(value)
 
 

@@ -682,7 +682,8 @@ def _turn_pairs(
                 dx, dy = x[p] - position[disc, 0], y[p] - position[disc, 1]
                 along, across = dx * ax + dy * ay, ax * dy - ay * dx
                 rho = math.sqrt(max(R * R + dx * dx + dy * dy + 2.0 * R * along, 0.0))
-                off = (dx * dx + dy * dy + 2.0 * R * along) / (rho + R)  # rho - R
+                # rho - R (0 at the centre of a disc that spins on the spot, where both are 0)
+                off = (dx * dx + dy * dy + 2.0 * R * along) / (rho + R) if rho + R > 0.0 else 0.0
                 outside = np.inf if abs(off) <= r else -np.inf  # where rho R = 0
                 q = (r * r - off * off) / (4.0 * rho * R) if rho * R > 0.0 else outside
                 if not q >= 0.0:
@@ -785,7 +786,8 @@ def _may_cover(
     along, across = dx * ax + dy * ay, ax * dy - ay * dx
     gain = dx * dx + dy * dy + 2.0 * orbit * along  # rho^2 - R^2
     rho = math.sqrt(max(orbit * orbit + gain, 0.0))
-    if not (math.hypot(dx, dy) <= speed * horizon + r + reach and abs(gain / (rho + orbit)) <= r + reach + _SLACK):
+    off = gain / (rho + orbit) if rho + orbit > 0.0 else 0.0  # rho - R, as in `_turn_pairs`
+    if not (math.hypot(dx, dy) <= speed * horizon + r + reach and abs(off) <= r + reach + _SLACK):
         return False
     inner = rho - reach
     half_block = np.arcsin(min(reach / rho, 1.0)) if inner > 0.0 else np.pi
@@ -1165,7 +1167,7 @@ class DOVS(CollisionModel):
             Each ray's circle is followed as far as ``v_adm`` takes the robot within the horizon, so the
             intervals are exact up to ``v_adm``; above it they only hold what that stretch of circle forbids.
         w1, w2: the matching angular velocities ``v / R`` [rad/s].
-        t1: the time the obstacle leaves Pc1, where speed v1 meets its back [s].
+        t1: the time the obstacle leaves Pc1, where speed v1 meets its back, or the horizon if that is sooner [s].
         t2: the time the obstacle reaches Pc2, where speed v2 meets its front [s].
         Pc1, Pc2: the points of the robot's circle where v1 and v2 are decided, (n, 2) [m].
         ttc: the earliest time any admissible speed of the interval meets its obstacle [s] (inf where none does:

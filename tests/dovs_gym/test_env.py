@@ -375,6 +375,15 @@ def test_a_hand_made_scene_is_checked_as_a_scene_file_is() -> None:
     with pytest.raises(ValueError, match=r"options\['scene'\]: obstacles\[0\].motion.velocity: its speed 9"):
         env.reset(options={"scene": dataclasses.replace(scene, obstacles=(too_fast, *scene.obstacles[1:]))})
     env.reset(options={"scene": scene})  # the family's own scene passes
+    # Made as a scene file is: a clockwise polygon is played (and observed) counter-clockwise ...
+    clockwise = Obstacle(first.vertices[::-1].copy(), first.position, np.zeros(2))
+    observation, _ = env.reset(options={"scene": dataclasses.replace(scene, obstacles=(clockwise,))})
+    x, y = observation["obstacles"][0].T.astype(np.float64)
+    assert np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0.0
+    # ... and an obstacle wider than the observation space bounds is refused.
+    bar = Obstacle(np.array([[-3.0, -0.1], [3.0, -0.1], [3.0, 0.1], [-3.0, 0.1]]), np.array([4.0, 2.0]), np.zeros(2))
+    with pytest.raises(ValueError, match=r"options\['scene'\]: obstacle 0 is 6.00 m wide"):
+        env.reset(options={"scene": dataclasses.replace(scene, obstacles=(bar,))})
 
 
 def test_robot_visible_false_the_default_is_taken_by_any_scenario() -> None:

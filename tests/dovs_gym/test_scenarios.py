@@ -175,9 +175,31 @@ def test_circle_crossing_follows_crowdnavs_protocol() -> None:
             assert isinstance(motion, CrowdMotion) and motion.preferred_speed == 1.0
             assert np.allclose(motion.goals, [-obstacle.position])  # the antipodal point
             assert abs(np.hypot(*obstacle.position) - 4.0) <= 0.5 * math.sqrt(2) + 1e-9
-        positions = np.array([o.position for o in scene.obstacles])
-        gaps = np.hypot(*(positions[:, None] - positions[None]).transpose(2, 0, 1))
-        assert gaps[np.triu_indices(5, 1)].min() >= 0.8  # CrowdNav's discomfort rule
+        # CrowdNav's discomfort rule: each human starts 0.8 m (two radii and 0.2 m) or more from every other
+        # agent's start and goal, the robot's included.
+        starts = np.array([o.position for o in scene.obstacles])
+        for k, own in enumerate(starts):
+            others = np.delete(starts, k, axis=0)
+            points = np.vstack([others, -others, [scene.start[:2], scene.goal]])
+            assert np.hypot(*(points - own).T).min() >= 0.8
+        assert scene.crowd is not None and scene.crowd.arrival_time == 1.0
+
+
+def test_circle_crossings_humans_slow_over_their_last_metre() -> None:
+    # CrowdNav's ORCA humans prefer the offset to their goal, capped at 1 m/s: 0.5 m off, 0.5 m/s.
+    env = DynamicObstaclesEnv(scenario="circle_crossing", robot="crowdnav")
+    env.reset(seed=0)
+    assert env.world is not None
+    (driver,) = env.world.drivers
+    speeds: list[tuple[float, float]] = []
+    for _ in range(60):
+        env.step(np.array([-1.0, 0.0], np.float32))  # the robot stands: the humans see no one else there
+        distances = np.hypot(*(driver.current_goals - driver.positions).T)
+        speeds += zip(distances.tolist(), np.hypot(*driver.velocities.T).tolist(), strict=True)
+    near = [(d, v) for d, v in speeds if 0.3 <= d <= 0.9]
+    assert len(near) >= 5
+    for distance, speed in near:
+        assert speed <= distance + 0.05
 
 
 def test_crowd_agents_take_their_next_goal_on_arrival() -> None:

@@ -23,10 +23,10 @@ from dovs_gym.motion import CrowdMotion, LinearMotion, MotionSpec, StaticMotion,
 from dovs_gym.scenarios import MAX_VERTICES, SCENARIOS, SPEED_LIMIT, ScenarioConfig, Scene, generate_scene
 from dovs_gym.scenes import (
     AT_END,
+    MAX_CIRCLE_RADIUS,
     MAX_FILE_BYTES,
     MAX_OBSTACLES,
     MAX_SCENES,
-    MAX_SHAPE_WIDTH,
     MOTION_TYPES,
     check_scene_file,
     circle_polygon,
@@ -215,7 +215,7 @@ BAD: dict[str, tuple[Callable[[dict[str, Any]], None], str, str]] = {
     "circle and polygon": (edit("obstacles.0.shape.polygon", SQUARE), "obstacles[0].shape", "exactly one of"),
     "no shape given": (edit("obstacles.0.shape.circle"), "obstacles[0].shape", "exactly one of"),
     "circle negative": (edit("obstacles.0.shape.circle", -0.3), "obstacles[0].shape.circle", "> 0"),
-    "circle too wide": (edit("obstacles.0.shape.circle", 10.5), "obstacles[0].shape.circle", "<= 10"),
+    "circle too wide": (edit("obstacles.0.shape.circle", 9.5), "obstacles[0].shape.circle", "<= 9.2387"),
     # on the robot at the start
     "obstacle on the robot": (edit("obstacles.0.position", [0.5, 0.2]), "obstacles[0].position", "robot's start"),
     "waypoints start on the robot": (
@@ -265,7 +265,9 @@ BAD: dict[str, tuple[Callable[[dict[str, Any]], None], str, str]] = {
     "time_limit negative": (edit("time_limit", -5.0), "time_limit", "> 0"),
     "crowd settings a list": (edit("crowd", [1]), "crowd", "must be a mapping"),
     "time_horizon zero": (edit("crowd.time_horizon", 0.0), "crowd.time_horizon", "> 0"),
-    "max_neighbors negative": (edit("crowd.max_neighbors", -1), "crowd.max_neighbors", ">= 0"),
+    "max_neighbors negative": (edit("crowd.max_neighbors", -1), "crowd.max_neighbors", "from 0 to"),
+    "max_neighbors past RVO2's": (edit("crowd.max_neighbors", 10**20), "crowd.max_neighbors", "to 2147483647"),
+    "arrival_time negative": (edit("crowd.arrival_time", -1.0), "crowd.arrival_time", ">= 0"),
 }
 
 
@@ -601,7 +603,7 @@ def test_the_schema_matches_the_loader() -> None:
     assert defs["scene"]["properties"]["obstacles"]["maxItems"] == MAX_OBSTACLES
     polygon, circle = defs["shape"]["oneOf"]
     assert polygon["properties"]["polygon"]["maxItems"] == MAX_VERTICES
-    assert circle["properties"]["circle"]["maximum"] == MAX_SHAPE_WIDTH / 2
+    assert circle["properties"]["circle"]["maximum"] == MAX_CIRCLE_RADIUS
     assert defs["speed"]["maximum"] == SPEED_LIMIT
     assert list(defs["scene"]["properties"]["crowd"]["properties"]) == [f.name for f in fields(OrcaSettings)]
 
@@ -645,3 +647,35 @@ def test_yaml_reads_numbers_as_yaml_1_2_and_json_do(tmp_path: Path) -> None:
     path.write_text(f"goal: [8e0, 0]\ntime_limit: 5e1\nobstacles:\n  - {obstacle}\n")
     (scene,) = load_scenes(path)
     assert (scene.goal, scene.time_limit) == ((8.0, 0.0), 50.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "read"),
+    [
+        ("010", 10),
+        ("0o17", 15),
+        ("0x1F", 31),
+        ("-3", -3),
+        ("1.", 1.0),
+        (".5", 0.5),
+        ("True", True),
+        ("1:30", "1:30"),
+        ("1_000", "1_000"),
+        ("yes", "yes"),
+        ("off", "off"),
+    ],
+)
+def test_yaml_reads_integers_and_booleans_as_yaml_1_2_does(text: str, read: object) -> None:
+    from dovs_gym.scenes import _parse_yaml
+
+    value = _parse_yaml(f"a: {text}")["a"]
+    assert value == read and type(value) is type(read)
+
+
+def test_a_yaml_1_1_boolean_is_refused_where_a_flag_is_asked(tmp_path: Path) -> None:
+    path = tmp_path / "bounce.yml"
+    motion = "{type: unicycle, speed: 0.5, heading: 0, turn_rate: 0.1, bounce: yes}"
+    obstacle = f"{{shape: {{circle: 0.2}}, position: [4, 1], motion: {motion}}}"
+    path.write_text(f"goal: [8, 0]\narena: [-1, -4, 9, 4]\nobstacles:\n  - {obstacle}\n")
+    with pytest.raises(ValueError, match="bounce: must be true or false, got 'yes'"):
+        load_scenes(path)

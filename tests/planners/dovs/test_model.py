@@ -262,6 +262,16 @@ def test_polygons_turning_on_the_spot_match_brute_force_conservatively() -> None
     assert false_colliding < 0.05, false_colliding
 
 
+def test_a_disc_spinning_on_the_spot_over_the_robot_collides_at_once() -> None:
+    # Its orbit's radius and the robot's distance from its centre are both 0: rho - R is 0, not 0 / 0.
+    angles = np.arange(8) * np.pi / 4
+    octagon = 0.2 * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    spinning = {**observation([octagon], [(0.0, 0.0)]), "obstacle_turn_rates": np.array([0.5], np.float32)}
+    dovs = compute_dovs(spinning, ROBOT, HORIZON)
+    assert dovs.collides(0.0, 0.0) and dovs.collides(0.0, 1.0)
+    assert dovs.time_to_collision(0.3, 0.0) == 0.0
+
+
 def test_a_turning_polygons_discs_hold_it_and_reach_less_far_past_it() -> None:
     """The discs of a turning polygon hold every point of it (its vertices and its edges' points), reach no farther
     past it than its own disc does, and an elongated one gets several; a round one (the env's octagons) keeps its
