@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.error import DependencyNotInstalled
 
 from dovs_gym import ENV_ID
 from dovs_gym.evaluation import BACKENDS
@@ -61,6 +62,8 @@ def _draw_episode(frames: list[Frame], velocities: list[Any], out: Path, stem: s
 
 def demo(args: argparse.Namespace) -> None:
     """Evaluate the DOVS planner on a few seeded episodes, print the metrics and draw the first episode."""
+    import matplotlib  # noqa: F401  (the pictures need it: fail before the episodes run, not after)
+
     from dovs_gym.evaluation import evaluate as run
     from dovs_gym.evaluation import make_policy
 
@@ -408,7 +411,39 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_scene_check.add_argument("file", help="the scene file (.yml, .yaml or .json)")
     run_scene_check.set_defaults(run=scene_check)
     args = parser.parse_args(argv)
-    args.run(args)
+    try:
+        args.run(args)
+    except (ImportError, DependencyNotInstalled) as error:
+        message = _missing_extra(error)
+        if message is None:
+            raise
+        raise SystemExit(f"dovs-gym {args.command}: {message}") from error
+
+
+_EXTRAS = {
+    "torch": "rl",
+    "stable_baselines3": "rl",
+    "tensorboard": "rl",
+    "matplotlib": "plot",
+    "pygame": "render",
+    "PIL": "render",
+    "pyrvo": "crowd",
+    "ray": "ray",
+}
+"""The extra that installs each optional module a command may import."""
+
+
+def _missing_extra(error: ImportError | DependencyNotInstalled) -> str | None:
+    """Return the one line for an optional module that is not installed (None for any other import error): the
+    project's own message where it gives one, else the module and the extra that installs it."""
+    if "pip install" in str(error):
+        return str(error)
+    name = (getattr(error, "name", None) or "").partition(".")[0]
+    if name not in _EXTRAS:
+        return None
+    return (
+        f"{name} is not installed: pip install -c constraints.txt -e '.[{_EXTRAS[name]}]' (the {_EXTRAS[name]} extra)"
+    )
 
 
 if __name__ == "__main__":

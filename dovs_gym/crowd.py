@@ -60,13 +60,13 @@ class OrcaSettings:
     arrival_time: float = 0.0
 
 
-def require_pyrvo() -> Any:
-    """Return the ``pyrvo`` module, or raise a one-line error that names the extra to install."""
+def require_pyrvo(needed_by: str = "crowd motion") -> Any:
+    """Return the ``pyrvo`` module, or raise a one-line error that names what needs it and the extra to install."""
     try:
         import pyrvo
     except ImportError as error:
         raise ImportError(
-            "crowd motion needs RVO2's Python bindings: pip install 'dovs-gym[crowd]' (the pyrvo package)"
+            f"{needed_by} needs RVO2's Python bindings: pip install 'dovs-gym[crowd]' (the pyrvo package)"
         ) from error
     return pyrvo
 

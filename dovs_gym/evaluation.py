@@ -658,6 +658,10 @@ def evaluate(
         raise ValueError(f"unknown backend {backend!r}; the backends are {', '.join(BACKENDS)}")
     if backend == "ray" and jobs != 1:
         raise ValueError("jobs are the local backend's worker processes: Ray uses the cluster's CPUs")
+    if backend == "ray":
+        from dovs_gym.ray_backend import require_ray
+
+        require_ray()  # a missing Ray says so before the run starts
     if address is not None and backend != "ray":
         raise ValueError("address is the Ray cluster's: give backend='ray' too")
     if resume and records_file is None:

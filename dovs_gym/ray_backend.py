@@ -1,4 +1,5 @@
-"""Episodes on Ray: chunks of seeds as Ray tasks, on a local instance or on a cluster (``pip install 'dovs-gym[ray]'``).
+"""Episodes on Ray: chunks of seeds as Ray tasks, on a local instance or on a cluster (the ``ray`` extra:
+``pip install -c constraints.txt -e ".[ray]"``, the Ray that the constraints pin on every node).
 
 Each task runs `dovs_gym.evaluation.run_seeds` on a chunk of seeds, in a Ray worker process that builds the env and
 the policy once and keeps them for the later chunks of the same work. Episodes are pure functions of their seeds,
@@ -20,7 +21,7 @@ from typing import Any
 
 from dovs_gym.evaluation import EpisodeRecord, Work, run_seeds
 
-__all__ = ["CHUNKS_PER_CPU", "MAX_RETRIES", "OBJECT_STORE_BYTES", "TEMP_DIR", "init_ray", "ray_records"]
+__all__ = ["CHUNKS_PER_CPU", "MAX_RETRIES", "OBJECT_STORE_BYTES", "TEMP_DIR", "init_ray", "ray_records", "require_ray"]
 
 TEMP_DIR = "/tmp/dovs_gym_ray"
 """Where a local Ray instance keeps its session files and logs."""
@@ -35,19 +36,23 @@ CHUNKS_PER_CPU = 4
 """Chunks of seeds per CPU of the cluster: enough to balance the load, few enough to keep the overhead small."""
 
 
-def _ray() -> Any:
-    """Return the ray module, or exit with the one line that names the extra."""
+def require_ray() -> Any:
+    """Return the ray module, or exit with the one line that names the extra (and the pinned Ray: every node of a
+    cluster runs the same)."""
     try:
         import ray
     except ImportError as error:
-        raise SystemExit("dovs-gym: --backend ray needs Ray: pip install 'dovs-gym[ray]'") from error
+        raise SystemExit(
+            "dovs-gym: --backend ray needs Ray: pip install -c constraints.txt -e '.[ray]' in the checkout "
+            "(constraints.txt pins the Ray every node runs), or pip install 'dovs-gym[ray]'"
+        ) from error
     return ray
 
 
 def init_ray(address: str | None = None) -> Any:
     """Connect to Ray (once per process: a process already connected stays with its cluster) and return the ray
     module: to ``address``, else to ``RAY_ADDRESS``, else to a new local instance (see the module's docstring)."""
-    ray = _ray()
+    ray = require_ray()
     if ray.is_initialized():
         return ray
     address = address or os.environ.get("RAY_ADDRESS")

@@ -60,7 +60,7 @@ class ORCAPlanner(Planner):
         heading_gain: float = 2.0,
     ) -> None:
         super().__init__(robot, dt)
-        require_pyrvo()  # fails here, with the extra to install, rather than at the first decision
+        require_pyrvo("the ORCA planner")  # fails here, with the extra to install, not at the first decision
         owner = "ORCAPlanner"
         for name, value in (("time_horizon", time_horizon), ("time_horizon_obst", time_horizon_obst)):
             check_number(owner, name, value, minimum=0.0)

@@ -264,7 +264,7 @@ def make_observation(
     raise ValueError(f"unknown observation type {name!r}; known: {', '.join(OBSERVATION_TYPES)}")
 
 
-class LearningObservation(gym.ObservationWrapper[Any, Any, Any]):
+class LearningObservation(gym.ObservationWrapper[Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Wraps the env so that it returns an observation type's transform of its raw observation, carrying the
     type's memory (a tracked grid's obstacle tracks) over the episode's observations.
 
@@ -275,6 +275,8 @@ class LearningObservation(gym.ObservationWrapper[Any, Any, Any]):
     """
 
     def __init__(self, env: gym.Env[Any, Any], name: str, params: Mapping[str, Any] | None = None) -> None:
+        # Recorded in the spec, so that gym.make(wrapped.spec) makes the same wrapped env.
+        gym.utils.RecordConstructorArgs.__init__(self, name=name, params=None if params is None else dict(params))
         super().__init__(env)
         unwrapped: Any = env.unwrapped
         self.kind = make_observation(name, unwrapped.robot, params, unwrapped.dt)

@@ -76,8 +76,10 @@ def test_a_missing_ray_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     from dovs_gym import ray_backend
 
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now fails as it does where Ray is not installed
-    with pytest.raises(SystemExit, match=r"pip install 'dovs-gym\[ray\]'"):
+    with pytest.raises(SystemExit, match=r"pip install -c constraints.txt -e '.\[ray\]'"):
         ray_backend.init_ray()
+    with pytest.raises(SystemExit, match="needs Ray"):  # before any episode, or its progress bar, starts
+        evaluate("goal", episodes=1, backend="ray")
 
 
 def test_a_resumed_run_on_an_edited_scene_file_is_another_run(tmp_path: Path) -> None:

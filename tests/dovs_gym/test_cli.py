@@ -139,3 +139,13 @@ def test_render_draws_a_scene_file(tmp_path: Path, monkeypatch: pytest.MonkeyPat
 
     with Image.open(gif) as image:
         assert image.n_frames >= 2 and image.size == (600, 600)
+
+
+def test_a_missing_extra_is_one_line_that_names_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from dovs_gym.cli import _missing_extra
+
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # `import matplotlib` fails as where it is not installed
+    with pytest.raises(SystemExit, match=r"^dovs-gym demo: matplotlib is not installed: .*'\.\[plot\]'"):
+        main(["demo", "--episodes", "1", "--out", str(tmp_path)])  # before the episodes run
+    assert "torch is not installed" in str(_missing_extra(ModuleNotFoundError("no torch", name="torch")))
+    assert _missing_extra(ModuleNotFoundError("a bug", name="dovs_gym.nothing")) is None  # a real error stays one

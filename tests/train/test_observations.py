@@ -93,6 +93,16 @@ def test_wrapper_observations_lie_in_its_finite_space(env: gym.Env) -> None:
         observation, *_ = wrapped.step(np.array([1.0, 0.0], np.float32))
 
 
+def test_the_wrapped_env_is_made_again_from_its_spec() -> None:
+    # Gymnasium's own check_env closes and remakes an env through its spec.
+    wrapped = LearningObservation(gym.make(dovs_gym.ENV_ID, n_obstacles=6), "dovs", {"encoding": "time"})
+    again = gym.make(wrapped.spec)
+    assert isinstance(again, LearningObservation)
+    first, _ = wrapped.reset(seed=3)
+    second, _ = again.reset(seed=3)
+    np.testing.assert_array_equal(first, second)
+
+
 def test_make_observation_rejects_unknown_names_and_parameters(env: gym.Env) -> None:
     robot = env.unwrapped.robot
     assert isinstance(make_observation("raw", robot), RawObservation)
