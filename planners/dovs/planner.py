@@ -642,8 +642,10 @@ class DOVSPlanner(Planner):
         return trajectory.total_duration, warm.target, Seed(trajectory, trajectory.total_duration)
 
     def _least_time(self, state: State, goal: tuple[float, float]) -> float:
-        """Return a lower bound on any plan's time to the goal [s]: the distance at full speed, plus what reaching
-        full speed from the current one loses."""
+        """Return the least time to the goal [s] of a plan that reaches full speed on the way: the distance at full
+        speed, plus what reaching full speed from the current one loses. A lower bound on any plan's time where the
+        goal is farther than the run-up to full speed ((v_max^2 - v^2) / (2 a_v), 0.82 m from rest); nearer, it is
+        up to about 0.2 s above the fastest possible, which keeps a plan there as near the best a little sooner."""
         v_max = self.robot.v_max
         distance = max(math.hypot(*goal) - self.goal_tolerance, 0.0)
         return distance / v_max + (v_max - state[3]) ** 2 / (2.0 * self.robot.a_v * v_max)

@@ -107,16 +107,20 @@ def test_observation_is_in_the_robot_frame_sorted_nearest_first() -> None:
     c, s = np.cos(theta), np.sin(theta)
     goal = np.array([[c, s], [-s, c]]) @ (np.array(world.scene.goal) - (x, y))
     np.testing.assert_allclose(observation["goal"], goal, rtol=1e-6, atol=1e-5)
-    # Each observed polygon is, rotated back, a world polygon; static ones have zero velocity.
+    # Each observed polygon is, rotated back, a world polygon; its velocity the world's in the robot's axes (static
+    # ones zero); the slots nearest first, by the robot's distance to each polygon.
     world_polygons = world.obstacle_polygons()
+    distances = world.obstacle_distances(world.obstacle_positions())
+    to_robot = np.array([[c, -s], [s, c]])  # row vectors times this are in the robot frame
+    matches = []
     for polygon, velocity in zip(observation["obstacles"], observation["obstacle_velocities"], strict=True):
-        back = polygon.astype(np.float64) @ np.array([[c, s], [-s, c]]) + (x, y)
+        back = polygon.astype(np.float64) @ to_robot.T + (x, y)
         match = np.flatnonzero([np.allclose(back, p, atol=1e-4) for p in world_polygons])
         assert len(match) == 1
-        speed = np.linalg.norm(world.velocities[match[0]])
-        assert np.linalg.norm(velocity) == pytest.approx(speed, abs=1e-5)
-    gaps = [np.min(np.linalg.norm(p, axis=1)) for p in observation["obstacles"]]
-    assert gaps[0] <= max(gaps) + 1e-6
+        np.testing.assert_allclose(velocity, world.velocities[match[0]] @ to_robot, atol=1e-6)
+        matches.append(match[0])
+    assert np.any(world.velocities[matches] != 0.0) and np.any(world.velocities[matches] == 0.0)
+    assert np.all(np.diff(distances[matches]) >= 0.0) and len(set(np.round(distances[matches], 3))) > 1
     # Counter-clockwise in the robot frame too (a rotation keeps orientation).
     first = observation["obstacles"][0].astype(np.float64)
     area = 0.5 * np.sum(first[:, 0] * np.roll(first[:, 1], -1) - np.roll(first[:, 0], -1) * first[:, 1])

@@ -105,16 +105,17 @@ def test_family_arguments_are_refused_with_a_scene() -> None:
         DynamicObstaclesEnv(scenario=scene(1), obstacle_motion="unicycle")
 
 
-def test_robot_visible_overrides_the_scene_file() -> None:
-    path = EXAMPLES / "crowd_corridor.yml"
-    default = DynamicObstaclesEnv(scenario=str(path))
-    seen = DynamicObstaclesEnv(scenario=str(path), robot_visible=True)
-    for env in (default, seen):
+@pytest.mark.parametrize(("name", "in_file"), [("crowd_corridor.yml", False), ("mixed.json", True)])
+def test_robot_visible_overrides_the_scene_file(name: str, in_file: bool) -> None:
+    path = str(EXAMPLES / name)
+    played = {}
+    for given in (None, False, True):
+        env = DynamicObstaclesEnv(scenario=path, robot_visible=given)
         env.reset(seed=0)
-    assert default.world is not None and seen.world is not None
-    file_setting = default.suite[0].crowd.robot_visible if default.suite[0].crowd else False
-    assert bool(default.world.scene.crowd and default.world.scene.crowd.robot_visible) == file_setting
-    assert seen.world.scene.crowd is not None and seen.world.scene.crowd.robot_visible
+        assert env.world is not None and env.world.scene.crowd is not None
+        played[given] = env.world.scene.crowd.robot_visible
+    # Left out, the file's own setting; given, the argument's.
+    assert played == {None: in_file, False: False, True: True}
 
 
 def test_visible_robots_are_avoided_by_the_crowd_and_invisible_ones_are_not() -> None:

@@ -417,5 +417,15 @@ def test_agents_whose_files_share_a_name_are_refused(tmp_path: Path) -> None:
 
 def test_discomfort_counts_the_steps_closer_than_two_decimetres() -> None:
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12)
-    episode = run_episode(GoalSeeker.from_env(env), env, seed=0)  # drives into the crossers
-    assert episode.outcome == "collision" and 1 <= episode.discomfort_steps <= episode.steps
+    policy = GoalSeeker.from_env(env)
+    episode = run_episode(policy, env, seed=0)  # drives into the crossers
+    # The same episode again, its steps' clearances counted by hand: those under 0.2 m, and none other.
+    observation, _ = env.reset(seed=0)
+    clearances = []
+    for _ in range(episode.steps):
+        action, _ = policy.predict(observation, deterministic=True)
+        observation, _, _, _, info = env.step(action)
+        clearances.append(info["clearance"])
+    assert episode.outcome == "collision" and 0 < episode.discomfort_steps < episode.steps
+    assert episode.discomfort_steps == sum(gap < 0.2 for gap in clearances)
+    assert any(0.2 <= gap < 0.5 for gap in clearances)  # steps near, but not that near, are not counted

@@ -95,9 +95,17 @@ def test_observed_turn_rates_only_when_asked() -> None:
     assert asked.observation_space.contains(observation)
     world = asked.world
     assert world is not None
-    rates = observation["obstacle_turn_rates"][observation["obstacle_mask"] > 0]
-    assert np.all((np.abs(rates) >= 0.0) & (np.abs(rates) <= 0.52 + 1e-6)) and np.any(rates != 0.0)
-    assert sorted(np.abs(rates).tolist()) == pytest.approx(sorted(np.abs(world.turn_rates).tolist()), abs=1e-6)
+    real = observation["obstacle_mask"] > 0
+    rates = observation["obstacle_turn_rates"][real]
+    assert np.all(np.abs(rates) <= 0.52 + 1e-6) and np.any(rates > 0.0) and np.any(rates < 0.0)
+    # Each slot's rate is its own obstacle's, with its sign: the slots are the obstacles nearest first.
+    x, y, theta = world.state[:3]
+    c, s = math.cos(theta), math.sin(theta)
+    polygons = world.obstacle_polygons()
+    for polygon, rate in zip(observation["obstacles"][real], rates, strict=True):
+        back = polygon.astype(np.float64) @ np.array([[c, s], [-s, c]]) + (x, y)
+        (match,) = np.flatnonzero([np.allclose(back, p, atol=1e-4) for p in polygons])
+        assert rate == pytest.approx(world.turn_rates[match], abs=1e-6)
 
 
 def test_a_bouncing_obstacle_stops_turns_back_on_the_spot_and_drives_on() -> None:

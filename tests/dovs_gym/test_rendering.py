@@ -128,9 +128,15 @@ def test_time_is_written() -> None:
 
 
 def test_human_mode_shows_a_window() -> None:
+    import pygame
+
     renderer = Renderer("human", size=SIZE, fps=1000)
     try:
         assert renderer.render(make_frame()) is None
+        window = pygame.display.get_surface()
+        assert window is not None and window.get_size() == SIZE
+        shown = pygame.surfarray.pixels3d(window).transpose(1, 0, 2)  # (H, W, 3), as rgb_array gives it
+        np.testing.assert_array_equal(shown, render(make_frame()))
     finally:
         renderer.close()
 

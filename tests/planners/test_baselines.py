@@ -261,11 +261,22 @@ def test_to_unicycle_turns_first_and_stays_in_the_window() -> None:
 
 @pytest.mark.parametrize("planner_class", PLANNERS)
 def test_planner_through_evaluate_policy(planner_class: type[Planner]) -> None:
+    """SB3's evaluate_policy drives a planner (one, its memory reset at each episode start) as a plain loop drives
+    a fresh planner each episode: the same returns."""
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
     env.reset(seed=0)
-    planner = planner_class.from_env(env)
-    mean, _ = evaluate_policy(planner, env, n_eval_episodes=2, warn=False)
-    assert np.isfinite(mean)
+    mean, _ = evaluate_policy(planner_class.from_env(env), env, n_eval_episodes=2, warn=False)
+    env.reset(seed=0)  # evaluate_policy's episodes are the next two of the env's own generator
+    returns = []
+    for _ in range(2):
+        observation, _ = env.reset()
+        planner, total, done = planner_class.from_env(env), 0.0, False
+        while not done:
+            action, _ = planner.predict(observation, deterministic=True)
+            observation, reward, terminated, truncated, _ = env.step(action)
+            total, done = total + float(reward), terminated or truncated
+        returns.append(total)
+    assert mean == pytest.approx(np.mean(returns), rel=1e-6)
 
 
 @pytest.mark.parametrize("planner_class", PLANNERS)

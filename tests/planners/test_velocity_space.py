@@ -86,7 +86,10 @@ def test_arc_points_lie_on_the_circle() -> None:
         if kappa == 0.0:
             assert np.allclose(x, s) and np.allclose(y, 0.0)
         else:
-            assert np.allclose(np.hypot(x, y - 1.0 / kappa), abs(1.0 / kappa))
+            # On the circle through the origin tangent to +x: kappa (x^2 + y^2) = 2 y, free of the cancellation of
+            # |p - centre| = R (whose tolerance at kappa = 1e-9 would be kilometres).
+            np.testing.assert_allclose(kappa * (x * x + y * y), 2.0 * y, rtol=0.0, atol=1e-12)
+            np.testing.assert_allclose(x, np.sin(kappa * s) / kappa, rtol=1e-12, atol=1e-12)
         step = np.hypot(np.diff(x), np.diff(y))
         assert np.all(step <= np.diff(s) + 1e-12)  # chords no longer than arcs
 

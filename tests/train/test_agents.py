@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -58,10 +59,21 @@ def test_shipped_agent_has_its_config_and_curve_and_plays(path: Path) -> None:
     env = gym.make(dovs_gym.ENV_ID, scenario=scenario, n_obstacles=n_obstacles)
     agent = load_agent(path, env)
     assert agent.model.num_timesteps == config["trained_timesteps"]
-    # An agent trained behind the shield plays behind it.
-    shield = {} if config.get("shield") else None
-    result = evaluate(str(path), scenario=scenario, n_obstacles=n_obstacles, episodes=2, seed=0, shield=shield)
-    assert result.metrics["success_rate"] + result.metrics["collision_rate"] + result.metrics["timeout_rate"] == 1.0
+    # It plays its shipped evaluation's first episodes again, step for step (one trained behind the shield behind
+    # it, with the shield's defaults, as it was evaluated).
+    shipped = json.loads(path.with_suffix(".eval.json").read_text())
+    assert (shipped.get("shield") is not None) == bool(config.get("shield"))
+    result = evaluate(
+        str(path),
+        scenario=shipped["scenario"],
+        n_obstacles=shipped["n_obstacles"],
+        episodes=2,
+        seed=shipped["seed"],
+        env_kwargs=shipped["env_kwargs"],
+        shield=None if shipped.get("shield") is None else {},
+    )
+    played = [(record.outcome, record.steps) for record in result.records]
+    assert played == [(record["outcome"], record["steps"]) for record in shipped["records"][:2]]
 
 
 @pytest.mark.slow

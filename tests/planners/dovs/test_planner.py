@@ -268,15 +268,18 @@ def test_drives_through_subgoals_in_order() -> None:
     env = DynamicObstaclesEnv(n_obstacles=0)
     observation, info = env.reset(seed=0)
     planner = DOVSPlanner(ROBOT, 0.2, subgoals=subgoals)
-    closest = [math.inf, math.inf]
-    for _ in range(250):
+    reached: list[int | None] = [None, None]  # the first step within the subgoal tolerance of each
+    for step in range(250):
         observation, _, terminated, truncated, info = env.step(planner.act(observation))
         for i, (sx, sy) in enumerate(subgoals):
-            closest[i] = min(closest[i], math.hypot(info["robot_pose"][0] - sx, info["robot_pose"][1] - sy))
+            near = math.hypot(info["robot_pose"][0] - sx, info["robot_pose"][1] - sy) < 0.5 + 0.05  # (drift)
+            if near and reached[i] is None:
+                reached[i] = step
         if terminated or truncated:
             break
     assert info["is_success"]
-    assert max(closest) < 0.5 + 0.05  # within the subgoal tolerance of each (dead reckoning drifts a little)
+    first, second = reached
+    assert first is not None and second is not None and first < second  # each, and in the order given
 
 
 def test_seed_on_a_nearly_straight_arc_stays_finite() -> None:

@@ -54,15 +54,28 @@ def assert_picture(path: Path, min_colors: int = 50) -> None:
     assert len(colors) >= min_colors, f"{path.name}: only {len(colors)} colours"
 
 
-def test_plot_dovs_draws_the_model_and_the_plan(tmp_path: Path) -> None:
+def test_plot_dovs_draws_the_model_and_the_plan(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from matplotlib.figure import Figure
+
     obs = observation()
     planner = DOVSPlanner(ROBOT, DT)
     planner.predict(obs)
     plan = planner.last_plan
     assert plan is not None and plan.dovs is not None and plan.trajectory is not None
     assert plan.dovs.ray.size > 0  # the moving square forbids some velocities: there is a DOV to shade
+    saved: list[Figure] = []
+    save = Figure.savefig
+    monkeypatch.setattr(
+        Figure, "savefig", lambda figure, *args, **kwargs: (saved.append(figure), save(figure, *args, **kwargs))
+    )
     plot_dovs(obs, ROBOT, plan.dovs, tmp_path / "plan.png", plan, title="with a plan", dt=DT)
     assert_picture(tmp_path / "plan.png")
+    # The workspace shows the plan's own trajectory, from the robot to its end.
+    (figure,) = saved
+    lines = {line.get_label(): line for axes in figure.axes for line in axes.get_lines()}
+    drawn = lines["optimised trajectory" if plan.optimized else "seed (not optimised)"]
+    x, y, *_ = plan.trajectory.evaluate(np.array([0.0, plan.trajectory.total_duration]))
+    np.testing.assert_allclose(np.column_stack(drawn.get_data())[[0, -1]], np.column_stack([x, y]), atol=1e-9)
 
 
 def test_plot_dovs_draws_the_model_alone(tmp_path: Path) -> None:
