@@ -454,6 +454,9 @@ def plot_suite(documents: dict[tuple[str, str], dict[str, Any]], out: Path) -> N
     figure.savefig(out / "time_to_goal.png", dpi=120)
 
 
+_PLANNERS = ("dovs", "dwa", "vo", "orca", "goal")
+"""The planners' labels, drawn first in the ladder's plots."""
+
 _PANELS = {
     "linear": "crossing, linear",
     "unicycle": "crossing, unicycle (|w| <= 0.52 rad/s)",
@@ -472,8 +475,11 @@ def plot_ladder(documents: dict[tuple[str, str], dict[str, Any]], out: Path) -> 
 
     groups = list(_PANELS)
     policies = sorted({policy for policy, _ in documents})
-    palette = matplotlib.colormaps["tab10" if len(policies) <= 10 else "tab20"]
-    colors = {policy: palette(i % palette.N) for i, policy in enumerate(policies)}
+    # The planners first, in tab20's strong colours, then the agents: its strong ten, then their light pairs.
+    palette = matplotlib.colormaps["tab20"]
+    shades = [*range(0, 20, 2), *range(1, 20, 2)]
+    ranked = sorted(policies, key=lambda policy: (policy not in _PLANNERS, policy))
+    colors = {policy: palette(shades[i % 20]) for i, policy in enumerate(ranked)}
     for stem, ylabel, value in (
         ("ladder_success", "success rate", _success_and_band),
         ("ladder_time", "time to goal [s] (successes)", _time_and_band),
