@@ -13,6 +13,7 @@ import pytest
 
 from dovs_gym.env import DynamicObstaclesEnv
 from dovs_gym.scenarios import Obstacle, Scene
+from tests.scene_envs import scene_env
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -28,8 +29,8 @@ def oracle() -> ModuleType:
 
 
 def episode(scene: Scene) -> DynamicObstaclesEnv:
-    env = DynamicObstaclesEnv(scenario="crossing", n_obstacles=1)
-    env.reset(seed=0, options={"scene": scene})
+    env = scene_env(scene)
+    env.reset(seed=0)
     return env
 
 

@@ -13,7 +13,6 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import dovs_gym
-from dovs_gym.env import DynamicObstaclesEnv
 from dovs_gym.geometry import point_polygon_distance
 from dovs_gym.robot import DifferentialDriveRobot
 from dovs_gym.scenarios import Obstacle, Scene
@@ -23,6 +22,7 @@ from planners.dwa import choose, goal_heading_error
 from planners.rollout import ObstacleSet, clearance_times, first_contact_time, rollout_gaps, rollout_gaps_and_gradients
 from planners.velocity_obstacle import contact_times, to_unicycle, velocity_candidates
 from planners.velocity_space import arc_rollout
+from tests.scene_envs import scene_env
 
 ROBOT = DifferentialDriveRobot()
 DT = 0.2  # [s]
@@ -367,9 +367,9 @@ def test_dwa_recovers_from_a_static_trap_where_it_used_to_stand() -> None:
     scene = Scene((0.0, 0.0, 0.0), (3.0, 0.3), (wall,))
     outcomes = {}
     for stuck_speed in (0.0, 0.05):
-        env = DynamicObstaclesEnv(scenario="static", n_static=1)
+        env = scene_env(scene)
         planner = DWAPlanner.from_env(env, stuck_speed=stuck_speed)
-        observation, _ = env.reset(seed=0, options={"scene": scene})
+        observation, _ = env.reset(seed=0)
         for _ in range(250):
             action, _ = planner.predict(observation)
             observation, _, terminated, truncated, info = env.step(action)

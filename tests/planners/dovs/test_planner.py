@@ -27,6 +27,7 @@ from planners.dovs.seed import generate_traj, reaches_goal
 from planners.dovs.strategy import Situation, Target, detect_obj, goal_map, upper_velocities
 from planners.dovs.trajectories import Stretch, StretchKind, Trajectory
 from planners.rollout import ObstacleSet, rollout_gaps
+from tests.scene_envs import scene_env
 
 ROBOT = DifferentialDriveRobot()
 
@@ -40,8 +41,8 @@ def wall_scene(start_y: float) -> Scene:
 
 def drive(scene: Scene, planner: DOVSPlanner) -> tuple[list[dict], dict]:
     """Run the planner on a fixed scene; return per-step records and the last info."""
-    env = DynamicObstaclesEnv(n_obstacles=1)
-    observation, info = env.reset(seed=0, options={"scene": scene})
+    env = scene_env(scene)
+    observation, info = env.reset(seed=0)
     planner.reset()
     steps = []
     for _ in range(250):
@@ -87,15 +88,13 @@ def test_s1_is_safe_the_planner_accelerates_past() -> None:
 
 def test_detect_obj_on_the_two_cases() -> None:
     for start_y, expected in [(-2.2, Situation.S2), (-4.6, Situation.S1)]:
-        env = DynamicObstaclesEnv(n_obstacles=1)
-        observation, _ = env.reset(seed=0, options={"scene": wall_scene(start_y)})
+        observation, _ = scene_env(wall_scene(start_y)).reset(seed=0)
         dovs = compute_dovs(observation, ROBOT, 5.0)
         assert detect_obj(upper_velocities(dovs, math.pi / 2), math.pi / 2) is expected
 
 
 def observation_of(scene: Scene) -> dict[str, np.ndarray]:
-    env = DynamicObstaclesEnv(n_obstacles=len(scene.obstacles))
-    observation, _ = env.reset(seed=0, options={"scene": scene})
+    observation, _ = scene_env(scene).reset(seed=0)
     return observation
 
 
