@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 from collections.abc import Callable, Sequence
@@ -434,12 +435,15 @@ _EXTRAS = {
 
 
 def _missing_extra(error: ImportError | DependencyNotInstalled) -> str | None:
-    """Return the one line for an optional module that is not installed (None for any other import error): the
-    project's own message where it gives one, else the module and the extra that installs it."""
+    """Return the one line for an optional module that is not installed (None for any other import error, such as
+    a name missing from an installed module): the project's own message where it gives one, else the module and
+    the extra that installs it."""
     if "pip install" in str(error):
         return str(error)
-    name = (getattr(error, "name", None) or "").partition(".")[0]
-    if name not in _EXTRAS:
+    if not isinstance(error, ModuleNotFoundError):
+        return None
+    name = (error.name or "").partition(".")[0]
+    if name not in _EXTRAS or importlib.util.find_spec(name) is not None:
         return None
     return (
         f"{name} is not installed: pip install -c constraints.txt -e '.[{_EXTRAS[name]}]' (the {_EXTRAS[name]} extra)"

@@ -356,7 +356,7 @@ def source_fingerprint(policy: str | None = None, shielded: bool = False, module
     versions are the environment's, not the source's."""
     digest = hashlib.sha256()
     simulator = Path(__file__).resolve().parent
-    files = {path for path in simulator.rglob("*.py") if path.name not in _PICTURES}
+    files = set(simulator.rglob("*.py"))
     if policy is not None and policy in _entry_points(POLICY_GROUP):
         module = _entry_points(POLICY_GROUP)[policy].module
     elif policy is not None and Path(policy).is_file():
@@ -371,6 +371,8 @@ def source_fingerprint(policy: str | None = None, shielded: bool = False, module
         files |= _imported_files(module, {*_PROJECT_PACKAGES, module.partition(".")[0]})
     if shielded:
         files |= _imported_files("planners.shield", set(_PROJECT_PACKAGES))
+    # Left out after the imports are followed: the shield's reach the simulator's pictures through dovs_gym.env.
+    files = {path for path in files if not (path.parent == simulator and path.name in _PICTURES)}
     for path in sorted(files, key=_project_name):
         digest.update(_project_name(path).encode())
         digest.update(path.read_bytes())

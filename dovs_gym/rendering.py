@@ -10,6 +10,7 @@ import itertools
 import math
 import os
 import sys
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
@@ -56,8 +57,9 @@ _TEXT: Final[RGB] = (40, 40, 40)
 _MARGIN: Final = 0.03  # fraction of the picture's smaller side left free around the bounds
 _ARROW_HEAD: Final = 9.0  # length of an arrow's head [px]
 _RENDER_MODES: Final = ("human", "rgb_array")
-_windows = 0
-"""How many renderers show in pygame's one display window (it is shut when the last closes)."""
+_showing: weakref.WeakSet[Renderer] = weakref.WeakSet()
+"""The renderers that show in pygame's one display window (it is shut when the last of them closes; one collected
+without closing drops out)."""
 
 
 @dataclass(frozen=True)
@@ -219,12 +221,11 @@ class Renderer:
         self._window: pygame.Surface | None = None
         self._clock: pygame.time.Clock | None = None
         if render_mode == "human":
-            global _windows
             pygame.display.init()
             pygame.display.set_caption("dovs-gym")
             self._window = pygame.display.set_mode(self.size)
             self._clock = pygame.time.Clock()
-            _windows += 1
+            _showing.add(self)
 
     def render(self, frame: Frame) -> NDArray[np.uint8] | None:
         """Return the frame as an (H, W, 3) uint8 array ("rgb_array"), or show it, return None ("human")."""
@@ -246,9 +247,8 @@ class Renderer:
         import pygame
 
         if self._window is not None:
-            global _windows
-            _windows -= 1
-            if _windows == 0:
+            _showing.discard(self)
+            if not _showing:
                 pygame.display.quit()
             self._window = None
             self._clock = None

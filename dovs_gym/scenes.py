@@ -276,8 +276,15 @@ _YAML12_FLOAT = re.compile(
 
 
 def _yaml12_int(loader: Any, node: Any) -> int:
-    """Return a YAML 1.2 integer: decimal (a leading zero is no octal), 0o octal or 0x hexadecimal."""
+    """Return a YAML 1.2 integer: decimal (a leading zero is no octal), 0o octal or 0x hexadecimal; a scalar tagged
+    ``!!int`` that is none of these is an error of the YAML."""
+    import yaml
+
     text = loader.construct_scalar(node)
+    if not _YAML12_INT.match(text):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r} is no YAML 1.2 integer (decimal, 0o octal or 0x hexadecimal)", node.start_mark
+        )
     if text.startswith(("0o", "0x")):
         return int(text[2:], 8 if text[1] == "o" else 16)
     return int(text, 10)

@@ -645,7 +645,8 @@ class DOVSPlanner(Planner):
         """Return the least time to the goal [s] of a plan that reaches full speed on the way: the distance at full
         speed, plus what reaching full speed from the current one loses. A lower bound on any plan's time where the
         goal is farther than the run-up to full speed ((v_max^2 - v^2) / (2 a_v), 0.82 m from rest); nearer, it is
-        up to about 0.2 s above the fastest possible, which keeps a plan there as near the best a little sooner."""
+        above the fastest possible, by up to (v_max - v)^2 / (2 a_v v_max) at the goal itself (from rest 0.18 s at
+        0.3 m, 0.49 s at 0.1 m, 1.17 s at the goal), which keeps a plan there as near the best sooner."""
         v_max = self.robot.v_max
         distance = max(math.hypot(*goal) - self.goal_tolerance, 0.0)
         return distance / v_max + (v_max - state[3]) ** 2 / (2.0 * self.robot.a_v * v_max)

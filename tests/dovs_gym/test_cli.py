@@ -147,5 +147,9 @@ def test_a_missing_extra_is_one_line_that_names_it(monkeypatch: pytest.MonkeyPat
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # `import matplotlib` fails as where it is not installed
     with pytest.raises(SystemExit, match=r"^dovs-gym demo: matplotlib is not installed: .*'\.\[plot\]'"):
         main(["demo", "--episodes", "1", "--out", str(tmp_path)])  # before the episodes run
-    assert "torch is not installed" in str(_missing_extra(ModuleNotFoundError("no torch", name="torch")))
     assert _missing_extra(ModuleNotFoundError("a bug", name="dovs_gym.nothing")) is None  # a real error stays one
+    # An installed module that lacks a name (a version mismatch) is not a missing one: its error stays.
+    assert _missing_extra(ImportError("cannot import name 'x' from 'torch'", name="torch")) is None
+    assert _missing_extra(ModuleNotFoundError("No module named 'torch.x'", name="torch.x")) is None
+    monkeypatch.setitem(sys.modules, "torch", None)
+    assert "torch is not installed" in str(_missing_extra(ModuleNotFoundError("no torch", name="torch")))

@@ -318,6 +318,24 @@ def test_a_policys_fingerprint_covers_its_own_code_and_not_the_other_planners() 
     assert source_fingerprint("dwa") != source_fingerprint("dovs") == source_fingerprint("dovs")
 
 
+def test_no_fingerprint_reads_the_pictures_code_even_where_imports_reach_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    from dovs_gym.evaluation import _PICTURES, source_fingerprint
+
+    read: list[Path] = []
+    read_bytes = Path.read_bytes
+
+    def recorded(path: Path) -> bytes:
+        read.append(path)
+        return read_bytes(path)
+
+    monkeypatch.setattr(Path, "read_bytes", recorded)
+    for policy, shielded in [("dovs", False), ("dovs", True), ("goal", True), ("orca", False)]:
+        read.clear()
+        source_fingerprint(policy, shielded)
+        names = {path.name for path in read}
+        assert "env.py" in names and not names & _PICTURES, (policy, shielded)  # the shield imports dovs_gym.env
+
+
 def test_a_saved_agents_fingerprint_covers_the_planner_code_its_observation_is_built_with() -> None:
     from dovs_gym.evaluation import _PROJECT_PACKAGES, _imported_files, source_fingerprint
 

@@ -154,6 +154,18 @@ def test_closing_one_window_leaves_the_others_showing() -> None:
     assert not pygame.display.get_init()
 
 
+def test_a_window_left_open_by_a_collected_renderer_does_not_keep_the_display() -> None:
+    import gc
+
+    import pygame
+
+    forgotten, kept = Renderer("human", size=SIZE, fps=1000), Renderer("human", size=SIZE, fps=1000)
+    del forgotten  # never closed
+    gc.collect()
+    kept.close()
+    assert not pygame.display.get_init()
+
+
 def test_an_obstacle_that_stops_keeps_its_colour() -> None:
     from dataclasses import replace
 

@@ -672,6 +672,17 @@ def test_yaml_reads_integers_and_booleans_as_yaml_1_2_does(text: str, read: obje
     assert value == read and type(value) is type(read)
 
 
+def test_an_explicit_int_tag_takes_yaml_1_2_integers_and_refuses_others_as_bad_yaml(tmp_path: Path) -> None:
+    from dovs_gym.scenes import _parse_yaml
+
+    assert _parse_yaml("a: !!int 0x1F")["a"] == 31
+    path = tmp_path / "scene.yml"
+    for text in ("0b101", "0x", "1_000"):
+        path.write_text(f"goal: [8, 0]\ntime_limit: !!int {text}\n")
+        with pytest.raises(ValueError, match=f"not valid YAML: '{text}' is no YAML 1.2 integer"):
+            load_scenes(path)
+
+
 def test_a_yaml_1_1_boolean_is_refused_where_a_flag_is_asked(tmp_path: Path) -> None:
     path = tmp_path / "bounce.yml"
     motion = "{type: unicycle, speed: 0.5, heading: 0, turn_rate: 0.1, bounce: yes}"
