@@ -41,6 +41,12 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--hyperparams", default=None, help="another hyperparameter file")
     parser.add_argument("--shield", action="store_true", help="train behind the DOVS safety shield (ShieldWrapper)")
     parser.add_argument("--shield-penalty", type=float, default=0.0, help="reward taken per shield intervention")
+    parser.add_argument(
+        "-i",
+        "--trained-agent",
+        default=None,
+        help="a trained agent's model (.zip) to go on training with this run's hyperparameters (no pretraining)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser.parse_args(argv)
 
@@ -107,6 +113,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         hyperparams=Path(args.hyperparams) if args.hyperparams else None,
         shield=args.shield,
         shield_penalty=args.shield_penalty,
+        trained_agent=Path(args.trained_agent) if args.trained_agent else None,
         progress=not args.no_progress,
         command=shlex.join(["python", "-m", "train", *words]),
     )

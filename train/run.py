@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import functools
+import hashlib
 import shutil
 import time
 import warnings
@@ -62,7 +63,17 @@ EVAL_SEED = 1_000_000
 
 _VEC_ENVS = ("auto", "subproc", "dummy")
 _SUBPROC_CORES = 2  # subprocess envs only on machines with more cores than this (`default_vec_env`)
-_IDENTITY = ("algo", "env_kwargs", "observation", "normalize", "n_envs", "seed", "hyperparams", "shield")
+_IDENTITY = (
+    "algo",
+    "env_kwargs",
+    "observation",
+    "normalize",
+    "n_envs",
+    "seed",
+    "hyperparams",
+    "shield",
+    "trained_agent",
+)
 
 
 @dataclass(frozen=True)
@@ -93,6 +104,9 @@ class RunSettings:
         shield: train behind the DOVS safety shield (`planners.shield.ShieldWrapper`, its default options); the
             evaluations run the agent behind the same shield, and off-policy algorithms store the executed action.
         shield_penalty: the reward taken at each intervention of the shield (the wrapper's ``penalty``).
+        trained_agent: a trained agent's model file to go on training (RL Zoo's ``--trained-agent``): its weights
+            and, with ``normalize``, its VecNormalize statistics, trained with this run's hyperparameters on this
+            run's env (`_from_trained_agent`); the file's ``pretrain`` is not run.
         progress: show a progress bar.
         command: the command line, for config.yml.
     """
@@ -116,6 +130,7 @@ class RunSettings:
     hyperparams: Path | None = None
     shield: bool = False
     shield_penalty: float = 0.0
+    trained_agent: Path | None = None
     progress: bool = True
     command: str = field(default="")
 
@@ -168,7 +183,7 @@ def train(settings: RunSettings) -> Path:
             f"{key}: policy {policy} does not take the {settings.obs} observation ({type(space).__name__}): "
             "MultiInputPolicy takes the raw Dict, MlpPolicy the DOVS grid's Box"
         )
-    cloning = _pretrain_settings(section, normalize)
+    cloning = _pretrain_settings(section, normalize) if settings.trained_agent is None else None
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else default_vec_env(n_envs)
     config: dict[str, Any] = {
@@ -178,6 +193,7 @@ def train(settings: RunSettings) -> Path:
         "observation": {"type": observation.name, "params": observation.params()},
         "normalize": normalize,
         "shield": shield,
+        "trained_agent": None if settings.trained_agent is None else _agent_record(settings.trained_agent, observation),
         "n_envs": n_envs,
         "vec_env": vec_env,
         "seed": settings.seed,
@@ -417,6 +433,8 @@ def _make_model(
 ) -> BaseAlgorithm:
     algo = algorithm(settings.algo, shielded=config["shield"] is not None)
     normalize = config["normalize"]
+    if start is None and settings.trained_agent is not None:
+        return _from_trained_agent(settings.trained_agent, algo, section, normalize, venv, settings.seed, out)
     if start is None:
         env: VecEnv = venv
         if normalize:
@@ -429,6 +447,67 @@ def _make_model(
     model = algo.load(start, env=venv, tensorboard_log=str(out / "tb"), device="cpu")
     if isinstance(model, OffPolicyAlgorithm):
         _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"))
+    return model
+
+
+def _agent_record(path: Path, observation: Any) -> dict[str, str]:
+    """Return the config's record of the trained agent a run starts from: its path and its model's SHA-256 (16 hex
+    digits).
+
+    Raises:
+        ValueError: no model file there, or an agent whose config.yml names another observation than the run's.
+    """
+    if not path.is_file():
+        raise ValueError(f"trained_agent: no model file at {path}")
+    if companion(path, "config.yml").is_file():
+        learnt = read_config(path)["observation"]
+        if learnt != {"type": observation.name, "params": observation.params()}:
+            raise ValueError(f"trained_agent: {path} learnt from the observation {learnt}, not this run's")
+    return {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()[:16]}
+
+
+def _from_trained_agent(
+    path: Path,
+    algo: type[BaseAlgorithm],
+    section: dict[str, Any],
+    normalize: dict[str, Any] | bool,
+    venv: VecEnv,
+    seed: int,
+    out: Path,
+) -> BaseAlgorithm:
+    """Return the trained agent at ``path`` set to go on learning on ``venv`` with the section's hyperparameters
+    (learning rate, n_steps, epochs, ...: SB3's ``load`` with them, which keeps the weights), seeded ``seed``, its
+    step count restarted (the run's ``timesteps`` are its own).
+
+    The section's ``policy_kwargs`` must describe the agent's networks where they say anything, but for
+    ``log_std_init``, which restarts the loaded policy's log standard deviation (PPO's exploration noise: a
+    fine-tuning run starts from a cloned policy's deterministic behaviour with less noise than it was cloned with).
+    With ``normalize``, the agent's own VecNormalize statistics continue where it has them.
+
+    Raises:
+        ValueError: ``policy_kwargs`` that differ from the agent's, or ``log_std_init`` for a policy without a log
+            standard deviation parameter.
+    """
+    env: VecEnv = venv
+    if normalize:
+        stats = companion(path, "vecnormalize.pkl")
+        gamma = float(section.get("gamma", 0.99))
+        options = normalize if isinstance(normalize, dict) else {}
+        env = VecNormalize.load(str(stats), venv) if stats.is_file() else VecNormalize(venv, gamma=gamma, **options)
+    kwargs = algorithm_kwargs(section, venv.action_space.shape[0])  # type: ignore[index]
+    policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
+    log_std = policy_kwargs.pop("log_std_init", None)
+    model = algo.load(path, env=env, device="cpu", tensorboard_log=str(out / "tb"), seed=seed, **kwargs)
+    model.num_timesteps = 0  # the run counts its own steps, up to its timesteps
+    differing = sorted(key for key, value in policy_kwargs.items() if model.policy_kwargs.get(key) != value)
+    if differing:
+        raise ValueError(f"trained_agent: policy_kwargs {differing} differ from the agent's {model.policy_kwargs}")
+    if log_std is not None:
+        parameter = getattr(model.policy, "log_std", None)
+        if not isinstance(parameter, torch.nn.Parameter):
+            raise ValueError(f"log_std_init: the {type(model.policy).__name__} of {path} has no log std parameter")
+        with torch.no_grad():
+            parameter.fill_(float(log_std))
     return model
 
 

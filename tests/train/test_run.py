@@ -13,7 +13,7 @@ from stable_baselines3.common.save_util import recursive_getattr
 
 import dovs_gym
 from dovs_gym.evaluation import evaluate
-from train.__main__ import main
+from train.__main__ import main, parse
 from train.agent import Agent, load_agent
 from train.config import companion, load_hyperparams
 from train.run import RunSettings, _restore_replay_buffer, default_vec_env, train
@@ -171,6 +171,44 @@ def test_cli_trains_on_the_dovs_observation(tmp_path: Path, hyperparams: Path) -
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=9)  # the grid does not depend on the count
     action, _ = load_agent(out / "model.zip", env).predict(env.reset(seed=0)[0])
     assert action.shape == (2,)
+
+
+FINE_TUNE = """
+crossing:
+  n_envs: 2
+  normalize: true
+  n_steps: 128
+  batch_size: 64
+  n_epochs: 1
+  learning_rate: 0.0
+  policy_kwargs: {net_arch: [32, 32], log_std_init: -2.0}
+"""
+
+
+def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_run: Path, tmp_path: Path) -> None:
+    path = tmp_path / "ppo.yml"
+    path.write_text(FINE_TUNE)
+    out = train(settings(tmp_path / "tuned", path, trained_agent=tiny_run))
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
+    agent, tuned = load_agent(tiny_run, env), load_agent(out, env)
+    assert tuned.model.n_steps == 128 and tuned.model.learning_rate == 0.0  # the run's, not the agent's
+    # At a learning rate of 0 the weights stay the agent's; the log std restarts from the file's log_std_init.
+    before, after = agent.model.policy.state_dict(), tuned.model.policy.state_dict()
+    for key in before:
+        expected = torch.full_like(before[key], -2.0) if key == "log_std" else before[key]
+        assert torch.equal(after[key], expected), key
+    # The observation statistics go on from the agent's, over the run's first reset of its 2 envs and its 256 steps.
+    assert agent.normalizer is not None and tuned.normalizer is not None
+    counts = agent.normalizer.obs_rms["velocity"].count, tuned.normalizer.obs_rms["velocity"].count
+    assert counts[1] == pytest.approx(counts[0] + 2 + 256)
+    config = yaml.safe_load(out.with_name("config.yml").read_text())
+    assert config["trained_agent"]["path"] == str(tiny_run) and "pretrained" not in config
+    path.write_text(FINE_TUNE.replace("[32, 32]", "[64]"))
+    with pytest.raises(ValueError, match=r"policy_kwargs \['net_arch'\] differ from the agent's"):
+        train(settings(tmp_path / "other-networks", path, trained_agent=tiny_run))
+    with pytest.raises(ValueError, match="learnt from the observation"):
+        train(settings(tmp_path / "other-observation", path, obs="dovs", trained_agent=tiny_run))
+    assert parse(["--algo", "ppo", "--out", "x", "-i", str(tiny_run)]).trained_agent == str(tiny_run)
 
 
 def test_auto_picks_subprocess_envs_only_where_there_are_cores_to_run_them() -> None:
