@@ -528,9 +528,10 @@ def _circle_crossing(rng: np.random.Generator, config: ScenarioConfig) -> Scene:
     for _ in range(config.n_moving):
         for _attempt in range(2000):
             candidate = sample(rng, config)
-            if _fits(candidate, [], robot, goal_point, config) and all(
+            # The cheap rule first: neither test draws from rng, so the order changes no scene.
+            if all(
                 math.dist(candidate.position, point) >= HUMAN_RADIUS + radius + _DISCOMFORT for point, radius in taken
-            ):
+            ) and _fits(candidate, [], robot, goal_point, config):
                 humans.append(candidate)
                 taken += [(tuple(candidate.position), HUMAN_RADIUS), (_first_goal(candidate), HUMAN_RADIUS)]
                 break
