@@ -261,6 +261,8 @@ def _yaml_loader() -> Any:
     Loader.add_implicit_resolver("tag:yaml.org,2002:int", _YAML12_INT, list("-+0123456789"))
     Loader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
     Loader.add_constructor("tag:yaml.org,2002:int", _yaml12_int)
+    Loader.add_constructor("tag:yaml.org,2002:float", _yaml12_float)
+    Loader.add_constructor("tag:yaml.org,2002:bool", _yaml12_bool)
     return Loader
 
 
@@ -273,21 +275,41 @@ _YAML12_FLOAT = re.compile(
     |\.(?:nan|NaN|NAN))$""",
     re.X,
 )
+_YAML12_NUMBER = re.compile(rf"{_YAML12_FLOAT.pattern}|^[-+]?[0-9]+$", re.X)
+
+
+def _yaml12_scalar(loader: Any, node: Any, pattern: re.Pattern[str], kind: str) -> str:
+    """Return the text of a scalar of ``kind`` (YAML 1.2's core schema), which ``pattern`` must match; else (a
+    scalar tagged ``!!int``, ``!!float`` or ``!!bool`` that is none) an error of the YAML, with its place."""
+    import yaml
+
+    text = str(loader.construct_scalar(node))
+    if not pattern.match(text):
+        raise yaml.constructor.ConstructorError(None, None, f"{text!r} is no YAML 1.2 {kind}", node.start_mark)
+    return text
 
 
 def _yaml12_int(loader: Any, node: Any) -> int:
-    """Return a YAML 1.2 integer: decimal (a leading zero is no octal), 0o octal or 0x hexadecimal; a scalar tagged
-    ``!!int`` that is none of these is an error of the YAML."""
-    import yaml
-
-    text = loader.construct_scalar(node)
-    if not _YAML12_INT.match(text):
-        raise yaml.constructor.ConstructorError(
-            None, None, f"{text!r} is no YAML 1.2 integer (decimal, 0o octal or 0x hexadecimal)", node.start_mark
-        )
+    """Return a YAML 1.2 integer: decimal (a leading zero is no octal), 0o octal or 0x hexadecimal."""
+    text = _yaml12_scalar(loader, node, _YAML12_INT, "integer (decimal, 0o octal or 0x hexadecimal)")
     if text.startswith(("0o", "0x")):
         return int(text[2:], 8 if text[1] == "o" else 16)
     return int(text, 10)
+
+
+def _yaml12_float(loader: Any, node: Any) -> float:
+    """Return a YAML 1.2 float (a decimal integer tagged ``!!float`` too): digits with a dot or an exponent, or
+    .inf, -.inf and .nan in their three spellings."""
+    text = _yaml12_scalar(loader, node, _YAML12_NUMBER, "float")
+    special = {".inf": math.inf, ".nan": math.nan}.get(text.lstrip("+-").lower())
+    if special is not None:
+        return -special if text.startswith("-") else special
+    return float(text)
+
+
+def _yaml12_bool(loader: Any, node: Any) -> bool:
+    """Return a YAML 1.2 boolean: true or false (lower case, capitalised or upper case)."""
+    return _yaml12_scalar(loader, node, _YAML12_BOOL, "boolean (true or false)").lower() == "true"
 
 
 def _count_values(content: Any) -> None:

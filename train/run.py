@@ -183,7 +183,8 @@ def train(settings: RunSettings) -> Path:
             f"{key}: policy {policy} does not take the {settings.obs} observation ({type(space).__name__}): "
             "MultiInputPolicy takes the raw Dict, MlpPolicy the DOVS grid's Box"
         )
-    cloning = _pretrain_settings(section, normalize) if settings.trained_agent is None else None
+    trained_agent = None if settings.trained_agent is None else Path(settings.trained_agent)
+    cloning = _pretrain_settings(section, normalize) if trained_agent is None else None
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else default_vec_env(n_envs)
     config: dict[str, Any] = {
@@ -193,7 +194,9 @@ def train(settings: RunSettings) -> Path:
         "observation": {"type": observation.name, "params": observation.params()},
         "normalize": normalize,
         "shield": shield,
-        "trained_agent": None if settings.trained_agent is None else _agent_record(settings.trained_agent, observation),
+        "trained_agent": None
+        if trained_agent is None
+        else _agent_record(trained_agent, settings.algo, observation, normalize),
         "n_envs": n_envs,
         "vec_env": vec_env,
         "seed": settings.seed,
@@ -339,7 +342,7 @@ def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) ->
         if not (out / "config.yml").is_file():
             raise ValueError(f"--resume: {out} holds no run to resume (no config.yml)")
         previous = read_config(out / "model.zip")
-        different = [name for name in _IDENTITY if previous.get(name) != config[name]]
+        different = [name for name in _IDENTITY if _identity(previous, name) != _identity(config, name)]
         if different:
             raise ValueError(f"--resume: the run in {out} has other {different} than asked; resume with its settings")
         config["wall_time_s"] = previous.get("wall_time_s", 0.0)
@@ -357,6 +360,13 @@ def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) ->
             shutil.rmtree(path) if path.is_dir() else path.unlink()
     out.mkdir(parents=True, exist_ok=True)
     return None
+
+
+def _identity(config: dict[str, Any], name: str) -> Any:
+    """Return what ``--resume`` compares of the config's entry ``name``: the entry, or of the trained agent, its
+    file's SHA-256 (the same file given by another path is the same agent)."""
+    value = config.get(name)
+    return value.get("sha256") if name == "trained_agent" and isinstance(value, dict) else value
 
 
 def _latest_state(out: Path, config: dict[str, Any]) -> Path:
@@ -434,7 +444,7 @@ def _make_model(
     algo = algorithm(settings.algo, shielded=config["shield"] is not None)
     normalize = config["normalize"]
     if start is None and settings.trained_agent is not None:
-        return _from_trained_agent(settings.trained_agent, algo, section, normalize, venv, settings.seed, out)
+        return _from_trained_agent(Path(settings.trained_agent), algo, section, normalize, venv, settings.seed, out)
     if start is None:
         env: VecEnv = venv
         if normalize:
@@ -450,19 +460,32 @@ def _make_model(
     return model
 
 
-def _agent_record(path: Path, observation: Any) -> dict[str, str]:
+def _agent_record(path: Path, algo: str, observation: Any, normalize: dict[str, Any] | bool) -> dict[str, str]:
     """Return the config's record of the trained agent a run starts from: its path and its model's SHA-256 (16 hex
     digits).
 
     Raises:
-        ValueError: no model file there, or an agent whose config.yml names another observation than the run's.
+        ValueError: no model file there; an agent whose config.yml names another algorithm or observation than the
+            run's; or one normalised where the run is not, or the other way round (its weights would be fed other
+            inputs than they learnt from).
     """
     if not path.is_file():
         raise ValueError(f"trained_agent: no model file at {path}")
+    stats = companion(path, "vecnormalize.pkl").is_file()
+    normalised = stats
     if companion(path, "config.yml").is_file():
-        learnt = read_config(path)["observation"]
+        config = read_config(path)
+        learnt = config["observation"]
+        if config["algo"] != algo:
+            raise ValueError(f"trained_agent: {path} is a {config['algo']} agent, not {algo}")
         if learnt != {"type": observation.name, "params": observation.params()}:
             raise ValueError(f"trained_agent: {path} learnt from the observation {learnt}, not this run's")
+        normalised = bool(config.get("normalize"))
+    if normalised != bool(normalize):
+        state = "normalised (VecNormalize)" if normalised else "not normalised"
+        raise ValueError(f"trained_agent: {path} learnt from observations {state}: set normalize to match")
+    if normalised and not stats:
+        raise ValueError(f"trained_agent: {path} was normalised, but {companion(path, 'vecnormalize.pkl')} is missing")
     return {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()[:16]}
 
 
@@ -482,7 +505,8 @@ def _from_trained_agent(
     The section's ``policy_kwargs`` must describe the agent's networks where they say anything, but for
     ``log_std_init``, which restarts the loaded policy's log standard deviation (PPO's exploration noise: a
     fine-tuning run starts from a cloned policy's deterministic behaviour with less noise than it was cloned with).
-    With ``normalize``, the agent's own VecNormalize statistics continue where it has them.
+    With ``normalize``, the agent's own VecNormalize statistics continue, under the run's normalisation options.
+    Hyperparameters that the section leaves out keep the agent's values (SB3's ``load``), not SB3's defaults.
 
     Raises:
         ValueError: ``policy_kwargs`` that differ from the agent's, or ``log_std_init`` for a policy without a log
@@ -492,8 +516,11 @@ def _from_trained_agent(
     if normalize:
         stats = companion(path, "vecnormalize.pkl")
         gamma = float(section.get("gamma", 0.99))
-        options = normalize if isinstance(normalize, dict) else {}
-        env = VecNormalize.load(str(stats), venv) if stats.is_file() else VecNormalize(venv, gamma=gamma, **options)
+        options = {"gamma": gamma, **(normalize if isinstance(normalize, dict) else {})}
+        loaded = VecNormalize.load(str(stats), venv)
+        for key, value in options.items():  # the statistics are the agent's, the options the run's
+            setattr(loaded, key, value)
+        env = loaded
     kwargs = algorithm_kwargs(section, venv.action_space.shape[0])  # type: ignore[index]
     policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
     log_std = policy_kwargs.pop("log_std_init", None)

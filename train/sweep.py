@@ -110,8 +110,9 @@ def load_sweep(path: str | Path) -> Sweep:
         raise ValueError(f"{path}: resources has only cpu, a number > 0, got {spec.get('resources')}")
     trials = tuple(_merged(base, dict(zip(grid, values, strict=True))) for values in itertools.product(*grid.values()))
     for trial in trials:
-        if trial.get("hyperparams") is not None:  # a trial on Ray runs in its own working directory
-            trial["hyperparams"] = str(Path(trial["hyperparams"]).resolve())
+        for key in ("hyperparams", "trained_agent"):  # a trial on Ray runs in its own working directory
+            if trial.get(key) is not None:
+                trial[key] = str(Path(trial[key]).resolve())
         _section(trial)  # a bad hyperparameter fails here, before any trial runs
     name = str(spec.get("name") or path.stem)
     out = Path(spec.get("out") or Path("runs") / "sweeps" / name).resolve()

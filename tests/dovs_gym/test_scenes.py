@@ -672,14 +672,26 @@ def test_yaml_reads_integers_and_booleans_as_yaml_1_2_does(text: str, read: obje
     assert value == read and type(value) is type(read)
 
 
-def test_an_explicit_int_tag_takes_yaml_1_2_integers_and_refuses_others_as_bad_yaml(tmp_path: Path) -> None:
+def test_explicit_tags_take_yaml_1_2_scalars_and_refuse_others_as_bad_yaml(tmp_path: Path) -> None:
     from dovs_gym.scenes import _parse_yaml
 
     assert _parse_yaml("a: !!int 0x1F")["a"] == 31
+    assert [_parse_yaml(f"a: {text}")["a"] for text in ("!!float 3", "-.Inf", "!!bool False")] == [
+        3.0,
+        -math.inf,
+        False,
+    ]
     path = tmp_path / "scene.yml"
-    for text in ("0b101", "0x", "1_000"):
-        path.write_text(f"goal: [8, 0]\ntime_limit: !!int {text}\n")
-        with pytest.raises(ValueError, match=f"not valid YAML: '{text}' is no YAML 1.2 integer"):
+    refused = [("int", "0b101", "integer"), ("int", "0x", "integer"), ("int", "1_000", "integer")]
+    refused += [
+        ("float", "abc", "float"),
+        ("float", "1_0", "float"),
+        ("bool", "yes", "boolean"),
+        ("bool", "maybe", "boolean"),
+    ]
+    for tag, text, kind in refused:
+        path.write_text(f"goal: [8, 0]\ntime_limit: !!{tag} {text}\n")
+        with pytest.raises(ValueError, match=f"not valid YAML: '{text}' is no YAML 1.2 {kind}"):
             load_scenes(path)
 
 

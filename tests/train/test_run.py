@@ -176,7 +176,7 @@ def test_cli_trains_on_the_dovs_observation(tmp_path: Path, hyperparams: Path) -
 FINE_TUNE = """
 crossing:
   n_envs: 2
-  normalize: true
+  normalize: {norm_obs: true, norm_reward: true}
   n_steps: 128
   batch_size: 64
   n_epochs: 1
@@ -201,6 +201,7 @@ def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_ru
     assert agent.normalizer is not None and tuned.normalizer is not None
     counts = agent.normalizer.obs_rms["velocity"].count, tuned.normalizer.obs_rms["velocity"].count
     assert counts[1] == pytest.approx(counts[0] + 2 + 256)
+    assert tuned.normalizer.norm_reward and not agent.normalizer.norm_reward  # the run's options, the agent's counts
     config = yaml.safe_load(out.with_name("config.yml").read_text())
     assert config["trained_agent"]["path"] == str(tiny_run) and "pretrained" not in config
     path.write_text(FINE_TUNE.replace("[32, 32]", "[64]"))
@@ -208,6 +209,12 @@ def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_ru
         train(settings(tmp_path / "other-networks", path, trained_agent=tiny_run))
     with pytest.raises(ValueError, match="learnt from the observation"):
         train(settings(tmp_path / "other-observation", path, obs="dovs", trained_agent=tiny_run))
+    path.write_text(FINE_TUNE.replace("{norm_obs: true, norm_reward: true}", "false"))
+    with pytest.raises(ValueError, match="learnt from observations normalised"):
+        train(settings(tmp_path / "unnormalised", path, trained_agent=tiny_run))
+    path.write_text("crossing:\n  normalize: true\n")
+    with pytest.raises(ValueError, match="is a ppo agent, not sac"):
+        train(settings(tmp_path / "sac", path, algo="sac", trained_agent=tiny_run))
     assert parse(["--algo", "ppo", "--out", "x", "-i", str(tiny_run)]).trained_agent == str(tiny_run)
 
 
