@@ -23,6 +23,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecFrameStack, VecNormalize
 
 from dovs_gym import ENV_ID
@@ -509,8 +510,9 @@ def _from_trained_agent(
     Hyperparameters that the section leaves out keep the agent's values (SB3's ``load``), not SB3's defaults.
 
     Raises:
-        ValueError: ``policy_kwargs`` that differ from the agent's, or ``log_std_init`` for a policy without a log
-            standard deviation parameter.
+        ValueError: ``policy_kwargs`` that differ from the agent's, ``log_std_init`` for a policy without a log
+            standard deviation parameter, or a fixed ``ent_coef`` for an agent that learned its own (or the other
+            way round).
     """
     env: VecEnv = venv
     if normalize:
@@ -524,6 +526,13 @@ def _from_trained_agent(
     kwargs = algorithm_kwargs(section, venv.action_space.shape[0])  # type: ignore[index]
     policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
     log_std = policy_kwargs.pop("log_std_init", None)
+    if "ent_coef" in kwargs:  # SAC's: a learned coefficient has an optimizer that a fixed one lacks
+        learnt = (load_from_zip_file(path, device="cpu")[0] or {}).get("ent_coef")
+        if _learned_entropy(learnt) != _learned_entropy(kwargs["ent_coef"]):
+            raise ValueError(
+                f"trained_agent: ent_coef {kwargs['ent_coef']!r} against the agent's {learnt!r}: a learned ('auto') "
+                "and a fixed entropy coefficient do not load into each other"
+            )
     model = algo.load(path, env=env, device="cpu", tensorboard_log=str(out / "tb"), seed=seed, **kwargs)
     model.num_timesteps = 0  # the run counts its own steps, up to its timesteps
     differing = sorted(key for key, value in policy_kwargs.items() if model.policy_kwargs.get(key) != value)
@@ -536,6 +545,11 @@ def _from_trained_agent(
         with torch.no_grad():
             parameter.fill_(float(log_std))
     return model
+
+
+def _learned_entropy(ent_coef: Any) -> bool:
+    """Return whether SAC's ``ent_coef`` is learned (``auto`` or ``auto_X``) rather than fixed."""
+    return isinstance(ent_coef, str) and ent_coef.startswith("auto")
 
 
 def _policy_name(section: dict[str, Any], obs: str) -> str:

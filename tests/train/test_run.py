@@ -303,6 +303,10 @@ def test_off_policy_algorithms_train_and_reload(algo: str, tmp_path: Path) -> No
     optimizers = [name for name in shipped._get_torch_save_params()[0] if name.endswith("optimizer")]
     assert len(optimizers) == (3 if algo == "sac" else 2)
     assert all(not recursive_getattr(shipped, name).state for name in optimizers)
+    if algo == "sac":  # its learned entropy coefficient does not go on as a fixed one
+        file.write_text(file.read_text() + "  ent_coef: 0.1\n")
+        with pytest.raises(ValueError, match=r"a learned \('auto'\) and a fixed entropy coefficient"):
+            train(settings(tmp_path / "fixed", file, algo=algo, timesteps=160, trained_agent=path))
 
 
 def test_a_scenarios_dovs_run_falls_back_to_the_grids_defaults(tmp_path: Path) -> None:
