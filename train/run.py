@@ -184,7 +184,7 @@ def train(settings: RunSettings) -> Path:
             f"{key}: policy {policy} does not take the {settings.obs} observation ({type(space).__name__}): "
             "MultiInputPolicy takes the raw Dict, MlpPolicy the DOVS grid's Box"
         )
-    trained_agent = None if settings.trained_agent is None else Path(settings.trained_agent)
+    trained_agent = settings.trained_agent
     cloning = _pretrain_settings(section, normalize) if trained_agent is None else None
     probe.close()
     vec_env = settings.vec_env if settings.vec_env != "auto" else default_vec_env(n_envs)
@@ -445,7 +445,7 @@ def _make_model(
     algo = algorithm(settings.algo, shielded=config["shield"] is not None)
     normalize = config["normalize"]
     if start is None and settings.trained_agent is not None:
-        return _from_trained_agent(Path(settings.trained_agent), algo, section, normalize, venv, settings.seed, out)
+        return _from_trained_agent(settings.trained_agent, algo, section, normalize, venv, settings.seed, out)
     if start is None:
         env: VecEnv = venv
         if normalize:

@@ -179,6 +179,8 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
     recorded.write_text(yaml.safe_dump(trial, sort_keys=False))
     hyperparams.write_text(yaml.safe_dump(section, sort_keys=False))
     settings = {k: v for k, v in trial.items() if k in RUN_KEYS and k != "hyperparams"}
+    if settings.get("trained_agent") is not None:  # a path, as RunSettings takes it (the trial holds text)
+        settings["trained_agent"] = Path(settings["trained_agent"])
     if not (same and status == "done"):
         resume = same and (status == "interrupted" or any((folder / "checkpoints").glob("model_*_steps.zip")))
         run = RunSettings(
