@@ -28,7 +28,7 @@ from planners.base import episode_starts, unbatched
 from train.config import ALGOS, companion, read_config
 from train.observations import make_observation
 
-__all__ = ["Agent", "load_agent", "saved_files", "stacked_space"]
+__all__ = ["Agent", "algo_of_policy", "load_agent", "same_space", "saved_files", "stacked_space"]
 
 
 class Agent:
@@ -143,7 +143,7 @@ def load_agent(path: str | Path, env: gym.Env[Any, Any], **options: Any) -> Agen
     model = ALGOS[algo].load(path, device="cpu")
     frame_stack = config.get("hyperparams", {}).get("frame_stack", 1)
     expected = stacked_space(observation.space(env.observation_space), frame_stack)
-    if not _same_space(model.observation_space, expected):
+    if not same_space(model.observation_space, expected):
         raise ValueError(
             f"{path}: the model's policy expects observations {model.observation_space}, but its config's "
             f"observation type {kind!r} gives {expected} on this env: the model and its config do not match "
@@ -174,7 +174,7 @@ def _plain_agent(path: Path, env: gym.Env[Any, Any], algo: str | None = None) ->
             saved = json.loads(archive.read("data"))["policy_class"].get("__module__", "")
     except (OSError, KeyError, ValueError, zipfile.BadZipFile) as error:
         raise ValueError(f"{path} is not a stable-baselines3 model: {error}") from None
-    algo = algo if algo is not None else next((name for name in ("sac", "td3") if f".{name}." in saved), "ppo")
+    algo = algo if algo is not None else algo_of_policy(saved)
     if algo not in ALGOS:
         raise ValueError(f"{path}: unknown algorithm {algo!r}; known: {', '.join(ALGOS)}")
     torch.set_num_threads(1)
@@ -184,7 +184,7 @@ def _plain_agent(path: Path, env: gym.Env[Any, Any], algo: str | None = None) ->
         raise ValueError(f"{path} does not load as a {algo.upper()} model ({error}): give algo") from None
     unwrapped: Any = env.unwrapped
     observation = make_observation("raw", unwrapped.robot, None, unwrapped.dt)
-    if not _same_space(model.observation_space, env.observation_space):
+    if not same_space(model.observation_space, env.observation_space):
         raise ValueError(
             f"{path}: without a config.yml beside it a model must take the env's raw observation "
             f"{env.observation_space}; its policy expects {model.observation_space} (a model of python -m train "
@@ -192,6 +192,12 @@ def _plain_agent(path: Path, env: gym.Env[Any, Any], algo: str | None = None) ->
         )
     stats = companion(path, "vecnormalize.pkl")
     return Agent(model, observation, _normalizer(stats) if stats.is_file() else None, 1, unwrapped.robot, unwrapped.dt)
+
+
+def algo_of_policy(module: str) -> str:
+    """Return the algorithm (`train.config.ALGOS`' name) of a saved policy class's module: SAC's or TD3's where it is
+    theirs, else PPO (A2C's actor-critic policy loads as PPO's)."""
+    return next((name for name in ("sac", "td3") if f".{name}." in module), "ppo")
 
 
 def _normalizer(stats: Path) -> VecNormalize:
@@ -212,9 +218,11 @@ def stacked_space(space: spaces.Space[Any], frame_stack: int) -> spaces.Space[An
     return StackedObservations(1, frame_stack, space).stacked_observation_space
 
 
-def _same_space(a: spaces.Space[Any], b: spaces.Space[Any]) -> bool:
+def same_space(a: spaces.Space[Any], b: spaces.Space[Any]) -> bool:
+    """Return whether two observation spaces take the same observations: the same Dict keys, Box shapes and
+    bounds."""
     if isinstance(a, spaces.Dict) and isinstance(b, spaces.Dict):
-        return a.spaces.keys() == b.spaces.keys() and all(_same_space(a[key], b[key]) for key in a.spaces)
+        return a.spaces.keys() == b.spaces.keys() and all(same_space(a[key], b[key]) for key in a.spaces)
     if isinstance(a, spaces.Box) and isinstance(b, spaces.Box):
         return a.shape == b.shape and np.allclose(a.low, b.low) and np.allclose(a.high, b.high)
     return False

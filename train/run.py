@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import ast
 import functools
-import hashlib
 import shutil
 import time
 import warnings
@@ -23,7 +22,6 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecFrameStack, VecNormalize
 
 from dovs_gym import ENV_ID
@@ -44,6 +42,7 @@ from train.config import (
 from train.curves import plot_imitation_curve, plot_learning_curve
 from train.imitation import imitate, pretrain_settings
 from train.observations import OBSERVATION_TYPES, LearningObservation, make_observation
+from train.trained_agent import check_outside_run, check_trained_agent, load_trained_agent
 
 __all__ = ["ARTIFACTS", "EVAL_SEED", "RunSettings", "default_vec_env", "make_venv", "train"]
 
@@ -107,7 +106,7 @@ class RunSettings:
         shield_penalty: the reward taken at each intervention of the shield (the wrapper's ``penalty``).
         trained_agent: a trained agent's model file to go on training (RL Zoo's ``--trained-agent``): its weights
             and, with ``normalize``, its VecNormalize statistics, trained with this run's hyperparameters on this
-            run's env (`_from_trained_agent`); the file's ``pretrain`` is not run.
+            run's env (`train.trained_agent`); the file's ``pretrain`` is not run.
         progress: show a progress bar.
         command: the command line, for config.yml.
     """
@@ -197,7 +196,9 @@ def train(settings: RunSettings) -> Path:
         "shield": shield,
         "trained_agent": None
         if trained_agent is None
-        else _agent_record(trained_agent, settings.algo, observation, normalize),
+        else check_trained_agent(
+            trained_agent, settings.algo, observation, space, normalize, section, unwrapped.robot, unwrapped.dt
+        ),
         "n_envs": n_envs,
         "vec_env": vec_env,
         "seed": settings.seed,
@@ -211,6 +212,8 @@ def train(settings: RunSettings) -> Path:
         "command": settings.command,
     }
     out = Path(settings.out)
+    if trained_agent is not None and not settings.resume:
+        check_outside_run(trained_agent, out, ARTIFACTS)
     start = _prepare_folder(out, config, settings)
 
     # One torch thread while rollouts are collected: the machines have 2 cores, which the env workers need more than
@@ -445,7 +448,7 @@ def _make_model(
     algo = algorithm(settings.algo, shielded=config["shield"] is not None)
     normalize = config["normalize"]
     if start is None and settings.trained_agent is not None:
-        return _from_trained_agent(settings.trained_agent, algo, section, normalize, venv, settings.seed, out)
+        return load_trained_agent(settings.trained_agent, algo, section, normalize, venv, settings.seed, out)
     if start is None:
         env: VecEnv = venv
         if normalize:
@@ -459,97 +462,6 @@ def _make_model(
     if isinstance(model, OffPolicyAlgorithm):
         _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"))
     return model
-
-
-def _agent_record(path: Path, algo: str, observation: Any, normalize: dict[str, Any] | bool) -> dict[str, str]:
-    """Return the config's record of the trained agent a run starts from: its path and its model's SHA-256 (16 hex
-    digits).
-
-    Raises:
-        ValueError: no model file there; an agent whose config.yml names another algorithm or observation than the
-            run's; or one normalised where the run is not, or the other way round (its weights would be fed other
-            inputs than they learnt from).
-    """
-    if not path.is_file():
-        raise ValueError(f"trained_agent: no model file at {path}")
-    stats = companion(path, "vecnormalize.pkl").is_file()
-    normalised = stats
-    if companion(path, "config.yml").is_file():
-        config = read_config(path)
-        learnt = config["observation"]
-        if config["algo"] != algo:
-            raise ValueError(f"trained_agent: {path} is a {config['algo']} agent, not {algo}")
-        if learnt != {"type": observation.name, "params": observation.params()}:
-            raise ValueError(f"trained_agent: {path} learnt from the observation {learnt}, not this run's")
-        normalised = bool(config.get("normalize"))
-    if normalised != bool(normalize):
-        state = "normalised (VecNormalize)" if normalised else "not normalised"
-        raise ValueError(f"trained_agent: {path} learnt from observations {state}: set normalize to match")
-    if normalised and not stats:
-        raise ValueError(f"trained_agent: {path} was normalised, but {companion(path, 'vecnormalize.pkl')} is missing")
-    return {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()[:16]}
-
-
-def _from_trained_agent(
-    path: Path,
-    algo: type[BaseAlgorithm],
-    section: dict[str, Any],
-    normalize: dict[str, Any] | bool,
-    venv: VecEnv,
-    seed: int,
-    out: Path,
-) -> BaseAlgorithm:
-    """Return the trained agent at ``path`` set to go on learning on ``venv`` with the section's hyperparameters
-    (learning rate, n_steps, epochs, ...: SB3's ``load`` with them, which keeps the weights), seeded ``seed``, its
-    step count restarted (the run's ``timesteps`` are its own).
-
-    The section's ``policy_kwargs`` must describe the agent's networks where they say anything, but for
-    ``log_std_init``, which restarts the loaded policy's log standard deviation (PPO's exploration noise: a
-    fine-tuning run starts from a cloned policy's deterministic behaviour with less noise than it was cloned with).
-    With ``normalize``, the agent's own VecNormalize statistics continue, under the run's normalisation options.
-    Hyperparameters that the section leaves out keep the agent's values (SB3's ``load``), not SB3's defaults.
-
-    Raises:
-        ValueError: ``policy_kwargs`` that differ from the agent's, ``log_std_init`` for a policy without a log
-            standard deviation parameter, or a fixed ``ent_coef`` for an agent that learned its own (or the other
-            way round).
-    """
-    env: VecEnv = venv
-    if normalize:
-        stats = companion(path, "vecnormalize.pkl")
-        gamma = float(section.get("gamma", 0.99))
-        options = {"gamma": gamma, **(normalize if isinstance(normalize, dict) else {})}
-        loaded = VecNormalize.load(str(stats), venv)
-        for key, value in options.items():  # the statistics are the agent's, the options the run's
-            setattr(loaded, key, value)
-        env = loaded
-    kwargs = algorithm_kwargs(section, venv.action_space.shape[0])  # type: ignore[index]
-    policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
-    log_std = policy_kwargs.pop("log_std_init", None)
-    if "ent_coef" in kwargs:  # SAC's: a learned coefficient has an optimizer that a fixed one lacks
-        learnt = (load_from_zip_file(path, device="cpu")[0] or {}).get("ent_coef")
-        if _learned_entropy(learnt) != _learned_entropy(kwargs["ent_coef"]):
-            raise ValueError(
-                f"trained_agent: ent_coef {kwargs['ent_coef']!r} against the agent's {learnt!r}: a learned ('auto') "
-                "and a fixed entropy coefficient do not load into each other"
-            )
-    model = algo.load(path, env=env, device="cpu", tensorboard_log=str(out / "tb"), seed=seed, **kwargs)
-    model.num_timesteps = 0  # the run counts its own steps, up to its timesteps
-    differing = sorted(key for key, value in policy_kwargs.items() if model.policy_kwargs.get(key) != value)
-    if differing:
-        raise ValueError(f"trained_agent: policy_kwargs {differing} differ from the agent's {model.policy_kwargs}")
-    if log_std is not None:
-        parameter = getattr(model.policy, "log_std", None)
-        if not isinstance(parameter, torch.nn.Parameter):
-            raise ValueError(f"log_std_init: the {type(model.policy).__name__} of {path} has no log std parameter")
-        with torch.no_grad():
-            parameter.fill_(float(log_std))
-    return model
-
-
-def _learned_entropy(ent_coef: Any) -> bool:
-    """Return whether SAC's ``ent_coef`` is learned (``auto`` or ``auto_X``) rather than fixed."""
-    return isinstance(ent_coef, str) and ent_coef.startswith("auto")
 
 
 def _policy_name(section: dict[str, Any], obs: str) -> str:

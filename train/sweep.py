@@ -27,7 +27,8 @@ validation metrics (``success_rate`` first). At the end the sweep writes ``OUT/t
 group of trials that differ only by their seed with its mean rates, best first.
 
 A sweep run again resumes: a validated trial is read back, a finished one only validated, an interrupted one
-continued from its last checkpoint.
+continued from its last checkpoint. A trial whose settings or section changed trains afresh, and so does one whose
+``trained_agent`` file changed (``trial.yml`` records its SHA-256 beside its path).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ import yaml
 from dovs_gym.evaluation import evaluate
 from train.config import algorithm_kwargs_allowed, load_hyperparams, read_config
 from train.run import ARTIFACTS, RunSettings, train
+from train.trained_agent import agent_sha256
 
 __all__ = ["RUN_KEYS", "Sweep", "load_sweep", "run_sweep", "run_trial", "trials_table"]
 
@@ -161,6 +163,8 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
     key = f"{trial.get('scenario', 'crossing')}-{trial.get('obs', 'raw')}"
     # What the trial trains: its settings and its section as the hyperparameter file now gives it.
     section = {key: _jsonable(_section(trial))}
+    if trial.get("trained_agent") is not None:  # the agent's file is part of what the trial trains, not its path
+        trial = {**trial, "trained_agent_sha256": agent_sha256(Path(trial["trained_agent"]))}
     validation_file = folder / "validation.json"
     if validation_file.is_file():
         document = json.loads(validation_file.read_text())

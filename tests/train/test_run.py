@@ -2,21 +2,27 @@
 
 from __future__ import annotations
 
+import hashlib
+import shutil
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 import yaml
+from stable_baselines3 import PPO
 from stable_baselines3.common.save_util import recursive_getattr
 
 import dovs_gym
 from dovs_gym.evaluation import evaluate
 from train.__main__ import main, parse
-from train.agent import Agent, load_agent
-from train.config import companion, load_hyperparams
-from train.run import RunSettings, _restore_replay_buffer, default_vec_env, train
+from train.agent import Agent, load_agent, stacked_space
+from train.config import companion, load_hyperparams, read_config
+from train.observations import make_observation
+from train.run import RunSettings, _normalize_kwargs, _restore_replay_buffer, default_vec_env, train
+from train.trained_agent import check_trained_agent
 
 TINY = """
 crossing:
@@ -191,7 +197,7 @@ def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_ru
     out = train(settings(tmp_path / "tuned", path, trained_agent=tiny_run))
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
     agent, tuned = load_agent(tiny_run, env), load_agent(out, env)
-    assert tuned.model.n_steps == 128 and tuned.model.learning_rate == 0.0  # the run's, not the agent's
+    assert tuned.model.n_epochs == 1 and tuned.model.learning_rate == 0.0  # the run's, not the agent's (2, 3e-4)
     # At a learning rate of 0 the weights stay the agent's; the log std restarts from the file's log_std_init.
     before, after = agent.model.policy.state_dict(), tuned.model.policy.state_dict()
     for key in before:
@@ -216,6 +222,74 @@ def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_ru
     with pytest.raises(ValueError, match="is a ppo agent, not sac"):
         train(settings(tmp_path / "sac", path, algo="sac", trained_agent=tiny_run))
     assert parse(["--algo", "ppo", "--out", "x", "-i", str(tiny_run)]).trained_agent == str(tiny_run)
+
+
+def _fit(path: Path, section: dict[str, Any], n_obstacles: int = 6, algo: str = "ppo") -> dict[str, str]:
+    """Return `check_trained_agent`'s record of the agent at ``path`` for a run of ``section`` on crossing's raw
+    observation."""
+    env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=n_obstacles)
+    unwrapped: Any = env.unwrapped
+    observation = make_observation("raw", unwrapped.robot)
+    normalize = _normalize_kwargs(None, section.get("normalize", False))
+    return check_trained_agent(
+        path, algo, observation, env.observation_space, normalize, section, unwrapped.robot, unwrapped.dt
+    )
+
+
+def test_a_trained_agent_is_checked_against_the_run_before_its_folder_is_touched(
+    tiny_run: Path, tmp_path: Path
+) -> None:
+    section = yaml.safe_load(FINE_TUNE)["crossing"]
+    assert _fit(tiny_run, section)["sha256"] == hashlib.sha256(tiny_run.read_bytes()).hexdigest()[:16]
+    # Networks written otherwise but built alike are the agent's; others are not.
+    alike = {**section, "policy_kwargs": {"net_arch": {"pi": [32, 32], "vf": [32, 32]}, "activation_fn": "tanh"}}
+    assert _fit(tiny_run, alike)["path"] == str(tiny_run)
+    with pytest.raises(ValueError, match=r"policy_kwargs \['activation_fn'\] differ"):
+        _fit(tiny_run, {**section, "policy_kwargs": {"net_arch": [32, 32], "activation_fn": "relu"}})
+    # Normalised rewards alone do not feed the weights other inputs; raw observations do.
+    with pytest.raises(ValueError, match=r"normalised \(VecNormalize, keys \[.*\]\), this run's are not normalised"):
+        _fit(tiny_run, {**section, "normalize": {"norm_obs": False, "norm_reward": True}})
+    with pytest.raises(ValueError, match=r"this run's are normalised \(keys \['velocity'\]\)"):
+        _fit(tiny_run, {**section, "normalize": {"norm_obs_keys": ["velocity"]}})
+    with pytest.raises(ValueError, match="takes observations"):  # another number of obstacle slots
+        _fit(tiny_run, section, n_obstacles=12)
+    # A plain SB3 model names its algorithm by its policy.
+    plain = tmp_path / "plain.zip"
+    PPO("MultiInputPolicy", gym.make(dovs_gym.ENV_ID, n_obstacles=6), n_steps=64, device="cpu").save(plain)
+    with pytest.raises(ValueError, match="is a ppo agent, not sac"):
+        _fit(plain, {"normalize": False}, algo="sac")
+    assert _fit(plain, {})["path"] == str(plain)
+    # --force would remove an agent that lies among the run's own files before loading it: refused, and kept.
+    out = tmp_path / "in-place"
+    shutil.copytree(tiny_run.parent, out)
+    path = tmp_path / "ppo.yml"
+    path.write_text(FINE_TUNE)
+    with pytest.raises(ValueError, match="which a new run there replaces"):
+        train(settings(out, path, trained_agent=out / "checkpoints" / "model_1024_steps.zip", force=True))
+    assert (out / "checkpoints" / "model_1024_steps.zip").is_file() and (out / "model.zip").is_file()
+    with pytest.raises(ValueError, match="policy_kwargs"):  # checked before --force clears the folder
+        path.write_text(FINE_TUNE.replace("[32, 32]", "[64]"))
+        train(settings(out, path, trained_agent=tiny_run, force=True))
+    assert (out / "model.zip").is_file()
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in Path("train/agents").glob("*.zip")))
+def test_every_shipped_agent_fits_a_run_of_its_own_settings(name: str) -> None:
+    path = Path("train/agents") / f"{name}.zip"
+    config = read_config(path)
+    section = {key: value for key, value in config["hyperparams"].items() if key != "pretrain"}
+    section["observation_kwargs"] = config["observation"]["params"]  # older configs left the grid's defaults out
+    env = gym.make(dovs_gym.ENV_ID, **config["env_kwargs"])
+    unwrapped = env.unwrapped
+    observation = make_observation(
+        config["observation"]["type"], unwrapped.robot, section["observation_kwargs"], unwrapped.dt
+    )
+    space = stacked_space(observation.space(env.observation_space), int(section.get("frame_stack", 1)))
+    normalize = _normalize_kwargs(None, config["normalize"])
+    record = check_trained_agent(
+        path, config["algo"], observation, space, normalize, section, unwrapped.robot, unwrapped.dt
+    )
+    assert record["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
 
 def test_auto_picks_subprocess_envs_only_where_there_are_cores_to_run_them() -> None:
@@ -307,6 +381,12 @@ def test_off_policy_algorithms_train_and_reload(algo: str, tmp_path: Path) -> No
         file.write_text(file.read_text() + "  ent_coef: 0.1\n")
         with pytest.raises(ValueError, match=r"a learned \('auto'\) and a fixed entropy coefficient"):
             train(settings(tmp_path / "fixed", file, algo=algo, timesteps=160, trained_agent=path))
+        # A fixed coefficient is the run's, not the agent's that SB3's load would restore.
+        fixed = train(settings(tmp_path / "fixed-agent", file, algo=algo, timesteps=96))
+        file.write_text(file.read_text().replace("ent_coef: 0.1", "ent_coef: 0.05"))
+        tuned = train(settings(tmp_path / "fixed-tuned", file, algo=algo, timesteps=96, trained_agent=fixed))
+        assert float(type(agent.model).load(fixed).ent_coef_tensor) == pytest.approx(0.1)
+        assert float(type(agent.model).load(tuned).ent_coef_tensor) == pytest.approx(0.05)
 
 
 def test_a_scenarios_dovs_run_falls_back_to_the_grids_defaults(tmp_path: Path) -> None:

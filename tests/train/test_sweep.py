@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -83,6 +84,26 @@ def test_a_sweep_continues_interrupted_trials_and_retrains_changed_ones(tmp_path
     run_sweep(edited)
     for index in range(2):
         assert yaml.safe_load((edited.folder(index) / "config.yml").read_text())["hyperparams"]["n_epochs"] == 2
+
+
+def test_a_trial_from_a_trained_agent_trains_afresh_when_the_agents_file_changes(tmp_path: Path) -> None:
+    (tmp_path / "agents").mkdir()
+    agents = load_sweep(sweep_file(tmp_path / "agents", 64, seed=[0, 1]))
+    run_sweep(agents)
+    agent = tmp_path / "agent.zip"
+    for name, suffix in (("model.zip", ".zip"), ("config.yml", ".config.yml")):
+        shutil.copy(agents.folder(0) / name, agent.with_name(f"agent{suffix}"))
+    path = sweep_file(tmp_path, 64, seed=[2])
+    spec = yaml.safe_load(path.read_text())
+    path.write_text(yaml.safe_dump({**spec, "base": {**spec["base"], "trained_agent": str(agent)}}))
+    sweep = load_sweep(path)
+    run_sweep(sweep)
+    first = yaml.safe_load((sweep.folder(0) / "config.yml").read_text())["trained_agent"]["sha256"]
+    shutil.copy(agents.folder(1) / "model.zip", agent)  # another agent by the same path
+    run_sweep(sweep)
+    second = yaml.safe_load((sweep.folder(0) / "config.yml").read_text())["trained_agent"]["sha256"]
+    assert first != second
+    assert yaml.safe_load((sweep.folder(0) / "trial.yml").read_text())["trained_agent_sha256"] == second
 
 
 def test_a_trials_env_arguments_merge_into_the_base_and_the_file_at_every_depth(tmp_path: Path) -> None:
