@@ -32,7 +32,7 @@ from scipy import stats
 
 import dovs_gym
 from dovs_gym import ENV_ID
-from dovs_gym.evaluation import evaluate, source_fingerprint
+from dovs_gym.evaluation import RecordLog, evaluate, source_fingerprint
 
 __all__ = [
     "CROWDNAV_REPORTED",
@@ -112,8 +112,9 @@ SUITES: dict[str, tuple[SuiteEntry, ...]] = {"standard": SUITE, "ladder": LADDER
 
 
 def _label(policy: str) -> str:
-    """Return a short name of a policy for tables and file names: a planner's name or an agent's file stem."""
-    return Path(policy).stem if policy.endswith(".zip") else policy
+    """Return a short name of a policy for tables and file names: a planner's name or a saved policy's file stem (a
+    ``.zip``, or a file of another loader of ``dovs_gym.policy_files``)."""
+    return Path(policy).stem if policy.endswith(".zip") or Path(policy).is_file() else policy
 
 
 def _suite(name: str) -> tuple[SuiteEntry, ...]:
@@ -125,6 +126,7 @@ def _suite(name: str) -> tuple[SuiteEntry, ...]:
 def _key(document: Mapping[str, Any]) -> tuple[Any, ...]:
     """Return what must match for a run in the folder to stand for a new one."""
     return (
+        str(document.get("scenario")),
         document["episodes"],
         document["seed"],
         json.dumps(document.get("env_kwargs", {}), sort_keys=True),
@@ -133,6 +135,12 @@ def _key(document: Mapping[str, Any]) -> tuple[Any, ...]:
         document.get("version"),
         document.get("source"),
     )
+
+
+def _same_cell(document: Mapping[str, Any], wanted: tuple[Any, ...], entry: SuiteEntry) -> bool:
+    """Return whether a run in the folder stands for the cell's new one: the same `_key` and, where the entry names
+    them, as many moving obstacles (else the scenario's own count, which its code sets)."""
+    return _key(document) == wanted and entry.n_obstacles in (None, document["n_obstacles"])
 
 
 def run_suite(
@@ -175,6 +183,7 @@ def run_suite(
             path = out / f"{label}__{entry.name}.json"
             wanted = _key(
                 {
+                    "scenario": entry.scenario,
                     "episodes": episodes,
                     "seed": seed,
                     "env_kwargs": _jsonable(entry.env_kwargs),
@@ -184,8 +193,8 @@ def run_suite(
                     "source": source,
                 }
             )
-            document = json.loads(path.read_text()) if path.is_file() else None
-            if document is None or _key(document) != wanted:
+            document: dict[str, Any] | None = json.loads(path.read_text()) if path.is_file() else None
+            if document is None or not _same_cell(document, wanted, entry):
                 if progress:
                     print(f"{label} on {entry.name}")
                 partial = path.with_suffix(".records.jsonl")
@@ -207,7 +216,8 @@ def run_suite(
                     progress=progress,
                 )
                 result.write_json(path)
-                partial.unlink()
+                if not RecordLog.seeds(partial) - {record.seed for record in result.records}:
+                    partial.unlink()  # the JSON holds them all; a log that holds other seeds' records stays
                 document = result.to_dict()
             documents[(label, entry.name)] = document
     return documents

@@ -235,6 +235,9 @@ def plot_dovs(args: argparse.Namespace) -> None:
     from planners.dovs.plot import plot_dovs as draw
 
     kwargs = _json_object("plot-dovs", "--env-kwargs", args.env_kwargs)
+    taken = sorted(set(kwargs) & {"scenario", "n_obstacles"})
+    if taken:
+        raise SystemExit(f"dovs-gym plot-dovs: --env-kwargs must not hold {taken}: they are plot-dovs's own")
     kwargs |= {} if args.n_obstacles is None else {"n_obstacles": args.n_obstacles}
     try:
         env = gym.make(ENV_ID, scenario=args.scenario, **kwargs)

@@ -71,7 +71,9 @@ POLICY_FILES_GROUP = "dovs_gym.policy_files"
 """The entry-point group of the loaders of saved policies, by file suffix: ``(path, env, **options) -> policy``."""
 
 _PROJECT_PACKAGES = ("dovs_gym", "planners", "train")  # whose imports a result's fingerprint follows
-_PICTURES = frozenset({"plotting.py", "rendering.py"})  # the simulator's files that only draw: no result reads them
+# The simulator's files that no result reads: the pictures, the command line, the suites' runner (a cell's run is
+# its scenario, obstacles and env arguments, which its JSON records) and the Ray backend (the same records).
+_NOT_RESULTS = frozenset({"plotting.py", "rendering.py", "cli.py", "benchmark.py", "ray_backend.py"})
 
 
 DISCOMFORT_DISTANCE = 0.2
@@ -295,7 +297,12 @@ def _write_atomically(path: str | os.PathLike[str], write: Callable[[Any], None]
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile("w", dir=target.parent, suffix=".tmp", delete=False, newline="") as f:
-        write(f)
+        try:
+            write(f)
+        except BaseException:
+            f.close()
+            os.unlink(f.name)
+            raise
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(f.name, 0o666 & ~umask)  # a temporary file is private; the file it becomes is not
@@ -347,13 +354,13 @@ def _entry_points(group: str) -> dict[str, EntryPoint]:
 
 def source_fingerprint(policy: str | None = None, shielded: bool = False, module: str | None = None) -> str:
     """Return a SHA-256 (16 hex digits) of the code that makes a result of ``policy``: every Python file of the
-    simulator but those that only draw (`_PICTURES`), the files of the policy's own module and of the modules it
-    imports, transitively, from its own top-level package and from the project's (`_PROJECT_PACKAGES`: a saved
-    agent's loader in ``train`` imports the DOVS grid of ``planners``) (for a named policy, its entry point's
-    module; for a saved one, its loader's module and the file itself; for a policy object, its class's
-    ``module``), and ``shielded``, the files of the DOVS shield's module and its imports, so that a change to one
-    planner leaves the other planners' results standing. Other packages (numpy, pymunk, ...) are not read: their
-    versions are the environment's, not the source's."""
+    simulator but those that make no result (`_NOT_RESULTS`: the pictures, the command line, the suites' runner,
+    the Ray backend), the files of the policy's own module and of the modules it imports, transitively, from its own
+    top-level package and from the project's (`_PROJECT_PACKAGES`: a saved agent's loader in ``train`` imports the
+    DOVS grid of ``planners``) (for a named policy, its entry point's module; for a saved one, its loader's module
+    and the file itself; for a policy object, its class's ``module``), and ``shielded``, the files of the DOVS
+    shield's module and its imports, so that a change to one planner leaves the other planners' results standing.
+    Other packages (numpy, pymunk, ...) are not read: their versions are the environment's, not the source's."""
     digest = hashlib.sha256()
     simulator = Path(__file__).resolve().parent
     files = set(simulator.rglob("*.py"))
@@ -372,7 +379,7 @@ def source_fingerprint(policy: str | None = None, shielded: bool = False, module
     if shielded:
         files |= _imported_files("planners.shield", set(_PROJECT_PACKAGES))
     # Left out after the imports are followed: the shield's reach the simulator's pictures through dovs_gym.env.
-    files = {path for path in files if not (path.parent == simulator and path.name in _PICTURES)}
+    files = {path for path in files if not (path.parent == simulator and path.name in _NOT_RESULTS)}
     for path in sorted(files, key=_project_name):
         digest.update(_project_name(path).encode())
         digest.update(path.read_bytes())
@@ -645,7 +652,8 @@ def evaluate(
             or the cluster at ``address``). The records are the same either way, decision times aside.
         address: the Ray cluster to join (None: ``RAY_ADDRESS``, else a local instance); ``ray`` only.
         records_file: write each episode's record here as it finishes (`RecordLog`).
-        resume: keep the records already in ``records_file`` (of the same run) and run only the other seeds.
+        resume: keep the records already in ``records_file`` (of the same run) and run only the other seeds; for a
+            named policy only (a name or a saved policy's path), whose records say which run they are.
         other_run: what resuming does with a ``records_file`` of another run (other options, other code):
             ``"error"`` (a ValueError), or ``"ignore"`` it and start afresh.
         progress: show a progress bar.
@@ -668,6 +676,11 @@ def evaluate(
         raise ValueError("address is the Ray cluster's: give backend='ray' too")
     if resume and records_file is None:
         raise ValueError("resume reads the records of records_file: give it too")
+    if resume and not isinstance(policy, str):
+        raise ValueError(
+            "resume keeps the records of the same run, which a policy object's records cannot show (its settings, "
+            "the policies it wraps): name the policy, or run it afresh"
+        )
     for name, given in (("env_kwargs", env_kwargs), ("policy_kwargs", policy_kwargs), ("shield", shield)):
         if given is not None and not isinstance(given, Mapping):
             raise ValueError(f"{name} must be a mapping of argument names to values, got {type(given).__name__}")

@@ -8,10 +8,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import pytest
 
+import dovs_gym
 from dovs_gym.cli import main
-from dovs_gym.evaluation import Evaluation, evaluate
+from dovs_gym.evaluation import Evaluation, RecordLog, evaluate
 
 
 def outcomes(result: Evaluation) -> list[dict[str, Any]]:
@@ -93,3 +95,39 @@ def test_a_resumed_run_on_an_edited_scene_file_is_another_run(tmp_path: Path) ->
     with pytest.raises(ValueError, match="another run"):
         evaluate("goal", scenario=str(scene), episodes=1, seed=0, records_file=log, resume=True)
     assert evaluate("goal", n_obstacles=3, episodes=1, seed=0).scene is None  # a family: its arguments say it all
+
+
+def test_a_policy_object_does_not_resume(tmp_path: Path) -> None:
+    from planners import GoalSeeker
+
+    env = gym.make(dovs_gym.ENV_ID, n_obstacles=3)
+    log = tmp_path / "run.records.jsonl"
+    evaluate(GoalSeeker.from_env(env), n_obstacles=3, episodes=2, seed=0, records_file=log)
+    with pytest.raises(ValueError, match="a policy object's records cannot show"):
+        evaluate(GoalSeeker.from_env(env, heading_gain=0.3), n_obstacles=3, episodes=2, records_file=log, resume=True)
+
+
+def test_a_benchmark_cell_keeps_a_log_that_holds_other_seeds(tmp_path: Path) -> None:
+    from dovs_gym.benchmark import SUITE, run_suite
+
+    entry = next(e for e in SUITE if e.name == "head_on")
+    log = tmp_path / "goal__head_on.records.jsonl"
+    kwargs = {"scenario": entry.scenario, "n_obstacles": entry.n_obstacles, "env_kwargs": entry.env_kwargs}
+    evaluate("goal", episodes=4, seed=0, records_file=log, **kwargs)  # a longer run of the cell, cut short
+    run_suite(["goal"], tmp_path, episodes=2, seed=0, jobs=1, progress=False, entries=["head_on"])
+    assert json.loads((tmp_path / "goal__head_on.json").read_text())["episodes"] == 2
+    assert RecordLog.seeds(log) == {0, 1, 2, 3}  # kept for the longer run
+    run_suite(["goal"], tmp_path, episodes=4, seed=0, jobs=1, progress=False, entries=["head_on"])
+    assert not log.exists()  # the JSON holds them all
+
+
+def test_a_failed_write_leaves_no_temporary_file(tmp_path: Path) -> None:
+    from dovs_gym.evaluation import _write_atomically
+
+    def failing(f: Any) -> None:
+        f.write("half")
+        raise TypeError("not JSON")
+
+    with pytest.raises(TypeError):
+        _write_atomically(tmp_path / "out.json", failing)
+    assert list(tmp_path.iterdir()) == []

@@ -78,6 +78,11 @@ def test_any_scenario_string_reaches_the_env(command: str, tmp_path: Path) -> No
     assert "\n" not in str(error.value)
 
 
+def test_plot_dovs_refuses_its_own_arguments_in_env_kwargs() -> None:
+    with pytest.raises(SystemExit, match=r"plot-dovs: --env-kwargs must not hold \['scenario'\]"):
+        main(["plot-dovs", "--env-kwargs", '{"scenario": "static"}'])
+
+
 def test_render_passes_the_kwargs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     gif = tmp_path / "episode.gif"

@@ -318,8 +318,8 @@ def test_a_policys_fingerprint_covers_its_own_code_and_not_the_other_planners() 
     assert source_fingerprint("dwa") != source_fingerprint("dovs") == source_fingerprint("dovs")
 
 
-def test_no_fingerprint_reads_the_pictures_code_even_where_imports_reach_it(monkeypatch: pytest.MonkeyPatch) -> None:
-    from dovs_gym.evaluation import _PICTURES, source_fingerprint
+def test_no_fingerprint_reads_code_that_makes_no_result_where_imports_reach_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    from dovs_gym.evaluation import _NOT_RESULTS, source_fingerprint
 
     read: list[Path] = []
     read_bytes = Path.read_bytes
@@ -333,7 +333,7 @@ def test_no_fingerprint_reads_the_pictures_code_even_where_imports_reach_it(monk
         read.clear()
         source_fingerprint(policy, shielded)
         names = {path.name for path in read}
-        assert "env.py" in names and not names & _PICTURES, (policy, shielded)  # the shield imports dovs_gym.env
+        assert "env.py" in names and not names & _NOT_RESULTS, (policy, shielded)  # the shield imports dovs_gym.env
 
 
 def test_a_saved_agents_fingerprint_covers_the_planner_code_its_observation_is_built_with() -> None:
