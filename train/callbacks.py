@@ -27,7 +27,8 @@ class HarnessEvalCallback(BaseCallback):
 
     The same episodes (seeds ``seed .. seed + episodes - 1``) each time, so the curve shows the policy, not the
     draw. Logs ``eval/success_rate``, ``eval/collision_rate``, ``eval/timeout_rate`` and ``eval/time_to_goal``
-    and appends a row to ``csv_path`` (`EVALUATION_FIELDS`). Also scores the final policy at the end of training.
+    and appends a row to ``csv_path`` (`EVALUATION_FIELDS`). Also scores the final policy at the end of training (not
+    after an interrupt: Ctrl-C stops the run at once).
 
     Args:
         observation: the observation type the model learns from.

@@ -55,12 +55,16 @@ PRETRAIN_DEFAULTS: dict[str, Any] = {
 }
 """The ``pretrain`` mapping's keys and defaults."""
 
+_COUNTS = ("episodes", "epochs", "batch_size", "dagger_episodes", "dagger_epochs")
+
 
 def pretrain_settings(value: Any) -> dict[str, Any]:
     """Return the ``pretrain`` hyperparameter with its defaults filled in.
 
     Raises:
-        ValueError: not a mapping, or an unknown key, or a count that is not a positive integer.
+        ValueError: not a mapping, or an unknown key, a count that is not a positive integer (a bool is none), a
+            learning rate that is not a positive number, a seed that is not an integer >= 0, or a teacher that is not
+            a policy's name: before any demonstration is driven.
     """
     if not isinstance(value, Mapping):
         raise ValueError(f"pretrain must be a mapping of {sorted(PRETRAIN_DEFAULTS)}, got {value!r}")
@@ -68,11 +72,14 @@ def pretrain_settings(value: Any) -> dict[str, Any]:
     if unknown:
         raise ValueError(f"pretrain: unknown keys {unknown}; known: {sorted(PRETRAIN_DEFAULTS)}")
     settings = {**PRETRAIN_DEFAULTS, **dict(value)}
-    for key in ("episodes", "epochs", "batch_size", "dagger_episodes", "dagger_epochs"):
-        if not isinstance(settings[key], int) or settings[key] < 1:
-            raise ValueError(f"pretrain.{key} must be an integer >= 1, got {settings[key]!r}")
-    if not isinstance(settings["dagger_rounds"], int) or settings["dagger_rounds"] < 0:
-        raise ValueError(f"pretrain.dagger_rounds must be an integer >= 0, got {settings['dagger_rounds']!r}")
+    for key, least in (*((k, 1) for k in _COUNTS), ("dagger_rounds", 0), ("seed", 0)):
+        if isinstance(settings[key], bool) or not isinstance(settings[key], int) or settings[key] < least:
+            raise ValueError(f"pretrain.{key} must be an integer >= {least}, got {settings[key]!r}")
+    rate = settings["learning_rate"]
+    if isinstance(rate, bool) or not isinstance(rate, int | float) or not math.isfinite(rate) or rate <= 0:
+        raise ValueError(f"pretrain.learning_rate must be a number > 0, got {rate!r}")
+    if not isinstance(settings["policy"], str):
+        raise ValueError(f"pretrain.policy must be a policy's name, got {settings['policy']!r}")
     return settings
 
 

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -27,7 +26,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from dovs_gym import ENV_ID
 from dovs_gym.scenarios import SCENARIOS
 from train.agent import stacked_space
-from train.callbacks import HarnessEvalCallback, UpdateThreads, available_cores
+from train.callbacks import HarnessEvalCallback, UpdateThreads, available_cores, torch_threads
 from train.config import (
     CHECKPOINT,
     algorithm,
@@ -138,11 +137,20 @@ class RunSettings:
 def train(settings: RunSettings) -> Path:
     """Run the training of ``settings``; return the path of the saved model (``out/model.zip``).
 
+    Torch runs on one thread, but for the updates (`train.callbacks.UpdateThreads`), and has its number of threads
+    back at the end, however the run ends: the machines have 2 cores, which the env workers need more than the small
+    MLP does while the rollouts are collected.
+
     Raises:
         ValueError: an unknown algorithm or observation type, a hyperparameter file with an unknown key, bad env
             arguments, or an output folder that holds another run (without ``resume`` or ``force``), or a
             resume with other settings than the run's.
     """
+    with torch_threads(1):
+        return _train(settings)
+
+
+def _train(settings: RunSettings) -> Path:
     check_algo(settings.algo)
     if settings.obs not in OBSERVATION_TYPES:
         raise ValueError(f"unknown observation type {settings.obs!r}; known: {', '.join(OBSERVATION_TYPES)}")
@@ -216,9 +224,6 @@ def train(settings: RunSettings) -> Path:
         check_outside_run(trained_agent, out, ARTIFACTS)
     start = _prepare_folder(out, config, settings)
 
-    # One torch thread while rollouts are collected: the machines have 2 cores, which the env workers need more than
-    # the small MLP does; the updates, while the envs wait, get every core (UpdateThreads).
-    torch.set_num_threads(1)
     venv = make_venv(env_kwargs, observation, n_envs, settings.seed, vec_env, shield)
     if frame_stack > 1:
         venv = VecFrameStack(venv, frame_stack)

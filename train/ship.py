@@ -27,8 +27,13 @@ AGENTS_DIR = Path(__file__).resolve().parent / "agents"
 def ship(run: str | Path, name: str, agents: str | Path = AGENTS_DIR, checkpoint: int | None = None) -> Path:
     """Copy the run in ``run`` (or its checkpoint of ``checkpoint`` steps) to ``agents/NAME.*``; return the model.
 
+    Every file is checked before any is written, and the agent's files are written under temporary names and then
+    renamed, the config last; a companion the new agent lacks (an older agent's ``NAME.vecnormalize.pkl`` or
+    ``NAME.png``) goes.
+
     Raises:
-        ValueError: the folder holds no run, no finished model (without ``checkpoint``), or not that checkpoint.
+        ValueError: the folder holds no run, no finished model (without ``checkpoint``), not that checkpoint, or a
+            normalised run without its statistics.
     """
     model = Path(run) / "model.zip"
     config = read_config(model)
@@ -43,15 +48,29 @@ def ship(run: str | Path, name: str, agents: str | Path = AGENTS_DIR, checkpoint
         if not model.is_file():
             raise ValueError(f"{run} holds no checkpoint of {checkpoint} steps ({model})")
         config.update(shipped_checkpoint=checkpoint, trained_timesteps=checkpoint, status="checkpoint")
+    if config.get("normalize") and not stats.is_file():
+        raise ValueError(f"{run}: the run normalised its observations, but {stats} is missing")
     target = Path(agents) / f"{name}.zip"
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(model, target)
-    if config.get("normalize"):
-        shutil.copyfile(stats, companion(target, "vecnormalize.pkl"))
-    _drop_optimizer_state(target, config)
-    write_config(companion(target, "config.yml"), {**config, "optimizer_state": "dropped"})
-    if (Path(run) / "learning_curve.png").is_file():
-        shutil.copyfile(Path(run) / "learning_curve.png", target.with_suffix(".png"))
+    curve = Path(run) / "learning_curve.png"
+    sources = {
+        target: model,
+        companion(target, "vecnormalize.pkl"): stats if config.get("normalize") else None,
+        target.with_suffix(".png"): curve if curve.is_file() else None,
+    }
+    # Hidden names that keep each file's suffix (SB3 saves a model to a .zip).
+    staged = {path: path.with_name(f".tmp-{path.name}") for path in (*sources, companion(target, "config.yml"))}
+    for path, source in sources.items():
+        if source is not None:
+            shutil.copyfile(source, staged[path])
+    _drop_optimizer_state(staged[target], config)
+    write_config(staged[companion(target, "config.yml")], {**config, "optimizer_state": "dropped"})
+    for path, source in sources.items():
+        if source is not None:
+            staged[path].replace(path)
+        else:
+            path.unlink(missing_ok=True)
+    staged[companion(target, "config.yml")].replace(companion(target, "config.yml"))
     return target
 
 

@@ -25,8 +25,9 @@ between, while every obstacle moves as predicted, the last period's plan, driven
 alone), is the plan wherever the optimiser still finds it feasible; a seed that the optimiser did not take is driven
 on while it keeps clear.
 
-When no candidate keeps clear, it falls back on the free velocity of the dynamic window that best faces the goal,
-else on the window's velocity with the latest collision, else it brakes.
+When no candidate keeps clear, it falls back on the free velocity of the dynamic window that brings the robot
+closest to the goal, else on the evasion that meets an obstacle latest: of the velocities on a grid over the whole
+admissible set, each reached as fast as the wheels allow and held, standing and slowing among them (`_evade`).
 """
 
 from __future__ import annotations
@@ -98,8 +99,8 @@ class Plan:
         seed: the seed trajectory of the target.
         trajectory: the trajectory the command comes from (the optimised one where the optimiser succeeded).
         optimized: whether ``trajectory`` is the optimiser's.
-        fallback: None, or how the command was chosen when no candidate kept clear: ``"window"``,
-            ``"evade"`` or ``"brake"``.
+        fallback: None, or how the command was chosen when no candidate kept clear: ``"window"`` or
+            ``"evade"``.
         command: the commanded (v [m/s], w [rad/s]).
         turn_rates: the turn rates [rad/s] the model predicted each obstacle slot at (observed or tracked), None
             where it had none.
@@ -240,7 +241,9 @@ class DOVSPlanner(Planner):
             in this many periods [-]. In the periods between, while every obstacle moves as predicted (no velocity
             error, none on a crowd's or a U-turn's path), the kept plan is the plan wherever the optimiser still
             finds it feasible (or it keeps clear), and a seed the optimiser did not take is driven on while it keeps
-            clear; neither the DOVS nor seeds are computed. 1: every period, as Table I does. A better plan found a
+            clear; neither the DOVS nor seeds are computed. 1: every period, as Table I does, but where the kept plan
+            is clear and within a tenth of a second of the least time to the goal (no new seed could do much
+            better), which skips the seeds in about one period in seven on crossing-12. A better plan found a
             period or two late costs crossing-12 1-2.5 % of its time to the goal (three sets of 500 episodes); the
             default of 3 makes the median decision a third as long (docs/performance.md).
         spread: detect_obj looks for free upper velocities on the rays this close to R_goal's [rad].
@@ -755,7 +758,7 @@ class DOVSPlanner(Planner):
     ) -> tuple[str, tuple[float, float]]:
         """Return the fallback and its command: of the window velocities that the DOVS calls free, the one that
         brings the robot closest to the goal over a second, else the evasion that meets an obstacle latest
-        (`_evade`), else a brake.
+        (`_evade`). The window always holds the current velocity (made admissible), so it is never empty.
 
         The DOVS takes every obstacle on its line or arc; one whose predicted path is neither (a crowd agent, one
         turning back) and a crowd agent's stop (``crowd_stops``) are checked by the rollouts as well
@@ -763,8 +766,6 @@ class DOVSPlanner(Planner):
         full speed and a margin (`planners.velocity_space.stopping_horizon`: the shield's default horizon; within
         the planner's), it keeps the safety gap to their predicted places (the margins included)."""
         v, w, free = dovs.dynamic_window(state[3], state[4], self.dt)
-        if not v.size:
-            return "brake", (0.0, 0.0)
         if free.any():
             v, w = v[free], w[free]
             clear = np.ones(v.size, dtype=bool)

@@ -67,6 +67,9 @@ def test_pretrain_is_checked(tmp_path: Path) -> None:
         pretrain_settings({"teacher": "dovs"})
     with pytest.raises(ValueError, match="dagger_rounds"):
         pretrain_settings({"dagger_rounds": -1})
+    for bad in ({"episodes": True}, {"seed": -5}, {"learning_rate": "fast"}, {"learning_rate": 0.0}, {"policy": 3}):
+        with pytest.raises(ValueError, match=rf"pretrain\.{next(iter(bad))} must be"):
+            pretrain_settings(bad)
     with pytest.raises(ValueError, match="normalize: false"):
         run(tmp_path, "ppo", {"normalize": True, "pretrain": {}})
 
@@ -133,4 +136,5 @@ def test_a_stacked_imitation_sees_its_frames_as_vec_frame_stack_stacks_them(tmp_
     agent = load_agent(path, env)
     assert agent.frame_stack == 3
     config = yaml.safe_load(path.with_name("config.yml").read_text())
-    assert config["pretrained"]["dagger"][0]["labels"] > len(stacked) / 2  # the learner's episode was labelled
+    first = len(demonstrate(ENV, observation, {**cloning, "episodes": 1}, 0.99).observations)  # the teacher's, seed 7
+    assert config["pretrained"]["dagger"][0]["labels"] > first  # ... and the learner's episode, labelled

@@ -123,6 +123,13 @@ def first_update(out: Path, hyperparams: Path, seed: int) -> dict[str, torch.Ten
 
 
 def test_same_seed_gives_the_same_first_update(tmp_path: Path, hyperparams: Path) -> None:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(3)
+    try:
+        train(settings(tmp_path / "threads", hyperparams, timesteps=256))
+        assert torch.get_num_threads() == 3  # the caller's, back after the run's one thread and its updates'
+    finally:
+        torch.set_num_threads(threads)
     a = first_update(tmp_path / "a", hyperparams, seed=7)
     b = first_update(tmp_path / "b", hyperparams, seed=7)
     c = first_update(tmp_path / "c", hyperparams, seed=8)
@@ -320,6 +327,15 @@ def test_shipped_agent_loads_from_its_companion_files(tiny_run: Path, tmp_path: 
         "tiny.vecnormalize.pkl",
         "tiny.zip",
     ]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".tmp-")]
+    # A run without the statistics it names is refused before anything is written over the shipped agent.
+    broken = tmp_path / "broken"
+    shutil.copytree(tiny_run.parent, broken)
+    (broken / "vecnormalize.pkl").unlink()
+    before = shipped.read_bytes()
+    with pytest.raises(ValueError, match=r"vecnormalize\.pkl is missing"):
+        ship(broken, "tiny", tmp_path)
+    assert shipped.read_bytes() == before
     env = gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6)
     observation, _ = env.reset(seed=1)
     checkpoint = ship(tiny_run.parent, "early", tmp_path, checkpoint=1024)
