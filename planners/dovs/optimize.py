@@ -13,7 +13,9 @@ the seed. The problem:
 - (7): ``t >= 0``, as bounds;
 - (8): the clearance to every obstacle, the polygon at its predicted place: the robot's gap is at least
   ``safety`` at sample times over the planning horizon for moving obstacles, and all along for static ones
-  (more sparsely past the horizon: `clearance_times`).
+  (more sparsely past the horizon: `clearance_times`), of the obstacles the planner passes in: those the robot
+  could reach within the horizon (`planners.rollout.ObstacleSet.reachable`), so a wall farther than the robot
+  drives in a horizon joins the problem as the robot nears it.
 
 scipy's SLSQP solves it from the seed (or the previous period's solution), driven by its own loop here (`_slsqp`,
 ``minimize``'s numbers without its wrappers), with finite-difference gradients

@@ -693,9 +693,11 @@ class DOVSPlanner(Planner):
         return (held if held is not None and self._keeps_clear(held.trajectory, obstacles) else None), conflict
 
     def _keeps_clear(self, trajectory: Trajectory, obstacles: ObstacleSet) -> bool:
-        """Return whether the trajectory keeps the safety gap to every moving obstacle over the horizon, and to
-        every static one all along, more sparsely past the horizon (a trajectory that does not reach the goal is
-        checked up to the horizon); a trajectory that reaches the goal is checked only until it does."""
+        """Return whether the trajectory keeps the safety gap to every moving obstacle of ``obstacles`` over the
+        horizon, and to every static one all along, more sparsely past the horizon (a trajectory that does not reach
+        the goal is checked up to the horizon); a trajectory that reaches the goal is checked only until it does.
+        The planner passes the obstacles the robot could reach within the horizon (`ObstacleSet.reachable`): a wall
+        farther off joins the checks as the robot nears it."""
         return self._conflict_time(trajectory, obstacles) == math.inf
 
     def _conflict_time(self, trajectory: Trajectory, obstacles: ObstacleSet) -> float:
