@@ -159,7 +159,7 @@ def test_reset_seed_makes_episode_a_function_of_seed() -> None:
 
 @pytest.mark.parametrize(
     "action",
-    [np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros(3), np.zeros((2, 1)), "fast", None],
+    [np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros(3), np.zeros((2, 1)), "fast", None, [10**400, 0]],
 )
 def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
     env = DynamicObstaclesEnv()
@@ -221,6 +221,8 @@ def test_bad_action_raises_and_leaves_env_unchanged(action: object) -> None:
         ({"dt": 10**400}, ValueError, "dt must be a finite number"),
         ({"obstacle_speed": (0, 10**400)}, ValueError, "obstacle_speed"),
         ({"scenario": {"goal": [10**400, 0], "obstacles": []}}, ValueError, r"goal\[0\]: must be a finite number"),
+        ({"goal_radius": 9.0}, ValueError, "within goal_radius"),
+        ({"scenario": {"goal": [0.1, 0], "obstacles": []}}, ValueError, "within goal_radius"),
     ],
 )
 def test_bad_arguments_fail_at_make(kwargs: dict, error: type[Exception], message: str) -> None:
@@ -388,6 +390,8 @@ def test_a_hand_made_scene_is_checked_as_a_scene_file_is() -> None:
     bar = Obstacle(np.array([[-3.0, -0.1], [3.0, -0.1], [3.0, 0.1], [-3.0, 0.1]]), np.array([4.0, 2.0]), np.zeros(2))
     with pytest.raises(ValueError, match=r"options\['scene'\]: obstacle 0 is 6.00 m wide"):
         env.reset(options={"scene": dataclasses.replace(scene, obstacles=(bar,))})
+    with pytest.raises(ValueError, match="within goal_radius"):  # a goal the robot starts at
+        env.reset(options={"scene": dataclasses.replace(scene, goal=(0.2, 0.0))})
 
 
 def test_robot_visible_false_the_default_is_taken_by_any_scenario() -> None:
