@@ -19,9 +19,11 @@ crossing obstacles wrongly while the robot spun). The velocities themselves are 
 each obstacle's reference point; `tracked` gives a turning polygon its box centre's, `box_velocities`); the tracker
 estimates only what the observation lacks: the turn rates, and how far each obstacle's velocity departs from that
 prediction, its velocity error (the root mean square, over the last few periods, of the change of its velocity in a
-period that the turn does not explain: zero for lines and steady arcs, large for crowd agents that avoid each other
-and the robot), which sets the margin the planner keeps to it (`planners.rollout.prediction_spread`; for
-one that the crowd model predicts, the crowd model's own velocity error does, taken as at least
+period that the turn does not explain: zero for lines and steady arcs, from a track's first pairing on, since a
+change before the track has two headings, and so a turn rate, is its turn and not counted; large for crowd agents
+that avoid each other and the robot), which sets the margin the planner keeps to it
+(`planners.rollout.prediction_spread`; for one that the crowd model predicts, the crowd model's own velocity error
+does, taken as at least
 ``least_model_error``: `Estimates.prediction_errors`).
 
 For a crowd simulation of the obstacles that react (`planners.crowd_prediction`), the tracker also marks as
@@ -547,7 +549,10 @@ def _continued(
             # The change of velocity the old estimate did not foresee (the moved track's velocity is its prediction).
             n_errors[j] = errors[k]
             change = math.hypot(vx - velocity[k, 0], vy - velocity[k, 1])
-            n_error_count[j] = _append(n_errors[j], error_count[k], change)
+            if heading_count[k] >= 2 or speed < settings.min_speed:
+                n_error_count[j] = _append(n_errors[j], error_count[k], change)
+            else:  # its prediction had no turn rate yet: the change is its turn, not an error
+                n_error_count[j] = error_count[k]
             n_last[j], n_preferred[j] = last_velocity[k], preferred[k]
             n_model_errors[j], n_model_count[j] = model_errors[k], model_count[k]
         # Its heading now (unwrapped from its last) and its turn rate; one that stands has none.
@@ -590,7 +595,8 @@ def _continued(
         elif paired and unsteady[k] >= 0:
             n_unsteady[j] = unsteady[k] + 1
         velocity_error[j] = error if error >= settings.min_velocity_error else 0.0
-        turn_estimate[j] = n_turn_rate[j] if error <= settings.steady_error else 0.0
+        # Reported from the third heading on: a first change of heading, not yet counted as an error, may be a swerve.
+        turn_estimate[j] = n_turn_rate[j] if error <= settings.steady_error and n_heading_count[j] >= 3 else 0.0
         # Unexplained by its arc of late, or last period explained by the crowd model as well.
         n_reactive[j] = (0 <= n_unsteady[j] < settings.reactive_memory) or (
             settings.preferences and paired and reactive[k]

@@ -17,8 +17,8 @@ from planners.tracking import ObstacleTracker, box_velocities, ego_motion
 def tracked_errors(
     seeds: range, command: tuple[float, float], **kwargs: Any
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return, over the episodes' periods (from the sixth on: a new track's turn rate is reported once the velocity
-    errors of its first periods, before its turn was known, have left the tracker's window), the tracker's turn
+    """Return, over the episodes' periods (from the third on: a new track's turn rate is reported once it has three
+    headings), the tracker's turn
     rates, the true ones and the speeds of every real obstacle slot, the robot driving ``command`` (v, w) and the
     tracker reading observations without turn rates."""
     env = gym.make(dovs_gym.ENV_ID, observe_turn_rates=True, **kwargs)
@@ -35,7 +35,7 @@ def tracked_errors(
             seen = {key: value for key, value in observation.items() if key != "obstacle_turn_rates"}
             rates = tracker.update(seen, moved).turn_rates
             real = observation["obstacle_mask"] > 0.5
-            if period >= 5:
+            if period >= 2:
                 estimates.append(rates[real])
                 truths.append(observation["obstacle_turn_rates"][real].astype(np.float64))
                 speeds.append(np.hypot(*observation["obstacle_velocities"][real].T))
@@ -96,8 +96,9 @@ def test_masked_slots_and_empty_observations_have_no_turn_rate() -> None:
 
 
 def test_velocity_errors_vanish_on_lines_and_arcs_and_not_in_a_crowd() -> None:
-    """The velocity's unexplained change is zero for straight and steadily turning movers (once their turn rate is
-    known, a few periods on), and not for ORCA agents avoiding each other."""
+    """The velocity's unexplained change is zero for straight and steadily turning movers from their track's first
+    pairing on (a change before the track has a turn rate is its turn, not an error), and not for ORCA agents
+    avoiding each other."""
     for kwargs, crowd in (
         ({"scenario": "crossing", "n_obstacles": 12}, False),
         ({"scenario": "crossing", "n_obstacles": 12, "obstacle_motion": "unicycle"}, False),
@@ -114,7 +115,7 @@ def test_velocity_errors_vanish_on_lines_and_arcs_and_not_in_a_crowd() -> None:
             errors.append(tracker.update(observation, moved).velocity_errors)
             last = velocity
             observation, *_ = env.step(action)
-        assert (np.max(errors[4:]) > 0.01) == crowd, kwargs
+        assert (np.max(errors[1:]) > 0.01) == crowd, kwargs
 
 
 def test_crossers_are_paired_right_while_the_robot_spins() -> None:
