@@ -165,13 +165,17 @@ def benchmark(args: argparse.Namespace) -> None:
 
     out = Path(args.out)
     options = _json_object("benchmark", "--policy-kwargs", args.policy_kwargs)
+    if args.backend == "ray" and args.jobs is not None:
+        raise SystemExit("dovs-gym benchmark: --jobs are the local backend's processes: Ray uses the cluster's CPUs")
+    if args.address is not None and args.backend != "ray":
+        raise SystemExit("dovs-gym benchmark: --address is the Ray cluster's: give --backend ray too")
     try:
         ran = run_suite(
             args.policies,
             out,
             args.episodes,
             args.seed,
-            args.jobs,
+            2 if args.jobs is None else args.jobs,
             progress=not args.quiet,
             entries=args.entries,
             suite=args.suite,
@@ -380,7 +384,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_benchmark.add_argument("--policies", nargs="+", default=["dovs", "dwa", "vo", "orca", "goal"])
     run_benchmark.add_argument("--episodes", type=int, default=500)
     run_benchmark.add_argument("--seed", type=int, default=0)
-    run_benchmark.add_argument("--jobs", type=int, default=2)
+    run_benchmark.add_argument("--jobs", type=int, default=None, help="local worker processes (default: 2)")
     run_benchmark.add_argument("--out", default="results")
     run_benchmark.add_argument("--entries", nargs="+", help="run only these entries of the suite (default: all)")
     run_benchmark.add_argument("--policy-kwargs", help="options of every policy's factory, a JSON object")

@@ -78,6 +78,14 @@ def test_any_scenario_string_reaches_the_env(command: str, tmp_path: Path) -> No
     assert "\n" not in str(error.value)
 
 
+def test_benchmark_refuses_the_other_backends_options(tmp_path: Path) -> None:
+    argv = ["benchmark", "--policies", "goal", "--entries", "static", "--episodes", "1", "--out", str(tmp_path)]
+    with pytest.raises(SystemExit, match="--jobs are the local backend's"):
+        main([*argv, "--backend", "ray", "--jobs", "2"])
+    with pytest.raises(SystemExit, match="--address is the Ray cluster's"):
+        main([*argv, "--address", "ray://nowhere:10001"])
+
+
 def test_plot_dovs_refuses_its_own_arguments_in_env_kwargs() -> None:
     with pytest.raises(SystemExit, match=r"plot-dovs: --env-kwargs must not hold \['scenario'\]"):
         main(["plot-dovs", "--env-kwargs", '{"scenario": "static"}'])
