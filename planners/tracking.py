@@ -23,8 +23,7 @@ period that the turn does not explain: zero for lines and steady arcs, from a tr
 change before the track has two headings, and so a turn rate, is its turn and not counted; large for crowd agents
 that avoid each other and the robot), which sets the margin the planner keeps to it
 (`planners.rollout.prediction_spread`; for one that the crowd model predicts, the crowd model's own velocity error
-does, taken as at least
-``least_model_error``: `Estimates.prediction_errors`).
+does, taken as at least ``least_model_error``: `Estimates.prediction_errors`).
 
 For a crowd simulation of the obstacles that react (`planners.crowd_prediction`), the tracker also marks as
 reactive each obstacle whose velocity error has passed the steady error within the last few periods, and, with

@@ -17,6 +17,8 @@ import gymnasium as gym
 import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
@@ -126,11 +128,9 @@ def load_trained_agent(
     SB3's hyperparameters that the section leaves out keep the agent's values (SB3's ``load``), not SB3's defaults;
     the discount with them.
     """
-    data = load_from_zip_file(path, device="cpu", load_data=True)[0] or {}
-    gamma = float(section.get("gamma", data.get("gamma", 0.99)))
     env: VecEnv = venv
     if normalize:
-        options = {"gamma": gamma, **(normalize if isinstance(normalize, dict) else {})}
+        options = dict(normalize) if isinstance(normalize, dict) else {}
         stats = companion(path, "vecnormalize.pkl")
         if stats.is_file():
             loaded = VecNormalize.load(str(stats), venv)
@@ -144,6 +144,9 @@ def load_trained_agent(
     policy_kwargs = dict(kwargs.pop("policy_kwargs", None) or {})
     model = algo.load(path, env=env, device="cpu", tensorboard_log=str(out / "tb"), seed=seed, **kwargs)
     model.num_timesteps = 0  # the run counts its own steps, up to its timesteps
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None and isinstance(model, OnPolicyAlgorithm | OffPolicyAlgorithm):
+        normalizer.gamma = model.gamma  # the section's discount, else the agent's
     if isinstance(model, SAC) and "ent_coef" in kwargs and not _learned_entropy(kwargs["ent_coef"]):
         # SB3's load restores the agent's coefficient tensor over the one the section's value set up.
         model.ent_coef_tensor = torch.tensor(float(kwargs["ent_coef"]), device=model.device)
