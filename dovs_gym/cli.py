@@ -162,6 +162,7 @@ def benchmark(args: argparse.Namespace) -> None:
         read_suite,
         run_suite,
     )
+    from dovs_gym.evaluation import _write_atomically
 
     out = Path(args.out)
     options = _json_object("benchmark", "--policy-kwargs", args.policy_kwargs)
@@ -195,7 +196,9 @@ def benchmark(args: argparse.Namespace) -> None:
         written += ["ladder_time.png", "leaderboard.md"]
         if any(name == "circle_crossing" for _, name in documents):
             crowdnav = out / "crowdnav.md"
-            crowdnav.write_text(crowdnav_table(documents, crowdnav.read_text() if crowdnav.is_file() else None))
+            # Written whole or not at all: its rows of earlier runs (the previous file's) exist nowhere else.
+            text = crowdnav_table(documents, crowdnav.read_text() if crowdnav.is_file() else None)
+            _write_atomically(crowdnav, lambda f: f.write(text))
             written.append("crowdnav.md")
     else:
         table, written = leaderboard(documents, args.episodes, args.seed), ["leaderboard.md"]
