@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
 
 import dovs_gym
 import planners.dovs.optimize as optimize_module
@@ -246,7 +247,7 @@ def test_malformed_observation_is_a_clear_error(change, message: str) -> None:  
 
 
 def test_through_sb3_evaluate_policy_single_and_batched() -> None:
-    env = gym.make(dovs_gym.ENV_ID, n_obstacles=2)
+    env = Monitor(gym.make(dovs_gym.ENV_ID, n_obstacles=2))  # as SB3 asks: episodes' returns as the env gave them
     planner = DOVSPlanner.from_env(env)
     mean, _ = evaluate_policy(planner, env, n_eval_episodes=2)
     assert mean > 10.0  # reached the goal (+10) with progress
