@@ -18,9 +18,8 @@ def tracked_errors(
     seeds: range, command: tuple[float, float], **kwargs: Any
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return, over the episodes' periods (from the third on: a new track's turn rate is reported once it has three
-    headings), the tracker's turn
-    rates, the true ones and the speeds of every real obstacle slot, the robot driving ``command`` (v, w) and the
-    tracker reading observations without turn rates."""
+    headings), the tracker's turn rates, the true ones and the speeds of every real obstacle slot, the robot driving
+    ``command`` (v, w) and the tracker reading observations without turn rates."""
     env = gym.make(dovs_gym.ENV_ID, observe_turn_rates=True, **kwargs)
     robot, dt = env.unwrapped.robot, env.unwrapped.dt  # type: ignore[attr-defined]
     action = robot.command_to_action(*command)
