@@ -348,11 +348,39 @@ def _shield_flags(command: argparse.ArgumentParser) -> None:
     )
 
 
+def _shipped_agents() -> dict[str, Path]:
+    """Return the trained agents that the installed ``train`` package ships, ``train/agents/NAME.zip`` by NAME
+    (none where it is not installed), found without importing it (which imports stable-baselines3)."""
+    spec = importlib.util.find_spec("train")
+    locations = spec.submodule_search_locations if spec is not None else None
+    agents = (path for location in locations or () for path in sorted(Path(location, "agents").glob("*.zip")))
+    return {path.stem: path for path in agents}
+
+
+def _policy_argument(text: str) -> str:
+    """Return a ``--policy`` argument as `make_policy` takes it: a shipped agent's name (`_shipped_agents`) as its
+    file's path (relative to the working directory where it lies inside it), anything else as it is (a policy's
+    name comes first, then a file of that name)."""
+    from dovs_gym.evaluation import policy_names
+
+    agent = _shipped_agents().get(text)
+    if agent is None or text in policy_names() or Path(text).exists():
+        return text
+    try:
+        return str(agent.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(agent)
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and run the command."""
     parser = argparse.ArgumentParser(prog="dovs-gym", description="dovs-gym: planners among moving obstacles")
     scenario_help = f"a scenario family ({', '.join(sorted(SCENARIOS))}) or a scene file (.yml, .json)"
-    policy_help = "a policy's name (dovs, dwa, vo, orca, goal, or an entry point of 'dovs_gym.policies'), or a .zip"
+    shipped = ", ".join(_shipped_agents()) or "none installed"
+    policy_help = (
+        "a policy's name (dovs, dwa, vo, orca, goal, or an entry point of 'dovs_gym.policies'), a shipped agent's "
+        f"name ({shipped}: train/agents/NAME.zip), or a saved agent's .zip"
+    )
     env_kwargs_help = "more arguments of the env, a JSON object (e.g. '{\"goal_distance\": 6.0}')"
     policy_kwargs_help = "options of the policy's factory, a JSON object (e.g. '{\"horizon\": 4.0}')"
     commands = parser.add_subparsers(dest="command", required=True)
@@ -364,7 +392,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_demo.add_argument("--out", default="demo", help="folder for the pictures")
     run_demo.set_defaults(run=demo)
     run_evaluate = commands.add_parser("evaluate", help="score a policy on seeded episodes")
-    run_evaluate.add_argument("--policy", required=True, help=policy_help)
+    run_evaluate.add_argument("--policy", required=True, type=_policy_argument, help=policy_help)
     run_evaluate.add_argument("--scenario", default="crossing", help=scenario_help)
     run_evaluate.add_argument("--n-obstacles", type=int, default=None, help="moving obstacles")
     run_evaluate.add_argument("--obstacle-speed", type=float, nargs=2, metavar=("LO", "HI"), help="[m/s]")
@@ -384,7 +412,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     run_evaluate.set_defaults(run=evaluate)
     run_benchmark = commands.add_parser("benchmark", help="a suite (standard or ladder): every policy, tables, plots")
     run_benchmark.add_argument("--suite", choices=("standard", "ladder"), default="standard")
-    run_benchmark.add_argument("--policies", nargs="+", default=["dovs", "dwa", "vo", "orca", "goal"])
+    run_benchmark.add_argument(
+        "--policies",
+        nargs="+",
+        type=_policy_argument,
+        default=["dovs", "dwa", "vo", "orca", "goal"],
+        help="the policies, each as evaluate's --policy takes it",
+    )
     run_benchmark.add_argument("--episodes", type=int, default=500)
     run_benchmark.add_argument("--seed", type=int, default=0)
     run_benchmark.add_argument("--jobs", type=int, default=None, help="local worker processes (default: 2)")
@@ -396,7 +430,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     _backend_flags(run_benchmark)
     run_benchmark.set_defaults(run=benchmark)
     run_render = commands.add_parser("render", help="write one episode of a policy as an animated GIF")
-    run_render.add_argument("--policy", required=True, help=policy_help)
+    run_render.add_argument("--policy", required=True, type=_policy_argument, help=policy_help)
     run_render.add_argument("--scenario", default="crossing", help=scenario_help)
     run_render.add_argument("--n-obstacles", type=int, default=None)
     run_render.add_argument("--env-kwargs", metavar="JSON", help=env_kwargs_help)

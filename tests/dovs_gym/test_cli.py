@@ -166,3 +166,31 @@ def test_a_missing_extra_is_one_line_that_names_it(monkeypatch: pytest.MonkeyPat
     assert _missing_extra(ModuleNotFoundError("No module named 'torch.x'", name="torch.x")) is None
     monkeypatch.setitem(sys.modules, "torch", None)
     assert "torch is not installed" in str(_missing_extra(ModuleNotFoundError("no torch", name="torch")))
+
+
+def test_a_shipped_agent_goes_by_its_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)
+    out = tmp_path / "agent.json"
+    main(["evaluate", "--policy", "ppo_dovs", "--n-obstacles", "0", "--episodes", "1", "--quiet", "--json", str(out)])
+    assert json.loads(out.read_text())["policy"] == str(Path("train/agents/ppo_dovs.zip"))
+    from dovs_gym.cli import _policy_argument
+
+    assert [_policy_argument(name) for name in ("dovs", "no_such_agent")] == ["dovs", "no_such_agent"]
+    monkeypatch.chdir(tmp_path)  # outside the checkout: the file's absolute path
+    assert _policy_argument("ppo_dovs") == str(ROOT / "train" / "agents" / "ppo_dovs.zip")
+    (tmp_path / "ppo_dovs").write_text("")
+    assert _policy_argument("ppo_dovs") == "ppo_dovs"  # a file of that name comes first
+
+
+def test_the_wheel_ships_the_agents(tmp_path: Path) -> None:
+    """An install from the wheel has every shipped agent's files (model, config, learning curve, eval JSON), the
+    hyperparameter files and the scene schema, as the checkout has them."""
+    import zipfile
+
+    build = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path)]
+    subprocess.run([*build, str(ROOT)], check=True, capture_output=True)
+    (wheel,) = tmp_path.glob("dovs_gym-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    shipped = {f"train/agents/{path.name}" for path in (ROOT / "train" / "agents").iterdir()}
+    assert any(name.endswith(".zip") for name in shipped) and shipped <= names
+    assert {"train/hyperparams/ppo.yml", "dovs_gym/scene.schema.json"} <= names
