@@ -360,12 +360,22 @@ def _shipped_agents() -> dict[str, Path]:
 def _policy_argument(text: str) -> str:
     """Return a ``--policy`` argument as `make_policy` takes it: a shipped agent's name (`_shipped_agents`) as its
     file's path (relative to the working directory where it lies inside it), anything else as it is (a policy's
-    name comes first, then a file of that name)."""
+    name comes first, then a file of that name).
+
+    Raises:
+        argparse.ArgumentTypeError: a name without a suffix that names none of them.
+    """
     from dovs_gym.evaluation import policy_names
 
-    agent = _shipped_agents().get(text)
-    if agent is None or text in policy_names() or Path(text).exists():
+    names, agents = policy_names(), _shipped_agents()
+    agent = agents.get(text)
+    if text in names or Path(text).exists() or (agent is None and Path(text).suffix):
         return text
+    if agent is None:
+        raise argparse.ArgumentTypeError(
+            f"unknown policy {text!r}: give a policy's name ({', '.join(names) or 'none installed'}), a shipped "
+            f"agent's name ({', '.join(agents) or 'none installed'}) or a saved agent's path (.zip)"
+        )
     try:
         return str(agent.resolve().relative_to(Path.cwd().resolve()))
     except ValueError:

@@ -168,14 +168,17 @@ def test_a_missing_extra_is_one_line_that_names_it(monkeypatch: pytest.MonkeyPat
     assert "torch is not installed" in str(_missing_extra(ModuleNotFoundError("no torch", name="torch")))
 
 
-def test_a_shipped_agent_goes_by_its_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_shipped_agent_goes_by_its_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.chdir(ROOT)
     out = tmp_path / "agent.json"
     main(["evaluate", "--policy", "ppo_dovs", "--n-obstacles", "0", "--episodes", "1", "--quiet", "--json", str(out)])
     assert json.loads(out.read_text())["policy"] == str(Path("train/agents/ppo_dovs.zip"))
     from dovs_gym.cli import _policy_argument
 
-    assert [_policy_argument(name) for name in ("dovs", "no_such_agent")] == ["dovs", "no_such_agent"]
+    assert [_policy_argument(name) for name in ("dovs", "missing/agent.zip")] == ["dovs", "missing/agent.zip"]
+    with pytest.raises(SystemExit) as error:  # argparse's error, naming the shipped agents
+        main(["evaluate", "--policy", "no_such_agent"])
+    assert error.value.code == 2 and "ppo_dovs" in capsys.readouterr().err
     monkeypatch.chdir(tmp_path)  # outside the checkout: the file's absolute path
     assert _policy_argument("ppo_dovs") == str(ROOT / "train" / "agents" / "ppo_dovs.zip")
     (tmp_path / "ppo_dovs").write_text("")
