@@ -13,6 +13,15 @@ from train.config import ALGOS
 from train.observations import OBSERVATION_TYPES
 
 
+def _trained_agent(text: str) -> Path:
+    """Return ``-i``'s model file: the path given, or where none is and the text has no suffix, the shipped agent of
+    that name (``train/agents/NAME.zip``, as ``dovs-gym evaluate --policy NAME`` takes it)."""
+    from train.ship import AGENTS_DIR
+
+    path, shipped = Path(text), AGENTS_DIR / f"{text}.zip"
+    return shipped if not path.exists() and not path.suffix and shipped.is_file() else path
+
+
 def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """Return the parsed command line."""
     parser = argparse.ArgumentParser(prog="python -m train", description=__doc__)
@@ -45,7 +54,9 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "-i",
         "--trained-agent",
         default=None,
-        help="a trained agent's model (.zip) to go on training with this run's hyperparameters (no pretraining)",
+        type=_trained_agent,
+        help="a trained agent's model (.zip), or a shipped agent's name (train/agents/NAME.zip), to go on training "
+        "with this run's hyperparameters (no pretraining)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser.parse_args(argv)
@@ -113,7 +124,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         hyperparams=Path(args.hyperparams) if args.hyperparams else None,
         shield=args.shield,
         shield_penalty=args.shield_penalty,
-        trained_agent=Path(args.trained_agent) if args.trained_agent else None,
+        trained_agent=args.trained_agent,
         progress=not args.no_progress,
         command=shlex.join(["python", "-m", "train", *words]),
     )

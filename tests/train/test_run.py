@@ -22,6 +22,7 @@ from train.agent import Agent, load_agent, stacked_space
 from train.config import companion, load_hyperparams, read_config
 from train.observations import make_observation
 from train.run import RunSettings, _normalize_kwargs, _restore_replay_buffer, default_vec_env, train
+from train.ship import AGENTS_DIR
 from train.trained_agent import check_trained_agent
 
 TINY = """
@@ -228,7 +229,10 @@ def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_ru
     path.write_text("crossing:\n  normalize: true\n")
     with pytest.raises(ValueError, match="is a ppo agent, not sac"):
         train(settings(tmp_path / "sac", path, algo="sac", trained_agent=tiny_run))
-    assert parse(["--algo", "ppo", "--out", "x", "-i", str(tiny_run)]).trained_agent == str(tiny_run)
+    assert parse(["--algo", "ppo", "--out", "x", "-i", str(tiny_run)]).trained_agent == tiny_run
+    shipped = parse(["--algo", "ppo", "--out", "x", "-i", "ppo_dovs"]).trained_agent  # a shipped agent, by its name
+    assert shipped == AGENTS_DIR / "ppo_dovs.zip" and shipped.is_file()
+    assert parse(["--algo", "ppo", "--out", "x", "-i", "no_such_agent"]).trained_agent == Path("no_such_agent")
 
 
 def _fit(path: Path, section: dict[str, Any], n_obstacles: int = 6, algo: str = "ppo") -> dict[str, str]:
