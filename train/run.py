@@ -8,10 +8,14 @@ A run's folder holds ``model.zip``, ``config.yml`` (everything that rebuilds the
 from __future__ import annotations
 
 import ast
+import contextlib
 import functools
+import inspect
+import pickle
 import shutil
 import time
 import warnings
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -277,17 +281,19 @@ def _train(settings: RunSettings) -> Path:
         model.save(out / "model.zip")
         if settings.save_replay_buffer:
             model.save_replay_buffer(out / "replay_buffer.pkl")  # type: ignore[attr-defined]
+        else:  # one of an earlier stretch of the run is not this model's
+            (out / "replay_buffer.pkl").unlink(missing_ok=True)
         normalizer = model.get_vec_normalize_env()
         if normalizer is not None:
             normalizer.save(str(out / "vecnormalize.pkl"))
+        config.update(
+            status=status,
+            trained_timesteps=model.num_timesteps,
+            wall_time_s=round(wall + float(config.get("wall_time_s", 0.0)), 1),
+        )
+        write_config(out / "config.yml", config)
     finally:
-        venv.close()
-    config.update(
-        status=status,
-        trained_timesteps=model.num_timesteps,
-        wall_time_s=round(wall + float(config.get("wall_time_s", 0.0)), 1),
-    )
-    write_config(out / "config.yml", config)
+        _close(venv)
     title = f"{settings.algo} on {settings.obs} observations, {settings.scenario}-{env_kwargs['n_obstacles']}"
     evaluations, rounds = out / "evaluations.csv", config.get("pretrained", {}).get("dagger")
     # An imitation alone draws its DAgger rounds (its one evaluation, at step 0, is no curve); RL its evaluations.
@@ -371,6 +377,13 @@ def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) ->
     return None
 
 
+def _close(venv: VecEnv) -> None:
+    """Close the run's envs. Ctrl-C sends SIGINT to the whole process group, which stops subprocess envs' workers
+    too (SB3's worker loop ends on it): their pipes are then broken, which is no error here."""
+    with contextlib.suppress(EOFError, BrokenPipeError, ConnectionResetError):
+        venv.close()
+
+
 def _identity(config: dict[str, Any], name: str) -> Any:
     """Return what ``--resume`` compares of the config's entry ``name``: the entry, or of the trained agent, its
     file's SHA-256 (the same file given by another path is the same agent)."""
@@ -379,17 +392,32 @@ def _identity(config: dict[str, Any], name: str) -> Any:
 
 
 def _latest_state(out: Path, config: dict[str, Any]) -> Path:
-    """Return the model file of the run's latest state: its last checkpoint or its final model."""
+    """Return the model file of the run's latest state: its last complete checkpoint or its final model.
+
+    A checkpoint is complete where its model is a whole zip and, with normalisation, its VecNormalize statistics,
+    which SB3's `CheckpointCallback` saves last, are there: a crash while one was written leaves the one before it
+    as the latest (a replay buffer cut short is refilled, `_restore_replay_buffer`)."""
     candidates: list[tuple[int, Path]] = []
     for path in (out / "checkpoints").glob("model_*_steps.zip"):
         match = CHECKPOINT.fullmatch(path.stem)
-        if match:
+        normalized = not config.get("normalize") or companion(path, "vecnormalize.pkl").is_file()
+        if match and _whole_zip(path) and normalized:
             candidates.append((int(match.group(1)), path))
     if (out / "model.zip").is_file() and config.get("status") in ("done", "interrupted"):
         candidates.append((int(config.get("trained_timesteps", 0)), out / "model.zip"))
     if not candidates:
         raise ValueError(f"--resume: {out} holds neither a checkpoint nor a finished model")
     return max(candidates)[1]
+
+
+def _whole_zip(path: Path) -> bool:
+    """Return whether ``path`` is a saved SB3 model whose every member reads back whole (its CRCs check). A file cut
+    short can still end inside a zip of its own, the torch file of the policy, which holds no ``data``."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return "data" in archive.namelist() and archive.testzip() is None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError):
+        return False
 
 
 def _make_env(shield: dict[str, Any] | None = None, **kwargs: Any) -> gym.Env[Any, Any]:
@@ -464,8 +492,14 @@ def _make_model(
     if normalize:
         venv = VecNormalize.load(str(companion(start, "vecnormalize.pkl")), venv)
     model = algo.load(start, env=venv, tensorboard_log=str(out / "tb"), device="cpu")
+    # Loading seeds the model and the envs with the run's seed again: the resumed stretch draws on from other seeds
+    # than the run's first episodes (SB3 saves no random state to go on from).
+    model.set_random_seed(settings.seed + model.num_timesteps)
     if isinstance(model, OffPolicyAlgorithm):
-        _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"))
+        starts = algorithm_kwargs(section, venv.action_space.shape[0]).get(  # type: ignore[index]
+            "learning_starts", inspect.signature(algo).parameters["learning_starts"].default
+        )
+        _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"), int(starts))
     return model
 
 
@@ -474,16 +508,22 @@ def _policy_name(section: dict[str, Any], obs: str) -> str:
     return str(section.get("policy", "MultiInputPolicy" if obs == "raw" else "MlpPolicy"))
 
 
-def _restore_replay_buffer(model: OffPolicyAlgorithm, path: Path) -> None:
-    """Load the replay buffer saved at ``path`` with the state a run resumes from; where there is none, warn, and
-    let the model collect ``learning_starts`` steps again before it updates, as a fresh run does (SB3 would
-    otherwise update at once from the few transitions of the emptied buffer)."""
+def _restore_replay_buffer(model: OffPolicyAlgorithm, path: Path, learning_starts: int) -> None:
+    """Load the replay buffer saved at ``path`` with the state a run resumes from; where there is none (or a crash
+    cut it short), warn, and let the model collect its ``learning_starts`` steps (the hyperparameters') again before
+    it updates, as a fresh run does (SB3 would otherwise update at once from the few transitions of the emptied
+    buffer)."""
     if path.is_file():
-        model.load_replay_buffer(path)
-        return
+        try:
+            model.load_replay_buffer(path)
+            return
+        except (EOFError, pickle.UnpicklingError):
+            problem = f"the replay buffer at {path} is cut short"
+    else:
+        problem = f"no replay buffer at {path} (--save-replay-buffer)"
     warnings.warn(
-        f"--resume: no replay buffer at {path} (--save-replay-buffer): {type(model).__name__} refills an empty "
-        f"buffer for its learning_starts of {model.learning_starts} steps before it updates again",
+        f"--resume: {problem}: {type(model).__name__} refills an empty buffer for its learning_starts of "
+        f"{learning_starts} steps before it updates again",
         stacklevel=3,
     )
-    model.learning_starts += model.num_timesteps
+    model.learning_starts = learning_starts + model.num_timesteps

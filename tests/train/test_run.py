@@ -14,6 +14,7 @@ import torch
 import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.save_util import recursive_getattr
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 import dovs_gym
 from dovs_gym.evaluation import evaluate
@@ -21,7 +22,15 @@ from train.__main__ import main, parse
 from train.agent import Agent, load_agent, stacked_space
 from train.config import companion, load_hyperparams, read_config
 from train.observations import make_observation
-from train.run import RunSettings, _normalize_kwargs, _restore_replay_buffer, default_vec_env, train
+from train.run import (
+    RunSettings,
+    _close,
+    _latest_state,
+    _normalize_kwargs,
+    _restore_replay_buffer,
+    default_vec_env,
+    train,
+)
 from train.ship import AGENTS_DIR
 from train.trained_agent import check_trained_agent
 
@@ -155,6 +164,28 @@ def test_occupied_folder_is_refused_unless_resume_or_force(tmp_path: Path, hyper
     assert (out / "unrelated.txt").read_text() == "kept"  # --force removes only what a run writes
     with pytest.raises(ValueError, match="no run to resume"):
         train(settings(tmp_path / "empty", hyperparams, resume=True))
+
+
+def test_a_resume_passes_over_a_checkpoint_a_crash_cut_short(tiny_run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "crashed"
+    shutil.copytree(tiny_run.parent, out)
+    config = {**read_config(out / "model.zip"), "status": "running"}  # a crash: the final model is not the state
+    checkpoints = out / "checkpoints"
+    assert _latest_state(out, config) == checkpoints / "model_2048_steps.zip"
+    companion(checkpoints / "model_2048_steps.zip", "vecnormalize.pkl").unlink()  # cut before its statistics
+    assert _latest_state(out, config) == checkpoints / "model_1024_steps.zip"
+    whole = (checkpoints / "model_1024_steps.zip").read_bytes()
+    (checkpoints / "model_1024_steps.zip").write_bytes(whole[: len(whole) // 2])  # cut inside the model
+    with pytest.raises(ValueError, match="neither a checkpoint nor a finished model"):
+        _latest_state(out, config)
+
+
+def test_envs_that_ctrl_c_stopped_close_without_an_error() -> None:
+    class Stopped(DummyVecEnv):
+        def close(self) -> None:
+            raise EOFError  # SubprocVecEnv's, its workers gone
+
+    _close(Stopped([lambda: gym.make("CartPole-v1")]))
 
 
 def test_model_of_another_observation_type_is_a_clear_error(tmp_path: Path, hyperparams: Path) -> None:
@@ -384,12 +415,19 @@ def test_off_policy_algorithms_train_and_reload(algo: str, tmp_path: Path) -> No
     # saved by SB3's callback before the 40th vector step's transitions are stored...
     checkpoint = path.parent / "checkpoints" / "model_80_steps.zip"
     resumed = type(agent.model).load(checkpoint)
-    _restore_replay_buffer(resumed, companion(checkpoint, "replay_buffer.pkl"))
+    buffer = companion(checkpoint, "replay_buffer.pkl")
+    _restore_replay_buffer(resumed, buffer, 64)
     assert resumed.replay_buffer.size() == 39
-    # ... and without one refills the empty buffer for learning_starts steps before it updates.
-    with pytest.warns(UserWarning, match="no replay buffer"):
-        _restore_replay_buffer(resumed, tmp_path / "missing.pkl")
-    assert resumed.learning_starts == 64 + 80
+    # ... and without one (or with one a crash cut short) refills the empty buffer for the hyperparameters'
+    # learning_starts steps before it updates, however often the run was resumed so.
+    for _ in range(2):
+        with pytest.warns(UserWarning, match="no replay buffer"):
+            _restore_replay_buffer(resumed, tmp_path / "missing.pkl", 64)
+        assert resumed.learning_starts == 64 + 80
+    cut = tmp_path / "cut.pkl"
+    cut.write_bytes(buffer.read_bytes()[: buffer.stat().st_size // 2])
+    with pytest.warns(UserWarning, match="cut short"):
+        _restore_replay_buffer(resumed, cut, 64)
     # A shipped agent leaves out the state of every optimizer (the actor's and the critic's, SAC's entropy's).
     from train.ship import ship
 
