@@ -32,7 +32,7 @@ from scipy import stats
 
 import dovs_gym
 from dovs_gym import ENV_ID
-from dovs_gym.evaluation import RecordLog, evaluate, source_fingerprint
+from dovs_gym.evaluation import RecordLog, evaluate, policy_names, source_fingerprint
 
 __all__ = [
     "CROWDNAV_REPORTED",
@@ -174,6 +174,11 @@ def run_suite(
     shared = sorted({label for label in labels if labels.count(label) > 1})
     if shared:
         raise ValueError(f"policies {shared} would share their result files: give the agents' files distinct names")
+    named = sorted(policy for policy in policies if policy != _label(policy) and _label(policy) in policy_names())
+    if named:
+        raise ValueError(
+            f"saved policies {named} would write the result files of the policies of their names: rename them"
+        )
     out.mkdir(parents=True, exist_ok=True)
     options = dict(policy_kwargs or {})
     documents = {}
@@ -240,17 +245,29 @@ def _jsonable(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 def read_suite(out: Path, episodes: int, seed: int, suite: str = "standard") -> dict[tuple[str, str], dict[str, Any]]:
     """Return every run document in ``out`` of an entry of the suite with ``episodes`` episodes from ``seed``, by
-    (policy label, entry name)."""
-    names = {entry.name for entry in _suite(suite)}
+    (policy label, entry name): of any version of the code, but only of the entry as the suite now defines it (its
+    scenario, its obstacle count where it names one, its env arguments), so that a table never shows a cell of
+    another world under the entry's name."""
+    entries = {entry.name: entry for entry in _suite(suite)}
     documents = {}
     for path in sorted(out.glob("*__*.json")):
         label, _, name = path.stem.rpartition("__")
-        if name not in names:
+        if name not in entries:
             continue
         document = json.loads(path.read_text())
-        if (document["episodes"], document["seed"]) == (episodes, seed):
+        if (document["episodes"], document["seed"]) == (episodes, seed) and _of_entry(document, entries[name]):
             documents[(label, name)] = document
     return documents
+
+
+def _of_entry(document: Mapping[str, Any], entry: SuiteEntry) -> bool:
+    """Return whether a run document is of the entry's world: its scenario, obstacle count and env arguments."""
+    return (
+        str(document.get("scenario")) == entry.scenario
+        and entry.n_obstacles in (None, document["n_obstacles"])
+        and json.dumps(document.get("env_kwargs", {}), sort_keys=True)
+        == json.dumps(_jsonable(entry.env_kwargs), sort_keys=True)
+    )
 
 
 # --- intervals ------------------------------------------------------------------------------------------------

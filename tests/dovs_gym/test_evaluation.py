@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -117,12 +118,13 @@ def test_cli_writes_the_contract_json_and_csv(tmp_path: pytest.TempPathFactory) 
     ("policy", "message"),
     [("walk", "unknown policy 'walk'"), ("missing/agent.zip", "does not exist"), ("agent.pkl", "unknown policy")],
 )
-def test_bad_policy_is_a_clear_error(policy: str, message: str) -> None:
+def test_bad_policy_is_a_clear_error(policy: str, message: str, capsys) -> None:  # type: ignore[no-untyped-def]
     env = gym.make(dovs_gym.ENV_ID)
     with pytest.raises(ValueError, match=message):
         make_policy(policy, env)
-    with pytest.raises(SystemExit, match=message):
+    with pytest.raises(SystemExit) as error:  # the harness's error, or argparse's for a name it knows none of
         main(["evaluate", "--policy", policy, "--episodes", "1", "--quiet"])
+    assert re.search(message, f"{error.value} {capsys.readouterr().err}")
 
 
 def test_bad_scenario_and_counts_fail_before_any_episode() -> None:
@@ -431,6 +433,27 @@ def test_agents_whose_files_share_a_name_are_refused(tmp_path: Path) -> None:
 
     with pytest.raises(ValueError, match="share their result files"):
         run_suite(["a/agent.zip", "b/agent.zip"], tmp_path, episodes=1, seed=0, jobs=1, progress=False)
+
+
+def test_an_agent_named_as_a_policy_is_refused(tmp_path: Path) -> None:
+    from dovs_gym.benchmark import run_suite
+
+    with pytest.raises(ValueError, match=r"\['elsewhere/dovs.zip'\] would write the result files of the policies"):
+        run_suite(["elsewhere/dovs.zip"], tmp_path, episodes=1, seed=0, jobs=1, progress=False)
+
+
+def test_a_suites_tables_read_only_the_cells_of_its_worlds(tmp_path: Path) -> None:
+    """A cell's file of another world under the entry's name (the suite's definition changed since, say) stays out
+    of the tables."""
+    from dovs_gym.benchmark import read_suite, run_suite
+
+    ran = run_suite(["goal"], tmp_path, episodes=1, seed=0, jobs=1, progress=False, entries=["crossing-6"])
+    assert read_suite(tmp_path, 1, 0).keys() == ran.keys() == {("goal", "crossing-6")}
+    path = tmp_path / "goal__crossing-6.json"
+    document = json.loads(path.read_text())
+    for other in ({"n_obstacles": 12}, {"env_kwargs": {"goal_distance": 5.0}}, {"scenario": "head_on"}):
+        path.write_text(json.dumps({**document, **other}))
+        assert read_suite(tmp_path, 1, 0) == {}
 
 
 def test_discomfort_counts_the_steps_closer_than_two_decimetres() -> None:
