@@ -14,14 +14,26 @@ socket paths must stay under 107 bytes.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
-from dovs_gym.evaluation import EpisodeRecord, Work, run_seeds
+from dovs_gym.evaluation import EpisodeRecord, Work, policy_names, run_seeds
+from dovs_gym.scenarios import SCENARIOS
 
-__all__ = ["CHUNKS_PER_CPU", "MAX_RETRIES", "OBJECT_STORE_BYTES", "TEMP_DIR", "init_ray", "ray_records", "require_ray"]
+__all__ = [
+    "CHUNKS_PER_CPU",
+    "MAX_RETRIES",
+    "OBJECT_STORE_BYTES",
+    "TEMP_DIR",
+    "anchored",
+    "init_ray",
+    "ray_records",
+    "require_ray",
+]
 
 TEMP_DIR = "/tmp/dovs_gym_ray"
 """Where a local Ray instance keeps its session files and logs."""
@@ -70,13 +82,26 @@ def init_ray(address: str | None = None) -> Any:
     return ray
 
 
+def anchored(work: Work) -> Work:
+    """Return the work with the paths of its saved policy and its scene file made absolute: a worker on another node
+    starts in a folder of its own, and finds a file only at the same absolute path (``docs/scaleout.md``). A policy's
+    or a scenario family's name stays a name."""
+    policy, env_kwargs = work.policy, work.env_kwargs
+    if isinstance(policy, str) and policy not in policy_names() and Path(policy).is_file():
+        policy = str(Path(policy).resolve())
+    scenario = env_kwargs.get("scenario")
+    if isinstance(scenario, str) and scenario not in SCENARIOS and Path(scenario).is_file():
+        env_kwargs = {**env_kwargs, "scenario": str(Path(scenario).resolve())}
+    return dataclasses.replace(work, policy=policy, env_kwargs=env_kwargs)
+
+
 def ray_records(work: Work, seeds: list[int], address: str | None = None) -> Iterator[EpisodeRecord]:
     """Yield the records of the episodes ``seeds`` of ``work`` as Ray's tasks finish them (in any order)."""
     ray = init_ray(address)
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
     size = max(1, math.ceil(len(seeds) / (CHUNKS_PER_CPU * cpus)))
     task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(run_seeds)
-    shared = ray.put(work)
+    shared = ray.put(anchored(work))
     pending = [task.remote(shared, seeds[i : i + size]) for i in range(0, len(seeds), size)]
     try:
         while pending:

@@ -91,3 +91,21 @@ def test_the_benchmark_runs_its_cells_on_ray(local_ray: None, tmp_path: Path) ->
     local = run_suite(["goal"], tmp_path / "local", 4, 0, 2, progress=False, entries=["crossing-6"])
     assert untimed(on_ray[("goal", "crossing-6")]["records"]) == untimed(local[("goal", "crossing-6")]["records"])
     assert not list((tmp_path / "ray").glob("*.records.jsonl"))  # the cell's JSON holds its records now
+
+
+def test_the_tasks_find_files_by_their_absolute_paths(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A worker on another node starts in a folder of its own: relative paths are made absolute, names stay."""
+    from dovs_gym.evaluation import Work
+    from dovs_gym.ray_backend import anchored
+
+    root = Path(__file__).resolve().parents[2]
+    monkeypatch.chdir(root)
+    work = Work("train/agents/ppo_dovs.zip", {"scenario": "examples/scenes/waypoints.yml"}, {}, None)
+    moved = anchored(work)
+    assert moved.policy == str(root / "train/agents/ppo_dovs.zip")
+    assert moved.env_kwargs == {"scenario": str(root / "examples/scenes/waypoints.yml")} and moved.call == work.call
+    (tmp_path / "dovs").write_text("")  # a file named as a policy, and one named as a scenario family, where it runs
+    (tmp_path / "crossing").write_text("")
+    monkeypatch.chdir(tmp_path)
+    named = Work("dovs", {"scenario": "crossing", "n_obstacles": 6}, {}, None)
+    assert anchored(named) == named
