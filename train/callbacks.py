@@ -72,12 +72,15 @@ class HarnessEvalCallback(BaseCallback):
 
     def _drop_later_rows(self) -> None:
         """Drop the csv's rows of steps past the model's: a run resumed from a checkpoint older than its last
-        evaluation (after a crash) trains those steps again, and evaluates them anew."""
+        evaluation (after a crash) trains those steps again, and evaluates them anew. A row of the model's own step
+        count stands for it (a resume with no steps left to train does not score it again)."""
         if not self.csv_path.is_file():
             return
         with open(self.csv_path, newline="") as f:
             header, *rows = list(csv.reader(f))
         kept = [row for row in rows if int(row[0]) <= self.num_timesteps]
+        if kept and int(kept[-1][0]) == self.num_timesteps:
+            self._last = self.num_timesteps
         if len(kept) < len(rows):
             with open(self.csv_path, "w", newline="") as f:
                 csv.writer(f).writerows([header, *kept])

@@ -87,3 +87,5 @@ def test_a_resumed_evaluation_drops_the_rows_past_its_checkpoint(tmp_path: Path)
     callback.num_timesteps = 256  # the checkpoint's: the evaluation at 384 came after it
     callback._drop_later_rows()
     assert [line.split(",")[0] for line in csv_path.read_text().splitlines()] == ["timesteps", "128", "256"]
+    callback._on_training_end()  # a resume with no steps left: the row at 256 stands for the model, not scored again
+    assert len(csv_path.read_text().splitlines()) == 3
