@@ -11,6 +11,7 @@ import ast
 import contextlib
 import functools
 import inspect
+import json
 import pickle
 import shutil
 import time
@@ -32,7 +33,6 @@ from dovs_gym.scenarios import SCENARIOS
 from train.agent import stacked_space
 from train.callbacks import HarnessEvalCallback, UpdateThreads, available_cores, torch_threads
 from train.config import (
-    CHECKPOINT,
     algorithm,
     algorithm_kwargs,
     check_algo,
@@ -392,32 +392,36 @@ def _identity(config: dict[str, Any], name: str) -> Any:
 
 
 def _latest_state(out: Path, config: dict[str, Any]) -> Path:
-    """Return the model file of the run's latest state: its last complete checkpoint or its final model.
+    """Return the model file of the run's latest state: the one of the most steps among its checkpoints and its
+    final model (which a resume that crashed left as the state it started from) that a crash did not cut short, for
+    the run of ``config``.
 
-    A checkpoint is complete where its model is a whole zip and, with normalisation, its VecNormalize statistics,
-    which SB3's `CheckpointCallback` saves last, are there: a crash while one was written leaves the one before it
-    as the latest (a replay buffer cut short is refilled, `_restore_replay_buffer`)."""
+    A file is whole where it reads back whole and, with normalisation, its VecNormalize statistics, which SB3's
+    `CheckpointCallback` and the run's end save after the model, are there (a replay buffer cut short is refilled,
+    `_restore_replay_buffer`)."""
     candidates: list[tuple[int, Path]] = []
-    for path in (out / "checkpoints").glob("model_*_steps.zip"):
-        match = CHECKPOINT.fullmatch(path.stem)
+    paths = [*(out / "checkpoints").glob("model_*_steps.zip"), out / "model.zip"]
+    for path in paths:
         normalized = not config.get("normalize") or companion(path, "vecnormalize.pkl").is_file()
-        if match and _whole_zip(path) and normalized:
-            candidates.append((int(match.group(1)), path))
-    if (out / "model.zip").is_file() and config.get("status") in ("done", "interrupted"):
-        candidates.append((int(config.get("trained_timesteps", 0)), out / "model.zip"))
+        steps = _saved_timesteps(path)
+        if steps is not None and normalized:
+            candidates.append((steps, path))
     if not candidates:
         raise ValueError(f"--resume: {out} holds neither a checkpoint nor a finished model")
     return max(candidates)[1]
 
 
-def _whole_zip(path: Path) -> bool:
-    """Return whether ``path`` is a saved SB3 model whose every member reads back whole (its CRCs check). A file cut
-    short can still end inside a zip of its own, the torch file of the policy, which holds no ``data``."""
+def _saved_timesteps(path: Path) -> int | None:
+    """Return the steps trained of the SB3 model saved at ``path`` (its ``data``'s ``num_timesteps``), None where the
+    file is not there or not whole (its every member's CRC checked: a file cut short can still end inside a zip of its
+    own, the torch file of the policy)."""
     try:
         with zipfile.ZipFile(path) as archive:
-            return "data" in archive.namelist() and archive.testzip() is None
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError):
-        return False
+            if archive.testzip() is not None:
+                return None
+            return int(json.loads(archive.read("data"))["num_timesteps"])
+    except (zipfile.BadZipFile, KeyError, EOFError, OSError, ValueError):
+        return None
 
 
 def _make_env(shield: dict[str, Any] | None = None, **kwargs: Any) -> gym.Env[Any, Any]:

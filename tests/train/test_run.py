@@ -166,16 +166,17 @@ def test_occupied_folder_is_refused_unless_resume_or_force(tmp_path: Path, hyper
         train(settings(tmp_path / "empty", hyperparams, resume=True))
 
 
-def test_a_resume_passes_over_a_checkpoint_a_crash_cut_short(tiny_run: Path, tmp_path: Path) -> None:
+def test_a_resume_passes_over_a_state_a_crash_cut_short(tiny_run: Path, tmp_path: Path) -> None:
     out = tmp_path / "crashed"
     shutil.copytree(tiny_run.parent, out)
-    config = {**read_config(out / "model.zip"), "status": "running"}  # a crash: the final model is not the state
+    config = {**read_config(out / "model.zip"), "status": "running"}  # a resume that crashed before it saved
     checkpoints = out / "checkpoints"
-    assert _latest_state(out, config) == checkpoints / "model_2048_steps.zip"
-    companion(checkpoints / "model_2048_steps.zip", "vecnormalize.pkl").unlink()  # cut before its statistics
+    (checkpoints / "model_2048_steps.zip").unlink()
+    assert _latest_state(out, config) == out / "model.zip"  # the state that resume started from, 2048 steps
+    whole = (out / "model.zip").read_bytes()
+    (out / "model.zip").write_bytes(whole[: len(whole) // 2])  # cut inside the model (in its policy's own zip)
     assert _latest_state(out, config) == checkpoints / "model_1024_steps.zip"
-    whole = (checkpoints / "model_1024_steps.zip").read_bytes()
-    (checkpoints / "model_1024_steps.zip").write_bytes(whole[: len(whole) // 2])  # cut inside the model
+    companion(checkpoints / "model_1024_steps.zip", "vecnormalize.pkl").unlink()  # cut before its statistics
     with pytest.raises(ValueError, match="neither a checkpoint nor a finished model"):
         _latest_state(out, config)
 
