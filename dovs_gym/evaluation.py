@@ -479,11 +479,13 @@ def _module_file(name: str, folders: Mapping[str, Path | None]) -> Path | None:
 
 
 def source_commit() -> str | None:
-    """Return the git commit (``HEAD``) of the checkout dovs_gym runs from, None if it is not a git checkout."""
+    """Return the git commit (``HEAD``) of the checkout dovs_gym runs from, None if it is not a git checkout of its
+    own (an install inside another repository, a virtual environment in a project's folder, say, is not)."""
+    package = Path(__file__).resolve().parent
     try:
         result = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
+            ["git", "rev-parse", "--show-toplevel", "HEAD"],
+            cwd=package,
             capture_output=True,
             text=True,
             timeout=10,
@@ -491,8 +493,10 @@ def source_commit() -> str | None:
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    commit = result.stdout.strip()
-    return commit if result.returncode == 0 and commit else None
+    lines = result.stdout.splitlines()
+    if result.returncode != 0 or len(lines) != 2 or Path(lines[0]).resolve() != package.parent:
+        return None
+    return lines[1]
 
 
 # --- running many episodes ----------------------------------------------------------------------------------------
@@ -616,9 +620,9 @@ def _json_lines(path: Path) -> list[Any]:
 
 
 def evaluate(
-    policy: str | Policy,
+    policy: str | os.PathLike[str] | Policy,
     *,
-    scenario: str | Mapping[str, Any] = "crossing",
+    scenario: str | os.PathLike[str] | Mapping[str, Any] = "crossing",
     n_obstacles: int | None = None,
     episodes: int = 100,
     seed: int = 0,
@@ -636,9 +640,9 @@ def evaluate(
     """Return the evaluation of ``policy`` on episodes seeded ``seed``, ``seed + 1``, ..., ``seed + episodes - 1``.
 
     Args:
-        policy: a policy's name (`policy_names`), a saved policy's path (a trained agent's ``.zip``), or a policy
-            object (it must pickle for ``jobs > 1`` or Ray).
-        scenario: a scenario family's name, a scene file's path, or a scene mapping.
+        policy: a policy's name (`policy_names`), a saved policy's path (a trained agent's ``.zip``; a string or a
+            path-like), or a policy object (it must pickle for ``jobs > 1`` or Ray).
+        scenario: a scenario family's name, a scene file's path (a string or a path-like), or a scene mapping.
         n_obstacles: the moving obstacles (None: the scenario's default).
         episodes: how many episodes.
         seed: the first episode's seed.
@@ -658,6 +662,9 @@ def evaluate(
             ``"error"`` (a ValueError), or ``"ignore"`` it and start afresh.
         progress: show a progress bar.
     """
+    # Paths as the strings the records, the env and the loaders take.
+    policy = os.fspath(policy) if isinstance(policy, os.PathLike) else policy
+    scenario = os.fspath(scenario) if isinstance(scenario, os.PathLike) else scenario
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:

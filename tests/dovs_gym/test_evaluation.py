@@ -470,3 +470,23 @@ def test_discomfort_counts_the_steps_closer_than_two_decimetres() -> None:
     assert episode.outcome == "collision" and 0 < episode.discomfort_steps < episode.steps
     assert episode.discomfort_steps == sum(gap < 0.2 for gap in clearances)
     assert any(0.2 <= gap < 0.5 for gap in clearances)  # steps near, but not that near, are not counted
+
+
+def test_an_install_inside_another_repository_records_no_commit(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dovs_gym import evaluation
+
+    project = tmp_path / "project"
+    (project / ".venv" / "dovs_gym").mkdir(parents=True)
+    git = ["git", "-C", str(project), "-c", "user.name=u", "-c", "user.email=u@e"]
+    subprocess.run([*git, "init", "-q"], check=True)
+    subprocess.run([*git, "commit", "-q", "--allow-empty", "-m", "theirs"], check=True)
+    monkeypatch.setattr(evaluation, "__file__", str(project / ".venv" / "dovs_gym" / "evaluation.py"))
+    assert evaluation.source_commit() is None  # not the project's commit
+
+
+def test_paths_are_taken_as_path_likes(tmp_path: Path) -> None:
+    result = evaluate("goal", scenario=ROOT / "examples" / "scenes" / "waypoints.yml", episodes=1)
+    result.write_json(tmp_path / "goal.json")
+    assert json.loads((tmp_path / "goal.json").read_text())["scenario"] == str(ROOT / "examples/scenes/waypoints.yml")
