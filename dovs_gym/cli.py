@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from dovs_gym import ENV_ID
-from dovs_gym.evaluation import BACKENDS
+from dovs_gym.evaluation import BACKENDS, shipped_agents
 from dovs_gym.scenarios import SCENARIOS
 
 if TYPE_CHECKING:
@@ -348,45 +348,33 @@ def _shield_flags(command: argparse.ArgumentParser) -> None:
     )
 
 
-def _shipped_agents() -> dict[str, Path]:
-    """Return the trained agents that the installed ``train`` package ships, ``train/agents/NAME.zip`` by NAME
-    (none where it is not installed), found without importing it (which imports stable-baselines3)."""
-    spec = importlib.util.find_spec("train")
-    locations = spec.submodule_search_locations if spec is not None else None
-    agents = (path for location in locations or () for path in sorted(Path(location, "agents").glob("*.zip")))
-    return {path.stem: path for path in agents}
-
-
 def _policy_argument(text: str) -> str:
-    """Return a ``--policy`` argument as `make_policy` takes it: a shipped agent's name (`_shipped_agents`) as its
-    file's path (relative to the working directory where it lies inside it), anything else as it is (a policy's
-    name comes first, then a file of that name).
+    """Return a ``--policy`` argument as `make_policy` takes it: a policy's name as it is, else a shipped agent's
+    name (`dovs_gym.evaluation.shipped_agents`) as its file's path (relative to the working directory where it lies
+    inside it), else a saved policy's path (a name with a suffix) as it is.
 
     Raises:
-        argparse.ArgumentTypeError: a name without a suffix that names none of them.
+        argparse.ArgumentTypeError: a name without a suffix that names no policy and no shipped agent.
     """
     from dovs_gym.evaluation import policy_names
 
-    names, agents = policy_names(), _shipped_agents()
-    agent = agents.get(text)
-    if text in names or Path(text).exists() or (agent is None and Path(text).suffix):
+    names, agents = policy_names(), shipped_agents()
+    if text in names or (text not in agents and Path(text).suffix):
         return text
-    if agent is None:
+    if text not in agents:
         raise argparse.ArgumentTypeError(
             f"unknown policy {text!r}: give a policy's name ({', '.join(names) or 'none installed'}), a shipped "
             f"agent's name ({', '.join(agents) or 'none installed'}) or a saved agent's path (.zip)"
         )
-    try:
-        return str(agent.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(agent)
+    agent = agents[text].absolute()
+    return str(agent.relative_to(Path.cwd())) if agent.is_relative_to(Path.cwd()) else str(agent)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and run the command."""
     parser = argparse.ArgumentParser(prog="dovs-gym", description="dovs-gym: planners among moving obstacles")
     scenario_help = f"a scenario family ({', '.join(sorted(SCENARIOS))}) or a scene file (.yml, .json)"
-    shipped = ", ".join(_shipped_agents()) or "none installed"
+    shipped = ", ".join(shipped_agents()) or "none installed"
     policy_help = (
         "a policy's name (dovs, dwa, vo, orca, goal, or an entry point of 'dovs_gym.policies'), a shipped agent's "
         f"name ({shipped}: train/agents/NAME.zip), or a saved agent's .zip"

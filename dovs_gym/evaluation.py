@@ -59,6 +59,7 @@ __all__ = [
     "run_episode",
     "run_seeds",
     "scene_fingerprint",
+    "shipped_agents",
     "source_commit",
     "source_fingerprint",
     "summarize",
@@ -317,6 +318,16 @@ def policy_names() -> list[str]:
     return sorted(_entry_points(POLICY_GROUP))
 
 
+def shipped_agents() -> dict[str, Path]:
+    """Return the files of the trained agents that the installed ``train`` package ships, ``train/agents/NAME.zip``
+    by NAME, sorted (none where it is not installed), found without importing it (which imports stable-baselines3).
+    `make_policy` takes such a file's path (as a string): loading it needs the ``rl`` extra."""
+    spec = importlib.util.find_spec("train")
+    locations = spec.submodule_search_locations if spec is not None else None
+    agents = (path for location in locations or () for path in sorted(Path(location, "agents").glob("*.zip")))
+    return {path.stem: path for path in agents}
+
+
 def make_policy(policy: str, env: gym.Env[Any, Any], **kwargs: Any) -> Policy:
     """Return the policy ``policy`` for ``env``, built with the options ``kwargs``.
 
@@ -479,24 +490,22 @@ def _module_file(name: str, folders: Mapping[str, Path | None]) -> Path | None:
 
 
 def source_commit() -> str | None:
-    """Return the git commit (``HEAD``) of the checkout dovs_gym runs from, None if it is not a git checkout of its
-    own (an install inside another repository, a virtual environment in a project's folder, say, is not)."""
+    """Return the git commit (``HEAD``) of the checkout dovs_gym runs from, None where its code is not tracked by one
+    (not a git checkout, or an install inside another repository: a virtual environment in a project's folder)."""
     package = Path(__file__).resolve().parent
-    try:
-        result = subprocess.run(
-            ["git", "rev-parse", "--show-toplevel", "HEAD"],
-            cwd=package,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=False,
-        )
-    except (OSError, subprocess.SubprocessError):
+
+    def git(*arguments: str) -> str | None:
+        try:
+            result = subprocess.run(
+                ["git", *arguments], cwd=package, capture_output=True, text=True, timeout=10, check=False
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return result.stdout.strip() if result.returncode == 0 else None
+
+    if git("ls-files", "--error-unmatch", Path(__file__).name) is None:
         return None
-    lines = result.stdout.splitlines()
-    if result.returncode != 0 or len(lines) != 2 or Path(lines[0]).resolve() != package.parent:
-        return None
-    return lines[1]
+    return git("rev-parse", "HEAD") or None
 
 
 # --- running many episodes ----------------------------------------------------------------------------------------

@@ -84,14 +84,15 @@ def init_ray(address: str | None = None) -> Any:
 
 def anchored(work: Work) -> Work:
     """Return the work with the paths of its saved policy and its scene file made absolute: a worker on another node
-    starts in a folder of its own, and finds a file only at the same absolute path (``docs/scaleout.md``). A policy's
-    or a scenario family's name stays a name."""
+    starts in a folder of its own, and finds a file only at the same absolute path (``docs/scaleout.md``; symbolic
+    links are kept, since a node may have the link and not the target). A policy's or a scenario family's name stays
+    a name."""
     policy, env_kwargs = work.policy, work.env_kwargs
     if isinstance(policy, str) and policy not in policy_names() and Path(policy).is_file():
-        policy = str(Path(policy).resolve())
+        policy = str(Path(policy).absolute())
     scenario = env_kwargs.get("scenario")
     if isinstance(scenario, str) and scenario not in SCENARIOS and Path(scenario).is_file():
-        env_kwargs = {**env_kwargs, "scenario": str(Path(scenario).resolve())}
+        env_kwargs = {**env_kwargs, "scenario": str(Path(scenario).absolute())}
     return dataclasses.replace(work, policy=policy, env_kwargs=env_kwargs)
 
 

@@ -14,12 +14,21 @@ from train.observations import OBSERVATION_TYPES
 
 
 def _trained_agent(text: str) -> Path:
-    """Return ``-i``'s model file: the path given, or where none is and the text has no suffix, the shipped agent of
-    that name (``train/agents/NAME.zip``, as ``dovs-gym evaluate --policy NAME`` takes it)."""
-    from train.ship import AGENTS_DIR
+    """Return ``-i``'s model file: a shipped agent's name (`dovs_gym.evaluation.shipped_agents`) as its file, else
+    the path given, as ``dovs-gym evaluate --policy`` takes them.
 
-    path, shipped = Path(text), AGENTS_DIR / f"{text}.zip"
-    return shipped if not path.exists() and not path.suffix and shipped.is_file() else path
+    Raises:
+        argparse.ArgumentTypeError: a name without a suffix that names no shipped agent.
+    """
+    from dovs_gym.evaluation import shipped_agents
+
+    agents = shipped_agents()
+    if text in agents:
+        return agents[text]
+    if not Path(text).suffix:
+        known = ", ".join(agents) or "none installed"
+        raise argparse.ArgumentTypeError(f"no shipped agent {text!r} ({known}): give a model's path (.zip)")
+    return Path(text)
 
 
 def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:

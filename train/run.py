@@ -12,16 +12,19 @@ import contextlib
 import functools
 import inspect
 import json
+import os
 import pickle
 import shutil
 import time
 import warnings
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -54,6 +57,9 @@ ARTIFACTS = (
     "config.yml",
     "vecnormalize.pkl",
     "replay_buffer.pkl",
+    "model.partial.zip",
+    "vecnormalize.partial.pkl",
+    "replay_buffer.partial.pkl",
     "checkpoints",
     "tb",
     "evaluations.csv",
@@ -278,14 +284,7 @@ def _train(settings: RunSettings) -> Path:
             # Ctrl-C (SIGINT) stops the run early but keeps it: the model as it stands is saved like a finished one.
             status = "interrupted"
         wall = time.perf_counter() - began
-        model.save(out / "model.zip")
-        if settings.save_replay_buffer:
-            model.save_replay_buffer(out / "replay_buffer.pkl")  # type: ignore[attr-defined]
-        else:  # one of an earlier stretch of the run is not this model's
-            (out / "replay_buffer.pkl").unlink(missing_ok=True)
-        normalizer = model.get_vec_normalize_env()
-        if normalizer is not None:
-            normalizer.save(str(out / "vecnormalize.pkl"))
+        _save_final_state(model, out, settings.save_replay_buffer)
         config.update(
             status=status,
             trained_timesteps=model.num_timesteps,
@@ -375,6 +374,28 @@ def _prepare_folder(out: Path, config: dict[str, Any], settings: RunSettings) ->
             shutil.rmtree(path) if path.is_dir() else path.unlink()
     out.mkdir(parents=True, exist_ok=True)
     return None
+
+
+def _save_final_state(model: BaseAlgorithm, out: Path, replay_buffer: bool) -> None:
+    """Save the run's final state in ``out``: the replay buffer (with ``replay_buffer``; else one of an earlier
+    stretch, not this model's, is removed) and the VecNormalize statistics, then the model, each written whole
+    before it replaces the one before (a crash leaves the last state whole, or the new model with the files of its
+    own stretch)."""
+
+    def whole(name: str, save: Callable[[str], None]) -> None:
+        stem, _, suffix = name.rpartition(".")
+        partial = out / f"{stem}.partial.{suffix}"
+        save(str(partial))
+        os.replace(partial, out / name)
+
+    if replay_buffer:
+        whole("replay_buffer.pkl", model.save_replay_buffer)  # type: ignore[attr-defined]
+    else:
+        (out / "replay_buffer.pkl").unlink(missing_ok=True)
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None:
+        whole("vecnormalize.pkl", normalizer.save)
+    whole("model.zip", model.save)
 
 
 def _close(venv: VecEnv) -> None:
@@ -498,13 +519,22 @@ def _make_model(
     model = algo.load(start, env=venv, tensorboard_log=str(out / "tb"), device="cpu")
     # Loading seeds the model and the envs with the run's seed again: the resumed stretch draws on from other seeds
     # than the run's first episodes (SB3 saves no random state to go on from).
-    model.set_random_seed(settings.seed + model.num_timesteps)
+    model.set_random_seed(_resumed_seed(settings.seed, model.num_timesteps))
     if isinstance(model, OffPolicyAlgorithm):
         starts = algorithm_kwargs(section, venv.action_space.shape[0]).get(  # type: ignore[index]
             "learning_starts", inspect.signature(algo).parameters["learning_starts"].default
         )
         _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"), int(starts))
     return model
+
+
+def _resumed_seed(seed: int, timesteps: int) -> int:
+    """Return the seed of a run of ``seed`` resumed after ``timesteps`` steps: drawn from both (`numpy.random.
+    SeedSequence`), in [2^31, 2^32), away from every seed range the project names (the tables' 0..., the
+    evaluations' and validations' 1,000,000... and 2,000,000..., the demonstrations' 3,000,000...), and from the
+    run's own first episodes."""
+    drawn = int(np.random.SeedSequence([seed, timesteps]).generate_state(1)[0])
+    return drawn | (1 << 31)
 
 
 def _policy_name(section: dict[str, Any], obs: str) -> str:

@@ -180,18 +180,30 @@ def test_a_shipped_agent_goes_by_its_name(tmp_path: Path, monkeypatch: pytest.Mo
         main(["evaluate", "--policy", "no_such_agent"])
     assert error.value.code == 2 and "ppo_dovs" in capsys.readouterr().err
     monkeypatch.chdir(tmp_path)  # outside the checkout: the file's absolute path
+    (tmp_path / "ppo_dovs").mkdir()  # a folder of that name (a run's, say) is no policy: the agent comes first
     assert _policy_argument("ppo_dovs") == str(ROOT / "train" / "agents" / "ppo_dovs.zip")
-    (tmp_path / "ppo_dovs").write_text("")
-    assert _policy_argument("ppo_dovs") == "ppo_dovs"  # a file of that name comes first
 
 
 def test_the_wheel_ships_the_agents(tmp_path: Path) -> None:
     """An install from the wheel has every shipped agent's files (model, config, learning curve, eval JSON), the
-    hyperparameter files and the scene schema, as the checkout has them."""
+    hyperparameter files and the scene schema, as the checkout has them. Built from a copy of the checkout's files
+    (those git tracks or would), so that no build folder of an earlier build lends it files."""
+    import shutil
     import zipfile
 
+    listed = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT,
+        capture_output=True,
+        check=True,
+    )
+    source = tmp_path / "source"
+    for name in filter(None, listed.stdout.decode().split("\0")):
+        if (ROOT / name).is_file():
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, source / name)
     build = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path)]
-    subprocess.run([*build, str(ROOT)], check=True, capture_output=True)
+    subprocess.run([*build, str(source)], check=True, capture_output=True)
     (wheel,) = tmp_path.glob("dovs_gym-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     shipped = {f"train/agents/{path.name}" for path in (ROOT / "train" / "agents").iterdir()}

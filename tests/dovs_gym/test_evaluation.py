@@ -490,3 +490,5 @@ def test_paths_are_taken_as_path_likes(tmp_path: Path) -> None:
     result = evaluate("goal", scenario=ROOT / "examples" / "scenes" / "waypoints.yml", episodes=1)
     result.write_json(tmp_path / "goal.json")
     assert json.loads((tmp_path / "goal.json").read_text())["scenario"] == str(ROOT / "examples/scenes/waypoints.yml")
+    agent = evaluate(ROOT / "train" / "agents" / "ppo_dovs.zip", n_obstacles=0, episodes=1)
+    assert agent.policy == str(ROOT / "train" / "agents" / "ppo_dovs.zip") and agent.episodes == 1

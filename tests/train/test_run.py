@@ -28,6 +28,7 @@ from train.run import (
     _latest_state,
     _normalize_kwargs,
     _restore_replay_buffer,
+    _resumed_seed,
     default_vec_env,
     train,
 )
@@ -86,6 +87,7 @@ def test_tiny_run_writes_what_rebuilds_it(tiny_run: Path) -> None:
     out = tiny_run.parent
     for name in ("model.zip", "config.yml", "vecnormalize.pkl", "evaluations.csv", "learning_curve.png"):
         assert (out / name).is_file(), name
+    assert not list(out.glob("*.partial.*"))  # each written whole, then put in place
     assert sorted(p.name for p in (out / "checkpoints").glob("*.zip")) == [
         "model_1024_steps.zip",
         "model_2048_steps.zip",
@@ -181,6 +183,11 @@ def test_a_resume_passes_over_a_state_a_crash_cut_short(tiny_run: Path, tmp_path
         _latest_state(out, config)
 
 
+def test_a_resumed_stretch_draws_from_seeds_no_table_uses() -> None:
+    seeds = {_resumed_seed(seed, steps) for seed in (0, 1) for steps in (100_000, 1_000_000, 1_000_001)}
+    assert len(seeds) == 6 and all(2**31 <= seed < 2**32 for seed in seeds)
+
+
 def test_envs_that_ctrl_c_stopped_close_without_an_error() -> None:
     class Stopped(DummyVecEnv):
         def close(self) -> None:
@@ -264,7 +271,8 @@ def test_a_run_goes_on_from_a_trained_agent_with_its_own_hyperparameters(tiny_ru
     assert parse(["--algo", "ppo", "--out", "x", "-i", str(tiny_run)]).trained_agent == tiny_run
     shipped = parse(["--algo", "ppo", "--out", "x", "-i", "ppo_dovs"]).trained_agent  # a shipped agent, by its name
     assert shipped == AGENTS_DIR / "ppo_dovs.zip" and shipped.is_file()
-    assert parse(["--algo", "ppo", "--out", "x", "-i", "no_such_agent"]).trained_agent == Path("no_such_agent")
+    with pytest.raises(SystemExit):  # argparse's error, naming the shipped agents
+        parse(["--algo", "ppo", "--out", "x", "-i", "no_such_agent"])
 
 
 def _fit(path: Path, section: dict[str, Any], n_obstacles: int = 6, algo: str = "ppo") -> dict[str, str]:
@@ -429,6 +437,7 @@ def test_off_policy_algorithms_train_and_reload(algo: str, tmp_path: Path) -> No
     cut.write_bytes(buffer.read_bytes()[: buffer.stat().st_size // 2])
     with pytest.warns(UserWarning, match="cut short"):
         _restore_replay_buffer(resumed, cut, 64)
+    assert resumed.learning_starts == 64 + 80
     # A shipped agent leaves out the state of every optimizer (the actor's and the critic's, SAC's entropy's).
     from train.ship import ship
 
