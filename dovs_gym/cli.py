@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from dovs_gym import ENV_ID
-from dovs_gym.evaluation import BACKENDS, shipped_agents
+from dovs_gym.evaluation import BACKENDS, shipped_agents, write_atomically
 from dovs_gym.scenarios import SCENARIOS
 
 if TYPE_CHECKING:
@@ -162,7 +162,6 @@ def benchmark(args: argparse.Namespace) -> None:
         read_suite,
         run_suite,
     )
-    from dovs_gym.evaluation import _write_atomically
 
     out = Path(args.out)
     options = _json_object("benchmark", "--policy-kwargs", args.policy_kwargs)
@@ -190,19 +189,20 @@ def benchmark(args: argparse.Namespace) -> None:
     documents = {**read_suite(out, args.episodes, args.seed, args.suite), **ran}
     if args.suite == "ladder":
         table, written = ladder_table(documents, args.episodes, args.seed), ["ladder.md", "ladder_success.png"]
-        (out / "ladder.md").write_text(table + "\n")
-        (out / "leaderboard.md").write_text(leaderboard(documents, args.episodes, args.seed, "ladder") + "\n")
+        board = leaderboard(documents, args.episodes, args.seed, "ladder")
+        write_atomically(out / "ladder.md", lambda f: f.write(table + "\n"))
+        write_atomically(out / "leaderboard.md", lambda f: f.write(board + "\n"))
         plot_ladder(documents, out)
         written += ["ladder_time.png", "leaderboard.md"]
         if any(name == "circle_crossing" for _, name in documents):
             crowdnav = out / "crowdnav.md"
             # Written whole or not at all: its rows of earlier runs (the previous file's) exist nowhere else.
             text = crowdnav_table(documents, crowdnav.read_text() if crowdnav.is_file() else None)
-            _write_atomically(crowdnav, lambda f: f.write(text))
+            write_atomically(crowdnav, lambda f: f.write(text))
             written.append("crowdnav.md")
     else:
         table, written = leaderboard(documents, args.episodes, args.seed), ["leaderboard.md"]
-        (out / "leaderboard.md").write_text(table + "\n")
+        write_atomically(out / "leaderboard.md", lambda f: f.write(table + "\n"))
         plot_suite(documents, out)
         written += ["success_vs_obstacles.png", "time_to_goal.png"]
     print(table)

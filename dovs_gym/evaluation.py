@@ -63,6 +63,7 @@ __all__ = [
     "source_commit",
     "source_fingerprint",
     "summarize",
+    "write_atomically",
 ]
 
 POLICY_GROUP = "dovs_gym.policies"
@@ -274,7 +275,7 @@ class Evaluation:
 
     def write_json(self, path: str | os.PathLike[str]) -> None:
         """Write the evaluation as JSON, atomically (a reader never sees a half-written file)."""
-        _write_atomically(path, lambda f: json.dump(self.to_dict(), f, indent=2, allow_nan=False))
+        write_atomically(path, lambda f: json.dump(self.to_dict(), f, indent=2, allow_nan=False))
 
     def write_csv(self, path: str | os.PathLike[str]) -> None:
         """Write one row per episode as CSV, atomically."""
@@ -284,7 +285,7 @@ class Evaluation:
             writer.writeheader()
             writer.writerows(record.row() for record in self.records)
 
-        _write_atomically(path, write)
+        write_atomically(path, write)
 
     def table(self) -> str:
         """Return the metrics as a small aligned text table."""
@@ -294,7 +295,9 @@ class Evaluation:
         return "\n".join(lines)
 
 
-def _write_atomically(path: str | os.PathLike[str], write: Callable[[Any], None]) -> None:
+def write_atomically(path: str | os.PathLike[str], write: Callable[[Any], None]) -> None:
+    """Write the file ``path`` whole or not at all: ``write`` writes the text into an open file beside it, which then
+    replaces it (a crash, or an error in ``write``, leaves the file as it was). The folder is made where missing."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile("w", dir=target.parent, suffix=".tmp", delete=False, newline="") as f:
@@ -600,7 +603,7 @@ class RecordLog:
             for record in records.values():
                 f.write(json.dumps(asdict(record)) + "\n")
 
-        _write_atomically(self.path, write)
+        write_atomically(self.path, write)
 
     def append(self, record: EpisodeRecord) -> None:
         """Add one record to the file."""

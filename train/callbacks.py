@@ -13,7 +13,7 @@ from typing import Any
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
-from dovs_gym.evaluation import evaluate
+from dovs_gym.evaluation import evaluate, write_atomically
 from train.agent import Agent
 
 __all__ = ["EVALUATION_FIELDS", "HarnessEvalCallback", "UpdateThreads", "available_cores", "torch_threads"]
@@ -82,8 +82,7 @@ class HarnessEvalCallback(BaseCallback):
         if kept and int(kept[-1][0]) == self.num_timesteps:
             self._last = self.num_timesteps
         if len(kept) < len(rows):
-            with open(self.csv_path, "w", newline="") as f:
-                csv.writer(f).writerows([header, *kept])
+            write_atomically(self.csv_path, lambda f: csv.writer(f).writerows([header, *kept]))
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:

@@ -25,6 +25,8 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+from dovs_gym.evaluation import write_atomically
+
 __all__ = [
     "ALGOS",
     "CHECKPOINT",
@@ -218,9 +220,10 @@ def companion(model_path: str | Path, name: str) -> Path:
 
 
 def write_config(path: str | Path, config: Mapping[str, Any]) -> None:
-    """Write a run's config as YAML, keys in their given order."""
-    with open(path, "w") as f:
-        yaml.dump(dict(config), f, Dumper=_NoAliases, sort_keys=False, default_flow_style=None, width=120)
+    """Write a run's config as YAML, keys in their given order, whole or not at all (resume, `load_agent` and ship
+    read it)."""
+    text = yaml.dump(dict(config), Dumper=_NoAliases, sort_keys=False, default_flow_style=None, width=120)
+    write_atomically(path, lambda f: f.write(text))
 
 
 class _NoAliases(yaml.SafeDumper):

@@ -45,7 +45,7 @@ from typing import Any
 
 import yaml
 
-from dovs_gym.evaluation import evaluate
+from dovs_gym.evaluation import evaluate, write_atomically
 from train.config import algorithm_kwargs_allowed, load_hyperparams, read_config
 from train.run import ARTIFACTS, RunSettings, train
 from train.trained_agent import agent_sha256
@@ -180,8 +180,8 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
     if not same:  # the folder's run is another trial's (or another section's): it goes before this one is named
         _remove_run(folder)
     status = read_config(folder / "model.zip").get("status") if (folder / "config.yml").is_file() else None
-    recorded.write_text(yaml.safe_dump(trial, sort_keys=False))
-    hyperparams.write_text(yaml.safe_dump(section, sort_keys=False))
+    write_atomically(recorded, lambda f: f.write(yaml.safe_dump(trial, sort_keys=False)))
+    write_atomically(hyperparams, lambda f: f.write(yaml.safe_dump(section, sort_keys=False)))
     settings = {k: v for k, v in trial.items() if k in RUN_KEYS and k != "hyperparams"}
     if settings.get("trained_agent") is not None:  # a path, as RunSettings takes it (the trial holds text)
         settings["trained_agent"] = Path(settings["trained_agent"])
@@ -218,7 +218,7 @@ def run_trial(sweep: Sweep, index: int) -> dict[str, float]:
         "wall_time_s": float(config.get("wall_time_s", 0.0)) + float(imitation.get("wall_time_s", 0.0)),
     }
     document = {"trial": trial, "section": section, "validation": sweep.validation, "metrics": metrics}
-    validation_file.write_text(json.dumps(document, indent=2))
+    write_atomically(validation_file, lambda f: json.dump(document, f, indent=2))
     return metrics
 
 
@@ -249,7 +249,8 @@ def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None) 
         results = [run_trial(sweep, index) for index in range(len(sweep.trials))]
     else:
         results = _tune(sweep, address)
-    (sweep.out / "trials.md").write_text(trials_table(sweep, results))
+    table = trials_table(sweep, results)
+    write_atomically(sweep.out / "trials.md", lambda f: f.write(table))
     return results
 
 

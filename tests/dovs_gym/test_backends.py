@@ -122,12 +122,12 @@ def test_a_benchmark_cell_keeps_a_log_that_holds_other_seeds(tmp_path: Path) -> 
 
 
 def test_a_failed_write_leaves_no_temporary_file(tmp_path: Path) -> None:
-    from dovs_gym.evaluation import _write_atomically
+    from dovs_gym.evaluation import write_atomically
 
     def failing(f: Any) -> None:
         f.write("half")
         raise TypeError("not JSON")
 
     with pytest.raises(TypeError):
-        _write_atomically(tmp_path / "out.json", failing)
+        write_atomically(tmp_path / "out.json", failing)
     assert list(tmp_path.iterdir()) == []
