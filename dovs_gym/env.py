@@ -208,8 +208,11 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             self.scenario = str(scenario) if not isinstance(scenario, Mapping) else "<mapping>"
             self.config = ScenarioConfig(robot_radius=self.robot.radius, robot_speed=self.robot.v_max)
             n_total = max(len(scene.obstacles) for scene in self.suite)
-            for scene in self.suite:
-                _require_goal_beyond_start(_start_goal_distance(scene), self.goal_radius)
+            for k, scene in enumerate(self.suite):
+                try:
+                    _require_goal_beyond_start(_start_goal_distance(scene), self.goal_radius)
+                except ValueError as error:
+                    raise ValueError(f"{self.scenario}: scene {k + 1} of {len(self.suite)}: {error}") from None
             widest = max([MAX_OBSTACLE_WIDTH, *(_width(o.vertices) for sc in self.suite for o in sc.obstacles)])
             crowd = any(isinstance(o.model, CrowdMotion) for sc in self.suite for o in sc.obstacles)
         if robot_visible and not crowd:  # False, the contract's default, asks nothing of any scenario

@@ -123,13 +123,21 @@ def load_scenes(source: str | os.PathLike[str] | Mapping[str, Any], *, robot_rad
         raise ValueError(f"{name}: {where}{fault.problem}") from None
 
 
-def check_scene_file(path: str | os.PathLike[str], *, robot_radius: float = 0.3) -> str:
+def check_scene_file(path: str | os.PathLike[str], *, robot_radius: float = 0.3, goal_radius: float = 0.3) -> str:
     """Return a one-line summary of a valid scene file: its scenes, obstacle counts and motions.
 
     For example ``suite.yml: 3 scenes, 2-7 obstacles (static 2, linear 1, unicycle 4)``: the range is over its
-    scenes, the counts by motion over all of them. Raises `ValueError` as `load_scenes` does.
+    scenes, the counts by motion over all of them. Raises `ValueError` as `load_scenes` does, and where a scene's
+    goal is within ``goal_radius`` [m] (the env's default) of its start, which the env refuses.
     """
     scenes = load_scenes(path, robot_radius=robot_radius)
+    for k, scene in enumerate(scenes):
+        distance = math.dist(scene.start[:2], scene.goal)
+        if distance <= goal_radius:
+            raise ValueError(
+                f"{os.fspath(path)}: scene {k + 1} of {len(scenes)}: the goal is {distance:.3g} m from the start, "
+                f"within the env's goal_radius ({goal_radius:g} m): the episode would end at once"
+            )
     sizes = [len(scene.obstacles) for scene in scenes]
     counts = dict.fromkeys(MOTION_TYPES, 0)
     for scene in scenes:
@@ -205,6 +213,8 @@ def _read(path: Path) -> Any:
         raise _FieldError("", f"not valid JSON: {error}") from None
     except RecursionError:
         raise _FieldError("", "nested too deeply") from None
+    except ValueError as error:  # Python's own limit on an integer's digits, say
+        raise _FieldError("", f"not a number Python reads: {error}") from None
 
 
 def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -508,6 +518,8 @@ def _motion(value: Any, path: str, *, has_arena: bool) -> MotionSpec:
         content = _fields(value, path, required=("type", "points", "speed"), optional=("at_end",))
         items = _items(content["points"], f"{path}.points", 2, None, "points", "")
         points = tuple(_point(item, f"{path}.points[{i}]") for i, item in enumerate(items))
+        if all(point == points[0] for point in points):
+            raise _FieldError(f"{path}.points", "the route has no length: its points are all the same point")
         at_end = content.get("at_end", "loop")
         if not isinstance(at_end, str) or at_end not in AT_END:
             raise _FieldError(f"{path}.at_end", f"must be one of {', '.join(AT_END)}, got {_show(at_end)}")

@@ -6,17 +6,20 @@ from __future__ import annotations
 import copy
 import json
 import math
+import re
 import typing
 from collections.abc import Callable
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
 from numpy.typing import NDArray
 
+import dovs_gym
 from dovs_gym.crowd import OrcaSettings
 from dovs_gym.geometry import point_polygon_distance, polygons_overlap
 from dovs_gym.motion import CrowdMotion, LinearMotion, MotionSpec, StaticMotion, UnicycleMotion, WaypointMotion
@@ -268,6 +271,11 @@ BAD: dict[str, tuple[Callable[[dict[str, Any]], None], str, str]] = {
     "max_neighbors negative": (edit("crowd.max_neighbors", -1), "crowd.max_neighbors", "from 0 to"),
     "max_neighbors past RVO2's": (edit("crowd.max_neighbors", 10**20), "crowd.max_neighbors", "to 2147483647"),
     "arrival_time negative": (edit("crowd.arrival_time", -1.0), "crowd.arrival_time", ">= 0"),
+    "waypoints of no length": (
+        edit("obstacles.3.motion.points", [[6.0, 3.0], [6.0, 3.0]]),
+        "obstacles[3].motion.points",
+        "the route has no length",
+    ),
 }
 
 
@@ -583,6 +591,25 @@ def test_check_scene_file_summarises_the_file(tmp_path: Path) -> None:
     edit("obstacles.2.motion.speed", NAN)(bad)
     with pytest.raises(ValueError, match=r"obstacles\[2\]\.motion\.speed: must be a finite number >= 0"):
         check_scene_file(write(tmp_path, bad, ".yml"))
+
+
+def test_a_goal_at_the_start_is_refused_by_the_check_as_by_the_env(tmp_path: Path) -> None:
+    """The env refuses a goal within its goal_radius of the start (the episode would end at once): the check
+    does too, and both name the file and the scene."""
+    scenes = [{"goal": [5, 0], "obstacles": []}, {"goal": [0.1, 0], "obstacles": []}]
+    suite = write(tmp_path, {"scenes": scenes}, ".yml")
+    message = rf"^{re.escape(str(suite))}: scene 2 of 2: the goal is 0.1 m from the start"
+    with pytest.raises(ValueError, match=message):
+        check_scene_file(suite)
+    with pytest.raises(ValueError, match=message):
+        gym.make(dovs_gym.ENV_ID, scenario=str(suite))
+
+
+def test_a_number_past_pythons_limits_is_a_scene_error(tmp_path: Path) -> None:
+    path = tmp_path / "huge.yml"
+    path.write_text("goal: [1" + "0" * 5000 + ", 0]\nobstacles: []\n")
+    with pytest.raises(ValueError, match=rf"^{re.escape(str(path))}: not a number Python reads"):
+        load_scenes(str(path))
 
 
 # --- the schema -------------------------------------------------------------------------------------------------
