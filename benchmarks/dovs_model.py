@@ -105,7 +105,7 @@ def error_table(n_scenes: int, n_velocities: int, seed: int, n_obstacles: int) -
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenes", type=int, default=40, help="random scenes per table row")
     parser.add_argument("--velocities", type=int, default=400, help="velocities per scene for the error rates")
     parser.add_argument("--seed", type=int, default=0)

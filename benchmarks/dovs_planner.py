@@ -81,7 +81,7 @@ def timed_items(spent: dict[str, float], name: str, items: Iterator[Any]) -> Ite
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=5, help="episodes per obstacle count")
     parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu")
     parser.add_argument(

@@ -87,7 +87,7 @@ def time_bare(env: DynamicObstaclesEnv, actions: np.ndarray, episode_steps: int 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=20000, help="steps timed per configuration")
     parser.add_argument("--scenario", default="crossing")
     parser.add_argument("--repeats", type=int, default=3, help="best of this many runs per configuration")

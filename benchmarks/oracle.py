@@ -578,7 +578,7 @@ def combined(paths: Sequence[str]) -> list[SeedResult]:
 
 def main() -> None:
     global MARGIN
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default="crossing")
     parser.add_argument("--n-obstacles", type=int, default=12)
     parser.add_argument("--seeds", type=int, nargs=2, default=(0, 12), metavar=("FIRST", "END"))

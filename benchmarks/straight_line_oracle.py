@@ -70,7 +70,7 @@ def oracle_time(scene: Scene, robot: DifferentialDriveRobot, goal_radius: float,
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n-obstacles", type=int, default=12)
     parser.add_argument("--episodes", type=int, default=200, help="seeds 0, 1, ...")
     parser.add_argument(

@@ -78,7 +78,7 @@ def shield_cost(n_obstacles: int, steps: int = 400) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n-envs", type=int, default=8)
     parser.add_argument("--iterations", type=int, default=3, help="PPO iterations (SAC: as many steps) per run")
     parser.add_argument("--repeats", type=int, default=2, help="runs per row (the best is printed)")

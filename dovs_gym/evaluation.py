@@ -289,10 +289,16 @@ class Evaluation:
 
     def table(self) -> str:
         """Return the metrics as a small aligned text table."""
-        lines = [f"{self.policy} on {self.scenario} with {self.n_obstacles} obstacles, {self.episodes} episodes"]
+        obstacles, episodes = _count(self.n_obstacles, "obstacle"), _count(self.episodes, "episode")
+        lines = [f"{self.policy} on {self.scenario} with {obstacles}, {episodes}"]
         for name, value in self.metrics.items():
             lines.append(f"  {name:20s} {value:10.4g}")
         return "\n".join(lines)
+
+
+def _count(n: int, noun: str) -> str:
+    """Return ``n`` and the noun, plural but for one."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def write_atomically(path: str | os.PathLike[str], write: Callable[[Any], None]) -> None:
