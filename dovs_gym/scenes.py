@@ -121,6 +121,8 @@ def load_scenes(source: str | os.PathLike[str] | Mapping[str, Any], *, robot_rad
     except _FieldError as fault:
         where = f"{fault.path}: " if fault.path else ""
         raise ValueError(f"{name}: {where}{fault.problem}") from None
+    except RecursionError:  # a mapping nested deeper than Python's stack (a file's parser refuses it before)
+        raise ValueError(f"{name}: nested too deeply") from None
 
 
 def check_scene_file(path: str | os.PathLike[str], *, robot_radius: float = 0.3, goal_radius: float = 0.3) -> str:

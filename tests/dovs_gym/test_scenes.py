@@ -605,6 +605,14 @@ def test_a_goal_at_the_start_is_refused_by_the_check_as_by_the_env(tmp_path: Pat
         gym.make(dovs_gym.ENV_ID, scenario=str(suite))
 
 
+def test_a_mapping_nested_too_deeply_is_a_scene_error() -> None:
+    nested: list[Any] = []
+    for _ in range(100_000):
+        nested = [nested]
+    with pytest.raises(ValueError, match=r"^<mapping>: nested too deeply"):
+        load_scenes({"goal": [5, 0], "obstacles": nested})
+
+
 def test_a_number_past_pythons_limits_is_a_scene_error(tmp_path: Path) -> None:
     path = tmp_path / "huge.yml"
     path.write_text("goal: [1" + "0" * 5000 + ", 0]\nobstacles: []\n")
