@@ -174,8 +174,10 @@ def _train(settings: RunSettings) -> Path:
     if settings.scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {settings.scenario!r}; known scenarios: {', '.join(SCENARIOS)}")
     key, section = load_hyperparams(settings.algo, settings.scenario, settings.obs, settings.hyperparams)
-    n_envs = settings.n_envs if settings.n_envs is not None else int(section.get("n_envs", 8))
-    timesteps = settings.timesteps if settings.timesteps is not None else int(section.get("n_timesteps", 100_000))
+    n_envs = settings.n_envs if settings.n_envs is not None else _whole(section.get("n_envs", 8), "n_envs")
+    timesteps = settings.timesteps
+    if timesteps is None:
+        timesteps = _whole(section.get("n_timesteps", 100_000), "n_timesteps")
     if n_envs < 1 or timesteps < (0 if section.get("pretrain") is not None else 1):
         raise ValueError(
             f"n_envs and timesteps must be >= 1 (timesteps >= 0 with pretrain), got {n_envs} and {timesteps}"
@@ -526,6 +528,24 @@ def _make_model(
         )
         _restore_replay_buffer(model, companion(start, "replay_buffer.pkl"), int(starts))
     return model
+
+
+def _whole(value: Any, name: str) -> int:
+    """Return a hyperparameter file's count ``name`` as an int: a whole number, also written ``1e6`` or ``1.0e6``
+    (the zoo's files say ``!!float 1e6``, since YAML 1.1 reads a bare ``1e6`` as a string).
+
+    Raises:
+        ValueError: anything else.
+    """
+    try:
+        number = float(value) if isinstance(value, str | float) else value
+    except ValueError:
+        number = None
+    if isinstance(number, float) and number.is_integer():
+        return int(number)
+    if isinstance(number, int) and not isinstance(number, bool):
+        return number
+    raise ValueError(f"{name} must be a whole number (1000000, 1e6), got {value!r}")
 
 
 def _resumed_seed(seed: int, timesteps: int) -> int:

@@ -29,6 +29,7 @@ from train.run import (
     _normalize_kwargs,
     _restore_replay_buffer,
     _resumed_seed,
+    _whole,
     default_vec_env,
     train,
 )
@@ -181,6 +182,13 @@ def test_a_resume_passes_over_a_state_a_crash_cut_short(tiny_run: Path, tmp_path
     companion(checkpoints / "model_1024_steps.zip", "vecnormalize.pkl").unlink()  # cut before its statistics
     with pytest.raises(ValueError, match="neither a checkpoint nor a finished model"):
         _latest_state(out, config)
+
+
+def test_a_count_may_be_written_as_yaml_reads_1e6() -> None:
+    assert [_whole(value, "n_timesteps") for value in (1_000_000, "1e6", 1e6, "1.0e6")] == [1_000_000] * 4
+    for value in ("lots", 2.5, True, None):
+        with pytest.raises(ValueError, match="n_timesteps must be a whole number"):
+            _whole(value, "n_timesteps")
 
 
 def test_a_resumed_stretch_draws_from_seeds_no_table_uses() -> None:
