@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from dovs_gym import ENV_ID
-from dovs_gym.evaluation import BACKENDS, shipped_agents, write_atomically
+from dovs_gym.evaluation import BACKENDS, policy_names, shipped_agents, write_atomically
 from dovs_gym.scenarios import SCENARIOS
 
 if TYPE_CHECKING:
@@ -356,8 +356,6 @@ def _policy_argument(text: str) -> str:
     Raises:
         argparse.ArgumentTypeError: a name without a suffix that names no policy and no shipped agent.
     """
-    from dovs_gym.evaluation import policy_names
-
     names, agents = policy_names(), shipped_agents()
     if text in names or (text not in agents and Path(text).suffix):
         return text

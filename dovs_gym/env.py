@@ -28,6 +28,9 @@ from dovs_gym.scenarios import (
     ScenarioFamily,
     Scene,
     generate_scene,
+    require_goal_beyond_start,
+    require_goals_beyond_starts,
+    start_goal_distance,
 )
 from dovs_gym.world import World
 
@@ -202,17 +205,13 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             n_total = self.config.n_moving + self.config.n_static
             widest, crowd = MAX_OBSTACLE_WIDTH, self.config.motion == "crowd"
             if family.takes_goal_distance:
-                _require_goal_beyond_start(self.config.goal_distance, self.goal_radius)
+                require_goal_beyond_start(self.config.goal_distance, self.goal_radius)
         else:
             self.suite = self._load_suite(scenario, locals())
             self.scenario = str(scenario) if not isinstance(scenario, Mapping) else "<mapping>"
             self.config = ScenarioConfig(robot_radius=self.robot.radius, robot_speed=self.robot.v_max)
             n_total = max(len(scene.obstacles) for scene in self.suite)
-            for k, scene in enumerate(self.suite):
-                try:
-                    _require_goal_beyond_start(_start_goal_distance(scene), self.goal_radius)
-                except ValueError as error:
-                    raise ValueError(f"{self.scenario}: scene {k + 1} of {len(self.suite)}: {error}") from None
+            require_goals_beyond_starts(self.suite, self.goal_radius, self.scenario)
             widest = max([MAX_OBSTACLE_WIDTH, *(_width(o.vertices) for sc in self.suite for o in sc.obstacles)])
             crowd = any(isinstance(o.model, CrowdMotion) for sc in self.suite for o in sc.obstacles)
         if robot_visible and not crowd:  # False, the contract's default, asks nothing of any scenario
@@ -325,7 +324,7 @@ class DynamicObstaclesEnv(gym.Env[dict[str, Any], NDArray[np.float32]]):
             raise TypeError(f"options['scene'] must be a dovs_gym.scenarios.Scene, got {type(scene).__name__}")
         else:
             scene = self._checked_scene(scene)
-        _require_goal_beyond_start(_start_goal_distance(scene), self.goal_radius)
+        require_goal_beyond_start(start_goal_distance(scene), self.goal_radius)
         if self.robot_visible is not None:
             scene = replace(scene, crowd=replace(scene.crowd or OrcaSettings(), robot_visible=self.robot_visible))
         self.world = World(scene, self.robot, self.dt, self.substeps, self.goal_radius)
@@ -557,20 +556,6 @@ def _robot(robot: str | DifferentialDriveRobot | None) -> DifferentialDriveRobot
     if not isinstance(robot, DifferentialDriveRobot):
         raise TypeError(f"robot must be a preset's name or a DifferentialDriveRobot, got {type(robot).__name__}")
     return robot
-
-
-def _start_goal_distance(scene: Scene) -> float:
-    return math.hypot(scene.goal[0] - scene.start[0], scene.goal[1] - scene.start[1])
-
-
-def _require_goal_beyond_start(distance: float, goal_radius: float) -> None:
-    """Raise ValueError where the goal is ``distance`` [m] from the start, within ``goal_radius`` [m] of it: the
-    episode would end at the first step, whatever the robot did."""
-    if distance <= goal_radius:
-        raise ValueError(
-            f"the goal is {distance:.3g} m from the start, within goal_radius ({goal_radius:g} m): the episode would "
-            "end at once"
-        )
 
 
 def _width(vertices: NDArray[np.float64]) -> float:

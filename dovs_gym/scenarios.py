@@ -10,7 +10,7 @@ overlap at t = 0 (later they pass through each other), and no mover reaches the 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +40,9 @@ __all__ = [
     "disc",
     "generate_scene",
     "register",
+    "require_goal_beyond_start",
+    "require_goals_beyond_starts",
+    "start_goal_distance",
     "straight_run_time",
 ]
 
@@ -197,6 +200,30 @@ class ScenarioConfig:
     motion: str = "linear"
     turn_rate_range: tuple[float, float] = (0.0, 0.52)
     time_limit: float = 50.0
+
+
+def start_goal_distance(scene: Scene) -> float:
+    """Return the distance [m] from the scene's start to its goal."""
+    return math.hypot(scene.goal[0] - scene.start[0], scene.goal[1] - scene.start[1])
+
+
+def require_goal_beyond_start(distance: float, goal_radius: float) -> None:
+    """Raise ValueError where the goal is ``distance`` [m] from the start, within ``goal_radius`` [m] of it: the
+    episode would end at the first step, whatever the robot did."""
+    if distance <= goal_radius:
+        raise ValueError(
+            f"the goal is {distance:.3g} m from the start, within goal_radius ({goal_radius:g} m): the episode would "
+            "end at once"
+        )
+
+
+def require_goals_beyond_starts(scenes: Sequence[Scene], goal_radius: float, name: str) -> None:
+    """`require_goal_beyond_start` of every scene of a suite, the error naming the suite (``name``) and the scene."""
+    for k, scene in enumerate(scenes):
+        try:
+            require_goal_beyond_start(start_goal_distance(scene), goal_radius)
+        except ValueError as error:
+            raise ValueError(f"{name}: scene {k + 1} of {len(scenes)}: {error}") from None
 
 
 def straight_run_time(distance: float, speed: float, accel: float) -> float:

@@ -35,7 +35,14 @@ from dovs_gym.crowd import OrcaSettings
 from dovs_gym.geometry import point_polygon_distance
 from dovs_gym.motion import CrowdMotion, LinearMotion, MotionSpec, StaticMotion, UnicycleMotion, WaypointMotion
 from dovs_gym.robot import is_finite_real
-from dovs_gym.scenarios import MAX_VERTICES, SPEED_LIMIT, TURN_RATE_LIMIT, Obstacle, Scene
+from dovs_gym.scenarios import (
+    MAX_VERTICES,
+    SPEED_LIMIT,
+    TURN_RATE_LIMIT,
+    Obstacle,
+    Scene,
+    require_goals_beyond_starts,
+)
 
 __all__ = [
     "CIRCLE_VERTICES",
@@ -133,13 +140,7 @@ def check_scene_file(path: str | os.PathLike[str], *, robot_radius: float = 0.3,
     goal is within ``goal_radius`` [m] (the env's default) of its start, which the env refuses.
     """
     scenes = load_scenes(path, robot_radius=robot_radius)
-    for k, scene in enumerate(scenes):
-        distance = math.dist(scene.start[:2], scene.goal)
-        if distance <= goal_radius:
-            raise ValueError(
-                f"{os.fspath(path)}: scene {k + 1} of {len(scenes)}: the goal is {distance:.3g} m from the start, "
-                f"within the env's goal_radius ({goal_radius:g} m): the episode would end at once"
-            )
+    require_goals_beyond_starts(scenes, goal_radius, os.fspath(path))
     sizes = [len(scene.obstacles) for scene in scenes]
     counts = dict.fromkeys(MOTION_TYPES, 0)
     for scene in scenes:

@@ -12,6 +12,7 @@ import contextlib
 import functools
 import inspect
 import json
+import math
 import os
 import pickle
 import shutil
@@ -537,14 +538,14 @@ def _whole(value: Any, name: str) -> int:
     Raises:
         ValueError: anything else.
     """
+    if isinstance(value, int) and not isinstance(value, bool):
+        return value
     try:
-        number = float(value) if isinstance(value, str | float) else value
+        number = float(value) if isinstance(value, str | float) else math.nan
     except ValueError:
-        number = None
-    if isinstance(number, float) and number.is_integer():
+        number = math.nan
+    if number.is_integer():
         return int(number)
-    if isinstance(number, int) and not isinstance(number, bool):
-        return number
     raise ValueError(f"{name} must be a whole number (1000000, 1e6), got {value!r}")
 
 
