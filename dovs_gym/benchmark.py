@@ -161,16 +161,17 @@ def run_suite(
     from ``out`` where the same run is there; return the documents by (policy label, entry name).
 
     With ``shield`` (the options of the DOVS shield, ``{}`` its defaults), every policy runs behind the shield,
-    labelled ``LABEL+shield``. The episodes run on ``backend`` (`dovs_gym.evaluation.evaluate`; ``jobs`` are the
-    local backend's processes), each cell's records written as they finish to ``LABEL__ENTRY.records.jsonl``, from
-    which an interrupted cell resumes."""
+    labelled ``LABEL+shield`` (``LABEL+plan_shield`` for the planner's check, ``{"check": "plan"}``). The episodes
+    run on ``backend`` (`dovs_gym.evaluation.evaluate`; ``jobs`` are the local backend's processes), each cell's
+    records written as they finish to ``LABEL__ENTRY.records.jsonl``, from which an interrupted cell resumes."""
     cells = _suite(suite)
     names = [entry.name for entry in cells]
     unknown = sorted(set(entries or ()) - set(names))
     if unknown:
         raise ValueError(f"unknown entries {unknown}; the {suite} suite has {', '.join(names)}")
     chosen = [entry for entry in cells if entries is None or entry.name in entries]
-    labels = [_label(policy) + ("" if shield is None else "+shield") for policy in policies]
+    suffix = "" if shield is None else "+plan_shield" if shield.get("check") == "plan" else "+shield"
+    labels = [_label(policy) + suffix for policy in policies]
     shared = sorted({label for label in labels if labels.count(label) > 1})
     if shared:
         raise ValueError(f"policies {shared} would share their result files: give the agents' files distinct names")
@@ -231,10 +232,10 @@ def run_suite(
 def _shield_settings(options: Mapping[str, Any], entry: SuiteEntry) -> dict[str, Any]:
     """Return the settings that the DOVS shield with ``options`` records on the entry's env (its horizon follows
     the robot)."""
-    from planners.shield import Shield
+    from planners.shield import make_shield
 
     env: Any = gym.make(ENV_ID, scenario=entry.scenario, n_obstacles=entry.n_obstacles, **entry.env_kwargs)
-    return _jsonable(Shield(env.unwrapped.robot, env.unwrapped.dt, **options).settings())
+    return _jsonable(make_shield(env.unwrapped.robot, env.unwrapped.dt, **options).settings())
 
 
 def _jsonable(kwargs: Mapping[str, Any]) -> dict[str, Any]:

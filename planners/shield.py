@@ -24,10 +24,11 @@ observation and action at a time, with its memory (the obstacle tracks) passed i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -37,10 +38,11 @@ from dovs_gym.env import DEFAULT_DT, ROBOTS
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, batch_size, check_count, check_number, checked, episode_starts, unbatched
 from planners.dovs.model import CollisionModel, compute_collision_model
+from planners.dovs.planner import DOVSPlanner, Memory
 from planners.tracking import LastPeriod, ObstacleTracker, tracked
 from planners.velocity_space import STOPPING_MARGIN, stopping_horizon
 
-__all__ = ["DOVSShield", "Intervention", "Shield", "ShieldMemory", "ShieldWrapper"]
+__all__ = ["DOVSShield", "Intervention", "PlanShield", "Shield", "ShieldMemory", "ShieldWrapper", "make_shield"]
 
 FloatArray = NDArray[np.float64]
 
@@ -152,9 +154,7 @@ class Shield:
             ValueError: a malformed observation or action, or one with a non-finite value (`checked`).
         """
         observation = checked(observation)
-        action = np.array(action, dtype=np.float32)  # a copy: the caller's array is not the one returned
-        if action.shape != (2,) or not np.all(np.isfinite(action)):
-            raise ValueError(f"Shield: the action must be 2 finite numbers, got {action.tolist()}")
+        action = _checked_action("Shield", action)
         memory = memory if memory is not None else self.new_memory()
         tracker = memory.tracker
         if self.track_obstacles:
@@ -210,6 +210,110 @@ class Shield:
         return actions, v_sent, w_sent
 
 
+class PlanShield:
+    """Model predictive shielding (Bastani et al., 2021) with the DOVS planner as the backup: the policy's command
+    where the planner still finds a clear plan from where it leads, else the planner's own command.
+
+    Every decision the backup planner plans as ever (`DOVSPlanner.plan`, its memory carried on), and the check, a
+    second planner whose plans keep ``gap`` to every obstacle, asks whether a period on, from where tracking the
+    policy's command leads, a plan keeps clear of the obstacles as this period predicts them
+    (`DOVSPlanner.clear_after`). Where one does, the action passes, bit for bit; where none does, the backup's
+    command is sent. The check's gap, wider than the planner's own 3 cm, is what the prediction cannot know: a
+    disc that turns back at a wall leaves a plan 3 cm from it no way out, and a command that only just keeps a
+    plan clear leads where the next period's may not (on `arcs`-12, with the planner's 3 cm the agent behind it
+    collided in 6 % of 200 validation episodes, with 8 cm in ..., with 15 cm in 1 %; docs/shield.md).
+
+    It costs two to three planner decisions a period (the backup's, and the check's, which always seeds).
+
+    Args:
+        robot: the robot's specification.
+        dt: the control period [s].
+        gap: the least gap the check's plans keep to every obstacle [m].
+        **planner_options: the backup planner's options (`DOVSPlanner`), the check's too (but ``safety``).
+    """
+
+    def __init__(self, robot: DifferentialDriveRobot, dt: float, gap: float = 0.15, **planner_options: Any) -> None:
+        self.robot = robot
+        self.dt = check_number("PlanShield", "dt", dt, minimum=0.0)
+        self.gap = check_number("PlanShield", "gap", gap, minimum=0.0, inclusive=True)
+        self.planner_options = dict(planner_options)
+        self.backup = DOVSPlanner(robot, dt, **planner_options)
+        self.check = DOVSPlanner(robot, dt, **{**planner_options, "safety": gap})
+
+    def settings(self) -> dict[str, Any]:
+        """Return the shield's settings, for the records of an evaluation."""
+        return {"kind": "dovs", "check": "plan", "gap": self.gap, "planner": self.planner_options}
+
+    def new_memory(self) -> Memory:
+        """Return the memory of an episode's start (the backup planner's)."""
+        return self.backup.new_memory()
+
+    def filter(
+        self, observation: Observation, action: NDArray[Any], memory: Memory | None = None
+    ) -> tuple[NDArray[np.float32], Intervention, Memory]:
+        """Return the action to send for one observation and the policy's ``action``, what the shield did, and the
+        memory for the next period (``memory`` is not changed; None: an episode's start).
+
+        The action is returned unchanged (the same values, as float32) where the check passes it. The intervention's
+        ``free`` says whether the command sent has a clear plan (the check's, or the backup's own where it has no
+        fallback), and its ``time_to_collision`` is NaN: this shield does not hold velocities.
+
+        Raises:
+            ValueError: a malformed observation or action, or one with a non-finite value (`checked`).
+        """
+        observation = checked(observation)
+        action = _checked_action("PlanShield", action)
+        plan, planned = self.backup.plan(observation, memory)
+        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        command = self.robot.action_to_command(action)
+        if self.check.clear_after(observation, memory, command):
+            intervention = Intervention(False, 0.0, True, math.nan, command, command)
+            return action, intervention, dataclasses.replace(planned, last=(velocity, command))
+        shielded = self.robot.command_to_action(*plan.command)
+        sent = self.robot.action_to_command(shielded)
+        distance = math.hypot((sent[0] - command[0]) / self.robot.v_max, (sent[1] - command[1]) / self.robot.w_max)
+        intervention = Intervention(True, distance, plan.fallback is None, math.nan, command, sent)
+        return shielded, intervention, planned
+
+
+class ShieldCheck(Protocol):
+    """What `DOVSShield` and `ShieldWrapper` hold: a shield's work on one observation and action (`Shield`,
+    `PlanShield`), with its memory (the shield's own kind) passed in and out."""
+
+    def settings(self) -> dict[str, Any]:
+        """Return the shield's settings."""
+        ...
+
+    def filter(
+        self, observation: Observation, action: NDArray[Any], memory: Any = None
+    ) -> tuple[NDArray[np.float32], Intervention, Any]:
+        """Return the action to send, what the shield did, and the memory for the next period."""
+        ...
+
+
+def make_shield(robot: DifferentialDriveRobot, dt: float, check: str = "velocity", **options: Any) -> ShieldCheck:
+    """Return the shield of ``check``: ``"velocity"`` (`Shield`, the command's velocity held) or ``"plan"``
+    (`PlanShield`, a clear plan from where the command leads), built with its ``options``.
+
+    Raises:
+        ValueError: another ``check``.
+    """
+    if check == "velocity":
+        return Shield(robot, dt, **options)
+    if check == "plan":
+        return PlanShield(robot, dt, **options)
+    raise ValueError(f"the shield's check must be 'velocity' or 'plan', got {check!r}")
+
+
+def _checked_action(owner: str, action: NDArray[Any]) -> NDArray[np.float32]:
+    """Return a float32 copy of ``action`` (the caller's array is not the one returned), or raise ValueError where
+    it is not 2 finite numbers."""
+    checked_action = np.array(action, dtype=np.float32)
+    if checked_action.shape != (2,) or not np.all(np.isfinite(checked_action)):
+        raise ValueError(f"{owner}: the action must be 2 finite numbers, got {checked_action.tolist()}")
+    return checked_action
+
+
 def _possible(robot: DifferentialDriveRobot, velocity: tuple[float, float]) -> tuple[float, float]:
     """Return an observed velocity (v [m/s], w [rad/s]) as it is where the robot can have it (to rounding: the
     observation is float32), else made admissible (`DifferentialDriveRobot.admissible`), as the window's is."""
@@ -231,7 +335,9 @@ class DOVSShield:
         robot: the robot's specification; None: the policy's own ``robot`` where it has one (a planner, a loaded
             agent), else the env's default robot, with a warning (`from_env` takes the env's).
         dt: the control period [s]; None: the policy's own ``dt``, else the env's default.
-        **options: the `Shield`'s options (``horizon``, ``margin``, ``wheel_steps``, ``track_obstacles``).
+        **options: the shield's options (`make_shield`): ``check`` (``"velocity"``, the default: `Shield`, with
+            ``horizon``, ``margin``, ``wheel_steps``, ``track_obstacles``; ``"plan"``: `PlanShield`, with ``gap``
+            and the planner's options).
 
     Attributes:
         interventions: the decisions whose action the shield replaced, since it was made.
@@ -259,11 +365,11 @@ class DOVSShield:
                 stacklevel=2,
             )
             dt = DEFAULT_DT
-        self.shield = Shield(robot, dt, **options)
+        self.shield = make_shield(robot, dt, **options)
         self.interventions = 0
         self.decisions = 0
         self.last_interventions: tuple[Intervention, ...] = ()
-        self._memories: dict[int, ShieldMemory] = {}
+        self._memories: dict[int, Any] = {}
 
     @classmethod
     def from_env(cls, policy: Any, env: gym.Env[Any, Any], **options: Any) -> DOVSShield:
@@ -313,17 +419,17 @@ class ShieldWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructor
     Args:
         env: the dovs_gym env (or a wrapper of it that keeps its raw observation).
         penalty: the reward taken at each intervention [-] (0: none, and no ``shield`` part).
-        **options: the `Shield`'s options.
+        **options: the shield's options (`make_shield`, as `DOVSShield`'s).
     """
 
     def __init__(self, env: gym.Env[Any, Any], penalty: float = 0.0, **options: Any) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, penalty=penalty, **options)
         gym.Wrapper.__init__(self, env)
         unwrapped: Any = env.unwrapped
-        self.shield = Shield(unwrapped.robot, unwrapped.dt, **options)
+        self.shield = make_shield(unwrapped.robot, unwrapped.dt, **options)
         self.penalty = check_number("ShieldWrapper", "penalty", penalty, minimum=0.0, inclusive=True)
         self._observation: Observation | None = None
-        self._memory: ShieldMemory | None = None
+        self._memory: Any = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         observation, info = self.env.reset(seed=seed, options=options)

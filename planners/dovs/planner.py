@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dovs_gym.crowd import require_pyrvo
-from dovs_gym.robot import DifferentialDriveRobot
+from dovs_gym.robot import DifferentialDriveRobot, poses_along
 from planners.base import (
     Observation,
     Planner,
@@ -68,6 +68,7 @@ from planners.rollout import (
     first_contact_time,
     prediction_spread,
     rollout_gaps,
+    turning_pivots,
 )
 from planners.tracking import Estimates, LastPeriod, ObstacleTracker, departure_paths, tracked
 from planners.velocity_space import alpha_of_radius, arc_rollout, stopping_horizon
@@ -386,8 +387,38 @@ class DOVSPlanner(Planner):
         """
         observation = checked(observation)
         memory = memory if memory is not None else self.new_memory()
-        route, tracker = copy.copy(memory.route), memory.tracker  # the route replaces, never mutates, its state
         velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        perceived, spread, estimates, route, tracker = self._perceived(observation, memory)
+        plan, warm, turn = self._table_one(perceived, spread, estimates, memory.warm, memory.turn)
+        executed = self.robot.action_to_command(self.robot.command_to_action(*plan.command))
+        return plan, Memory(warm, turn, route, tracker, (velocity, executed))
+
+    def clear_after(self, observation: Observation, memory: Memory | None, command: tuple[float, float]) -> bool:
+        """Return whether, a period on from this observation, where tracking ``command`` (v [m/s], w [rad/s])
+        leads, Table I finds a plan that keeps clear (no fallback) of the obstacles as this period predicts them:
+        the check of model predictive shielding (`planners.shield.PlanShield`).
+
+        The robot drives the period as its wheels track the command (`DifferentialDriveRobot.track`), the obstacles
+        as the planner predicts them (`_period_on`); the plan is sought afresh (no warm start), with this period's
+        prediction errors. ``memory`` (this period's, before `plan`; None: an episode's start) is not changed.
+
+        Raises:
+            ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
+        """
+        observation = checked(observation)
+        memory = memory if memory is not None else self.new_memory()
+        perceived, spread, estimates, _, _ = self._perceived(observation, memory)
+        ahead, estimates = _period_on(perceived, estimates, self.robot, self.dt, command)
+        plan, _, _ = self._table_one(ahead, spread, estimates, _WarmStart(), memory.turn)
+        return plan.fallback is None
+
+    def _perceived(
+        self, observation: Observation, memory: Memory
+    ) -> tuple[Observation, NDArray[np.float64] | None, Estimates | None, _Route, ObstacleTracker]:
+        """Return the observation as Table I plans on it (the tracked turn rates and velocities, the goal the next
+        subgoal), the spread of each slot's prediction and the tracker's estimates (None without tracking), and the
+        route and tracker updated with it (copies: ``memory`` is not changed)."""
+        route, tracker = copy.copy(memory.route), memory.tracker  # the route replaces, never mutates, its state
         spread, estimates = None, None
         if self.track_obstacles:
             tracker, observation, estimates = tracked(tracker, observation, memory.last, self.robot)
@@ -395,9 +426,7 @@ class DOVSPlanner(Planner):
             spread = prediction_spread(estimates.prediction_errors(self.predict_crowds), self.dt)
         if self.subgoals:
             observation = route.toward_subgoal(observation, self.dt)
-        plan, warm, turn = self._table_one(observation, spread, estimates, memory.warm, memory.turn)
-        executed = self.robot.action_to_command(self.robot.command_to_action(*plan.command))
-        return plan, Memory(warm, turn, route, tracker, (velocity, executed))
+        return observation, spread, estimates, route, tracker
 
     # --- Table I ----------------------------------------------------------------------------------------------
 
@@ -826,6 +855,58 @@ class DOVSPlanner(Planner):
             points[i] = trajectory.positions(times)
             commands.append(_command(trajectory, self.dt))
         return commands, points, rollout_gaps(points, times, obstacles, robot.radius, cap=1.0)
+
+
+def _period_on(
+    observation: Observation,
+    estimates: Estimates | None,
+    robot: DifferentialDriveRobot,
+    dt: float,
+    command: tuple[float, float],
+) -> tuple[Observation, Estimates | None]:
+    """Return the observation ``dt`` [s] on, in the frame of the pose that tracking ``command`` (v [m/s], w
+    [rad/s]) leads to, and the estimates in that frame (None: None).
+
+    Each obstacle moves as the planner predicts it: turning at its turn rate, its polygon about its pivot
+    (`planners.rollout.turning_pivots`, of its bounding box's centre), or on its line; a departure (a disc turning
+    back at a wall) comes a period sooner. The velocity is the one the wheels reach.
+    """
+    v0, w0 = max(float(observation["velocity"][0]), 0.0), float(observation["velocity"][1])
+    segments, reached = robot.track(v0, w0, *command, dt)
+    x, y, theta = poses_along((0.0, 0.0, 0.0, v0, w0), segments, [dt])[0]
+    real = np.asarray(observation["obstacle_mask"]) > 0.5
+    polygons = np.asarray(observation["obstacles"], dtype=np.float64)[real]
+    velocities = np.asarray(observation["obstacle_velocities"], dtype=np.float64)[real]
+    turn_rates = np.asarray(observation.get("obstacle_turn_rates", np.zeros(len(real))), dtype=np.float64)[real]
+    centres = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1))
+    pivots = turning_pivots(centres, velocities, turn_rates)[:, None, :]
+    turning = (turn_rates != 0.0)[:, None]
+    angles = turn_rates * dt
+    polygons = np.where(
+        turning[:, :, None], pivots + _rotated(polygons - pivots, angles), polygons + velocities[:, None] * dt
+    )
+    velocities = np.where(turning, _rotated(velocities, angles), velocities)
+    ahead = dict(observation)
+    ahead["velocity"] = np.array(reached, dtype=np.float32)
+    ahead["goal"] = _rotated(np.asarray(observation["goal"], dtype=np.float64) - (x, y), -theta).astype(np.float32)
+    ahead["obstacles"] = np.zeros_like(observation["obstacles"])
+    ahead["obstacles"][real] = _rotated(polygons - (x, y), -theta)
+    ahead["obstacle_velocities"] = np.zeros_like(observation["obstacle_velocities"])
+    ahead["obstacle_velocities"][real] = _rotated(velocities, -theta)
+    if estimates is None:
+        return ahead, None
+    departures = estimates.departures.copy()
+    departures[:, 0] -= dt
+    departures[:, 1] -= theta
+    preferred = _rotated(estimates.preferred_velocities, -theta)
+    return ahead, estimates._replace(departures=departures, preferred_velocities=preferred)
+
+
+def _rotated(points: FloatArray, angles: float | FloatArray) -> FloatArray:
+    """Return ``points`` (..., 2) turned by ``angles`` [rad] about the origin (one angle, or one per leading row)."""
+    angles = np.asarray(angles, dtype=np.float64).reshape(np.shape(angles) + (1,) * (points.ndim - 1 - np.ndim(angles)))
+    c, s = np.cos(angles), np.sin(angles)
+    return np.stack([c * points[..., 0] - s * points[..., 1], s * points[..., 0] + c * points[..., 1]], axis=-1)
 
 
 def _evasion_targets(robot: DifferentialDriveRobot) -> list[tuple[float, float]]:
