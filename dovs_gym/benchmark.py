@@ -32,7 +32,7 @@ from scipy import stats
 
 import dovs_gym
 from dovs_gym import ENV_ID
-from dovs_gym.evaluation import RecordLog, evaluate, policy_names, source_fingerprint
+from dovs_gym.evaluation import RecordLog, evaluate, policy_names, shield_module, source_fingerprint
 
 __all__ = [
     "CROWDNAV_REPORTED",
@@ -184,7 +184,7 @@ def run_suite(
     options = dict(policy_kwargs or {})
     documents = {}
     for policy, label in zip(policies, labels, strict=True):
-        source = source_fingerprint(policy, shielded=shield is not None)
+        source = source_fingerprint(policy, shield is not None, shield=shield_module(shield))
         for entry in chosen:
             path = out / f"{label}__{entry.name}.json"
             wanted = _key(

@@ -372,14 +372,17 @@ def _entry_points(group: str) -> dict[str, EntryPoint]:
     return {entry.name: entry for entry in entry_points(group=group)}
 
 
-def source_fingerprint(policy: str | None = None, shielded: bool = False, module: str | None = None) -> str:
+def source_fingerprint(
+    policy: str | None = None, shielded: bool = False, module: str | None = None, shield: str = "planners.shield"
+) -> str:
     """Return a SHA-256 (16 hex digits) of the code that makes a result of ``policy``: every Python file of the
     simulator but those that make no result (`_NOT_RESULTS`: the pictures, the command line, the suites' runner,
     the Ray backend), the files of the policy's own module and of the modules it imports, transitively, from its own
     top-level package and from the project's (`_PROJECT_PACKAGES`: a saved agent's loader in ``train`` imports the
     DOVS grid of ``planners``) (for a named policy, its entry point's module; for a saved one, its loader's module
     and the file itself; for a policy object, its class's ``module``), and ``shielded``, the files of the DOVS
-    shield's module and its imports, so that a change to one planner leaves the other planners' results standing.
+    shield's module ``shield`` (`planners.shield.shield_module`) and its imports, so that a change to one planner
+    leaves the other planners' results standing.
     Other packages (numpy, pymunk, ...) are not read: their versions are the environment's, not the source's."""
     digest = hashlib.sha256()
     simulator = Path(__file__).resolve().parent
@@ -397,7 +400,7 @@ def source_fingerprint(policy: str | None = None, shielded: bool = False, module
     elif module is not None:
         files |= _imported_files(module, {*_PROJECT_PACKAGES, module.partition(".")[0]})
     if shielded:
-        files |= _imported_files("planners.shield", set(_PROJECT_PACKAGES))
+        files |= _imported_files(shield, set(_PROJECT_PACKAGES))
     # Left out after the imports are followed: the shield's reach the simulator's pictures through dovs_gym.env.
     files = {path for path in files if not (path.parent == simulator and path.name in _NOT_RESULTS)}
     for path in sorted(files, key=_project_name):
@@ -554,6 +557,16 @@ def run_seeds(work: Work, seeds: list[int]) -> list[EpisodeRecord]:
         _worker = (work, made if work.shield is None else _shielded(made, env, work.shield), env)
     _, policy, env = _worker
     return [run_episode(policy, env, seed) for seed in seeds]
+
+
+def shield_module(options: Mapping[str, Any] | None) -> str:
+    """Return the module of the shield that ``options`` make (`planners.shield.shield_module`; None: the velocity
+    shield's), whose code a shielded result rests on (`source_fingerprint`)."""
+    if options is None:
+        return "planners.shield"
+    from planners.shield import shield_module as module_of
+
+    return module_of(options)
 
 
 def _shielded(policy: Policy, env: gym.Env[Any, Any], options: Mapping[str, Any]) -> Policy:
@@ -729,7 +742,8 @@ def evaluate(
     name = policy if isinstance(policy, str) else type(policy).__name__
     # Both read as the run starts, before the checkout can change under a long run.
     module = None if isinstance(policy, str) else type(policy).__module__
-    source, commit = source_fingerprint(name, shielded=shield is not None, module=module), source_commit()
+    shielded, shield_code = shield is not None, shield_module(shield)
+    source, commit = source_fingerprint(name, shielded, module, shield_code), source_commit()
     scene = scene_fingerprint(scenario)
     work = Work(policy, kwargs, options, None if shield is None else dict(shield))
     seeds = list(range(seed, seed + episodes))

@@ -24,9 +24,10 @@ observation and action at a time, with its memory (the obstacle tracks) passed i
 
 from __future__ import annotations
 
-import dataclasses
+import importlib
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -38,11 +39,22 @@ from dovs_gym.env import DEFAULT_DT, ROBOTS
 from dovs_gym.robot import DifferentialDriveRobot
 from planners.base import Observation, batch_size, check_count, check_number, checked, episode_starts, unbatched
 from planners.dovs.model import CollisionModel, compute_collision_model
-from planners.dovs.planner import DOVSPlanner, Memory
 from planners.tracking import LastPeriod, ObstacleTracker, tracked
 from planners.velocity_space import STOPPING_MARGIN, stopping_horizon
 
-__all__ = ["DOVSShield", "Intervention", "PlanShield", "Shield", "ShieldMemory", "ShieldWrapper", "make_shield"]
+__all__ = [
+    "DOVSShield",
+    "Intervention",
+    "Shield",
+    "ShieldCheck",
+    "ShieldMemory",
+    "ShieldWrapper",
+    "make_shield",
+    "shield_module",
+]
+
+SHIELD_MODULES = {"velocity": __name__, "plan": "planners.plan_shield"}
+"""The module of each kind of shield (`make_shield`'s ``check``)."""
 
 FloatArray = NDArray[np.float64]
 
@@ -57,8 +69,10 @@ class Intervention:
         intervened: whether it replaced the policy's action.
         distance: how far it moved the command, in the (v / v_max, w / w_max) plane [-] (0 where it did not).
         free: whether the velocity it lets the robot reach keeps clear over the horizon (False: none of the window
-            did, and it took the one that collides latest).
-        time_to_collision: when holding that velocity first meets an obstacle [s] (inf: not within the horizon).
+            did, and it took the one that collides latest); for the planner's check (`planners.plan_shield`),
+            whether the command sent has a plan that keeps clear.
+        time_to_collision: when holding that velocity first meets an obstacle [s] (inf: not within the horizon;
+            NaN for the planner's check, which holds no velocity).
         command: the policy's command (v [m/s], w [rad/s]).
         shielded: the command sent on (v [m/s], w [rad/s]).
     """
@@ -154,7 +168,7 @@ class Shield:
             ValueError: a malformed observation or action, or one with a non-finite value (`checked`).
         """
         observation = checked(observation)
-        action = _checked_action("Shield", action)
+        action = checked_action("Shield", action)
         memory = memory if memory is not None else self.new_memory()
         tracker = memory.tracker
         if self.track_obstacles:
@@ -210,78 +224,16 @@ class Shield:
         return actions, v_sent, w_sent
 
 
-class PlanShield:
-    """Model predictive shielding (Bastani et al., 2021) with the DOVS planner as the backup: the policy's command
-    where the planner still finds a clear plan from where it leads, else the planner's own command.
-
-    Every decision the backup planner plans as ever (`DOVSPlanner.plan`, its memory carried on), and the check, a
-    second planner whose plans keep ``gap`` to every obstacle, asks whether a period on, from where tracking the
-    policy's command leads, a plan keeps clear of the obstacles as this period predicts them
-    (`DOVSPlanner.clear_after`). Where one does, the action passes, bit for bit; where none does, the backup's
-    command is sent. The check's gap, wider than the planner's own 3 cm, is what the prediction cannot know: a
-    disc that turns back at a wall leaves a plan 3 cm from it no way out, and a command that only just keeps a
-    plan clear leads where the next period's may not (on `arcs`-12, with the planner's 3 cm the agent behind it
-    collided in 6 % of 200 validation episodes, with 8 cm in ..., with 15 cm in 1 %; docs/shield.md).
-
-    It costs two to three planner decisions a period (the backup's, and the check's, which always seeds).
-
-    Args:
-        robot: the robot's specification.
-        dt: the control period [s].
-        gap: the least gap the check's plans keep to every obstacle [m].
-        **planner_options: the backup planner's options (`DOVSPlanner`), the check's too (but ``safety``).
-    """
-
-    def __init__(self, robot: DifferentialDriveRobot, dt: float, gap: float = 0.15, **planner_options: Any) -> None:
-        self.robot = robot
-        self.dt = check_number("PlanShield", "dt", dt, minimum=0.0)
-        self.gap = check_number("PlanShield", "gap", gap, minimum=0.0, inclusive=True)
-        self.planner_options = dict(planner_options)
-        self.backup = DOVSPlanner(robot, dt, **planner_options)
-        self.check = DOVSPlanner(robot, dt, **{**planner_options, "safety": gap})
-
-    def settings(self) -> dict[str, Any]:
-        """Return the shield's settings, for the records of an evaluation."""
-        return {"kind": "dovs", "check": "plan", "gap": self.gap, "planner": self.planner_options}
-
-    def new_memory(self) -> Memory:
-        """Return the memory of an episode's start (the backup planner's)."""
-        return self.backup.new_memory()
-
-    def filter(
-        self, observation: Observation, action: NDArray[Any], memory: Memory | None = None
-    ) -> tuple[NDArray[np.float32], Intervention, Memory]:
-        """Return the action to send for one observation and the policy's ``action``, what the shield did, and the
-        memory for the next period (``memory`` is not changed; None: an episode's start).
-
-        The action is returned unchanged (the same values, as float32) where the check passes it. The intervention's
-        ``free`` says whether the command sent has a clear plan (the check's, or the backup's own where it has no
-        fallback), and its ``time_to_collision`` is NaN: this shield does not hold velocities.
-
-        Raises:
-            ValueError: a malformed observation or action, or one with a non-finite value (`checked`).
-        """
-        observation = checked(observation)
-        action = _checked_action("PlanShield", action)
-        plan, planned = self.backup.plan(observation, memory)
-        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
-        command = self.robot.action_to_command(action)
-        if self.check.clear_after(observation, memory, command):
-            intervention = Intervention(False, 0.0, True, math.nan, command, command)
-            return action, intervention, dataclasses.replace(planned, last=(velocity, command))
-        shielded = self.robot.command_to_action(*plan.command)
-        sent = self.robot.action_to_command(shielded)
-        distance = math.hypot((sent[0] - command[0]) / self.robot.v_max, (sent[1] - command[1]) / self.robot.w_max)
-        intervention = Intervention(True, distance, plan.fallback is None, math.nan, command, sent)
-        return shielded, intervention, planned
-
-
 class ShieldCheck(Protocol):
     """What `DOVSShield` and `ShieldWrapper` hold: a shield's work on one observation and action (`Shield`,
     `PlanShield`), with its memory (the shield's own kind) passed in and out."""
 
     def settings(self) -> dict[str, Any]:
         """Return the shield's settings."""
+        ...
+
+    def new_memory(self) -> Any:
+        """Return the memory of an episode's start."""
         ...
 
     def filter(
@@ -293,19 +245,27 @@ class ShieldCheck(Protocol):
 
 def make_shield(robot: DifferentialDriveRobot, dt: float, check: str = "velocity", **options: Any) -> ShieldCheck:
     """Return the shield of ``check``: ``"velocity"`` (`Shield`, the command's velocity held) or ``"plan"``
-    (`PlanShield`, a clear plan from where the command leads), built with its ``options``.
+    (`planners.plan_shield.PlanShield`, a clear plan from where the command leads), built with its ``options``.
 
     Raises:
         ValueError: another ``check``.
     """
+    if check not in SHIELD_MODULES:
+        raise ValueError(f"the shield's check must be 'velocity' or 'plan', got {check!r}")
     if check == "velocity":
         return Shield(robot, dt, **options)
-    if check == "plan":
-        return PlanShield(robot, dt, **options)
-    raise ValueError(f"the shield's check must be 'velocity' or 'plan', got {check!r}")
+    # By name, not by an import statement: a result's code (`dovs_gym.evaluation.source_fingerprint`) is read from
+    # the import statements, and the velocity shield's results do not rest on the planner's code.
+    plan_shield: Any = importlib.import_module(SHIELD_MODULES[check])
+    return plan_shield.PlanShield(robot, dt, **options)
 
 
-def _checked_action(owner: str, action: NDArray[Any]) -> NDArray[np.float32]:
+def shield_module(options: Mapping[str, Any]) -> str:
+    """Return the module of the shield that ``options`` make (`make_shield`), whose code its results rest on."""
+    return SHIELD_MODULES.get(options.get("check", "velocity"), __name__)
+
+
+def checked_action(owner: str, action: NDArray[Any]) -> NDArray[np.float32]:
     """Return a float32 copy of ``action`` (the caller's array is not the one returned), or raise ValueError where
     it is not 2 finite numbers."""
     checked_action = np.array(action, dtype=np.float32)
@@ -336,8 +296,8 @@ class DOVSShield:
             agent), else the env's default robot, with a warning (`from_env` takes the env's).
         dt: the control period [s]; None: the policy's own ``dt``, else the env's default.
         **options: the shield's options (`make_shield`): ``check`` (``"velocity"``, the default: `Shield`, with
-            ``horizon``, ``margin``, ``wheel_steps``, ``track_obstacles``; ``"plan"``: `PlanShield`, with ``gap``
-            and the planner's options).
+            ``horizon``, ``margin``, ``wheel_steps``, ``track_obstacles``; ``"plan"``:
+            `planners.plan_shield.PlanShield`, with ``gap`` and the planner's options).
 
     Attributes:
         interventions: the decisions whose action the shield replaced, since it was made.

@@ -83,6 +83,7 @@ _STRAIGHT = 0.05  # [rad/s] angular velocities below this turn to neither side
 _ENOUGH_CLEAR = 3  # the best of the first this many clear candidates (in rank order) is chosen
 _PLAN_MISS = 0.1  # [m] the last plan, driven on from where the robot is, must still end this close to the goal
 _NEAR_BEST = 0.1  # [s] a clear kept plan this close to the least time to the goal is not weighed against new ones
+_PERIOD_SAMPLE = 0.05  # [s] clear_after checks the period's own path this often
 _QUICK_STOP = 1.0  # [s] crowd_stops is on by default for a robot that brakes from full speed within this
 State = tuple[float, float, float, float, float]
 
@@ -226,6 +227,14 @@ class Memory:
     route: _Route
     tracker: ObstacleTracker
     last: LastPeriod | None = None
+
+    def overridden(self, command: tuple[float, float]) -> Memory:
+        """Return this memory (the one `DOVSPlanner.plan` returned) for a period in which ``command`` (v [m/s],
+        w [rad/s]) ran instead of the plan's (a shield let a policy's through): the robot's motion is the command's,
+        and the plan is forgotten, since the robot is no longer on it (the next period seeds afresh)."""
+        if self.last is None:
+            raise ValueError("Memory.overridden: the memory of a period planned (DOVSPlanner.plan) is needed")
+        return dataclasses.replace(self, warm=_WarmStart(), last=(self.last[0], command))
 
 
 class DOVSPlanner(Planner):
@@ -394,13 +403,14 @@ class DOVSPlanner(Planner):
         return plan, Memory(warm, turn, route, tracker, (velocity, executed))
 
     def clear_after(self, observation: Observation, memory: Memory | None, command: tuple[float, float]) -> bool:
-        """Return whether, a period on from this observation, where tracking ``command`` (v [m/s], w [rad/s])
-        leads, Table I finds a plan that keeps clear (no fallback) of the obstacles as this period predicts them:
-        the check of model predictive shielding (`planners.shield.PlanShield`).
+        """Return whether tracking ``command`` (v [m/s], w [rad/s]) for a period from this observation keeps
+        clear, and leads where Table I still finds a plan that keeps clear (no fallback), of the obstacles as this
+        period predicts them: the check of model predictive shielding (`planners.plan_shield.PlanShield`).
 
-        The robot drives the period as its wheels track the command (`DifferentialDriveRobot.track`), the obstacles
-        as the planner predicts them (`_period_on`); the plan is sought afresh (no warm start), with this period's
-        prediction errors. ``memory`` (this period's, before `plan`; None: an episode's start) is not changed.
+        The robot drives the period as its wheels track the command (`DifferentialDriveRobot.track`), its path
+        checked every `_PERIOD_SAMPLE` against the gap ``safety``; the obstacles move as the planner predicts them
+        (`_period_on`); the plan from there is sought afresh (no warm start), with this period's prediction errors.
+        ``memory`` (this period's, before `plan`; None: an episode's start) is not changed.
 
         Raises:
             ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
@@ -408,6 +418,15 @@ class DOVSPlanner(Planner):
         observation = checked(observation)
         memory = memory if memory is not None else self.new_memory()
         perceived, spread, estimates, _, _ = self._perceived(observation, memory)
+        obstacles, _, _ = self._period_obstacles(perceived, spread, estimates)
+        v0, w0 = max(float(perceived["velocity"][0]), 0.0), float(perceived["velocity"][1])
+        segments, _ = self.robot.track(v0, w0, *command, self.dt)
+        samples = math.ceil(self.dt / _PERIOD_SAMPLE - 1e-9)
+        times = np.linspace(self.dt / samples, self.dt, samples)
+        poses = poses_along((0.0, 0.0, 0.0, v0, w0), segments, times.tolist())
+        points = np.array([pose[:2] for pose in poses])
+        if rollout_gaps(points, times, obstacles, self.robot.radius, self.safety + 0.1).min() < self.safety:
+            return False
         ahead, estimates = _period_on(perceived, estimates, self.robot, self.dt, command)
         plan, _, _ = self._table_one(ahead, spread, estimates, _WarmStart(), memory.turn)
         return plan.fallback is None
@@ -869,7 +888,9 @@ def _period_on(
 
     Each obstacle moves as the planner predicts it: turning at its turn rate, its polygon about its pivot
     (`planners.rollout.turning_pivots`, of its bounding box's centre), or on its line; a departure (a disc turning
-    back at a wall) comes a period sooner. The velocity is the one the wheels reach.
+    back at a wall) comes a period sooner; a turning one's velocity is that of its new bounding box's centre about
+    the same pivot. The velocity is the one the wheels reach. The estimates' centroids are left in the old frame:
+    Table I does not read them.
     """
     v0, w0 = max(float(observation["velocity"][0]), 0.0), float(observation["velocity"][1])
     segments, reached = robot.track(v0, w0, *command, dt)
@@ -885,14 +906,20 @@ def _period_on(
     polygons = np.where(
         turning[:, :, None], pivots + _rotated(polygons - pivots, angles), polygons + velocities[:, None] * dt
     )
-    velocities = np.where(turning, _rotated(velocities, angles), velocities)
+    polygons = _rotated(polygons - (x, y), -theta)
+    velocities = _rotated(velocities, -theta)
+    # A turning obstacle's velocity is that of its new box's centre, turning about the same pivot: the planner
+    # finds the pivot again from them (a lopsided polygon's box centre moves within it as it turns).
+    pivots = _rotated(pivots[:, 0] - (x, y), -theta)
+    offsets = 0.5 * (polygons.min(axis=1) + polygons.max(axis=1)) - pivots
+    velocities = np.where(turning, turn_rates[:, None] * np.stack([-offsets[:, 1], offsets[:, 0]], axis=1), velocities)
     ahead = dict(observation)
     ahead["velocity"] = np.array(reached, dtype=np.float32)
     ahead["goal"] = _rotated(np.asarray(observation["goal"], dtype=np.float64) - (x, y), -theta).astype(np.float32)
     ahead["obstacles"] = np.zeros_like(observation["obstacles"])
-    ahead["obstacles"][real] = _rotated(polygons - (x, y), -theta)
+    ahead["obstacles"][real] = polygons
     ahead["obstacle_velocities"] = np.zeros_like(observation["obstacle_velocities"])
-    ahead["obstacle_velocities"][real] = _rotated(velocities, -theta)
+    ahead["obstacle_velocities"][real] = velocities
     if estimates is None:
         return ahead, None
     departures = estimates.departures.copy()

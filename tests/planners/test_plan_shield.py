@@ -18,7 +18,9 @@ from dovs_gym.evaluation import run_episode
 from dovs_gym.robot import DifferentialDriveRobot
 from planners import DOVSPlanner, GoalSeeker
 from planners.dovs.planner import _period_on
-from planners.shield import DOVSShield, PlanShield, Shield, ShieldWrapper, make_shield
+from planners.plan_shield import PlanShield
+from planners.rollout import turning_pivots
+from planners.shield import DOVSShield, Shield, ShieldWrapper, make_shield
 from planners.tracking import Estimates
 
 ROBOT = DifferentialDriveRobot()
@@ -77,6 +79,26 @@ def test_a_period_on_the_obstacles_move_as_the_planner_predicts_them_and_the_fra
     assert seen["goal"].tolist() == [3.0, 1.0]  # the observation given is not changed
 
 
+def test_a_period_on_a_lopsided_polygon_turns_about_the_same_pivot() -> None:
+    triangle = np.array([[2.0, 0.0], [2.8, 0.1], [2.1, 0.5]])
+    seen = observation((0.0, 0.0), (3.0, 1.0), [(triangle, (0.3, 0.4))])
+    seen["obstacle_turn_rates"] = np.array([0.6, 0.0, 0.0], np.float32)
+
+    def pivot(o: dict[str, np.ndarray]) -> np.ndarray:
+        polygon = o["obstacles"][:1].astype(np.float64)
+        centre = 0.5 * (polygon.min(axis=1) + polygon.max(axis=1))
+        return turning_pivots(centre, o["obstacle_velocities"][:1].astype(np.float64), np.array([0.6]))[0]
+
+    # Turning on the spot, the frame turns 0.6 rad in the period; the box's centre moves within the triangle.
+    ahead, _ = _period_on(seen, None, ROBOT, 0.2, (0.0, ROBOT.w_max))
+    v, w = ROBOT.track(0.0, 0.0, 0.0, ROBOT.w_max, 0.2)[1]
+    assert v == 0.0 and w > 0.0
+    theta = 0.5 * ROBOT.a_w * 0.2**2  # from rest at the wheels' limit
+    c, s = math.cos(theta), math.sin(theta)
+    before = pivot(seen)
+    np.testing.assert_allclose(pivot(ahead), (c * before[0] + s * before[1], -s * before[0] + c * before[1]), atol=1e-6)
+
+
 def test_a_period_on_the_estimates_follow_the_frame() -> None:
     seen = observation((0.0, 1.0), (3.0, 0.0), [(square((2.0, 0.0)), (0.0, 0.0))])
     n = 3
@@ -126,6 +148,9 @@ def test_a_free_command_passes_bit_for_bit_and_the_memory_records_it() -> None:
     assert not intervention.intervened and intervention.free and intervention.distance == 0.0
     command = ROBOT.action_to_command(action)
     assert memory.last == ((pytest.approx(0.3), 0.0), command)  # the ego-motion of the command that ran
+    assert memory.warm.target is None  # the backup's plan is forgotten: the robot is not on it
+    _, planned = shield.backup.plan(seen)
+    assert planned.warm.target is not None
 
 
 def test_a_command_into_an_obstacle_is_replaced_by_the_planners() -> None:
@@ -140,6 +165,38 @@ def test_a_command_into_an_obstacle_is_replaced_by_the_planners() -> None:
     assert intervention.shielded == ROBOT.action_to_command(out) and intervention.command == (0.7, 0.0)
     assert memory.last == planned.last
     assert not shield.check.clear_after(seen, None, (0.7, 0.0))
+
+
+def test_the_check_holds_the_period_itself_to_the_gap() -> None:
+    # A small square darting across the robot's way within the period, gone by its end: the plan from where the
+    # period leads is clear, but the period's own path is not.
+    dart = (square((0.4, -0.3), 0.05), (0.0, 4.0))
+    checker = DOVSPlanner(ROBOT, 0.2, track_obstacles=False)
+    moving = observation((0.7, 0.0), (6.0, 0.0), [dart])
+    ahead, _ = _period_on(moving, None, ROBOT, 0.2, (0.7, 0.0))
+    assert checker.plan(ahead)[0].fallback is None
+    assert not checker.clear_after(moving, None, (0.7, 0.0))
+    # Standing, the robot's disc stays 5 cm from the square's path: clear.
+    assert checker.clear_after(observation((0.0, 0.0), (6.0, 0.0), [dart]), None, (0.0, 0.0))
+
+
+def test_clear_after_and_filter_leave_the_memory_as_it_was() -> None:
+    env = gym.make(dovs_gym.ENV_ID, scenario="arcs", n_obstacles=6)
+    shield = PlanShield(env.unwrapped.robot, env.unwrapped.dt)
+    seen, _ = env.reset(seed=2)
+    memory = None
+    for _ in range(4):
+        action = np.array([0.5, 0.2], np.float32)
+        out, _, after = shield.filter(seen, action, memory)
+        if memory is not None:
+            tracks = [np.copy(field) for field in memory.tracker._tracks]
+            warm = memory.warm
+            assert shield.filter(seen, action, memory)[0].tolist() == out.tolist()  # the same memory, the same action
+            assert all(
+                np.array_equal(a, b, equal_nan=True) for a, b in zip(tracks, memory.tracker._tracks, strict=True)
+            )
+            assert memory.warm is warm
+        seen, memory = env.step(out)[0], after
 
 
 def test_the_plan_shield_keeps_a_go_to_goal_policy_from_collisions() -> None:
@@ -181,11 +238,31 @@ def test_the_wrapper_and_evaluate_take_the_plan_check(tmp_path: Path) -> None:
     argv = ["evaluate", "--policy", "goal", "--n-obstacles", "6", "--episodes", "1", "--quiet", "--json", str(out)]
     main([*argv, "--shield", "--shield-kwargs", '{"check": "plan", "gap": 0.1}'])
     document = json.loads(out.read_text())
-    assert document["shield"] == {"kind": "dovs", "check": "plan", "gap": 0.1, "planner": {}}
+    assert document["shield"] == {
+        "kind": "dovs",
+        "check": "plan",
+        "gap": 0.1,
+        "planner": {"horizon": 5.0, "safety": 0.03, "reseed_every": 3, "predict_crowds": True},
+    }
     assert document["metrics"]["shield_rate"] > 0
     ran = run_suite(["goal"], tmp_path, 1, 0, 1, progress=False, entries=["crossing-6"], shield={"check": "plan"})
     assert list(ran) == [("goal+plan_shield", "crossing-6")]  # apart from the velocity shield's goal+shield
     assert ran[("goal+plan_shield", "crossing-6")]["shield"]["check"] == "plan"
+
+
+def test_a_shielded_results_code_is_its_shields() -> None:
+    from dovs_gym.evaluation import _PROJECT_PACKAGES, _imported_files, shield_module
+
+    root = Path(dovs_gym.__file__).resolve().parents[1]
+
+    def files(options: dict[str, str] | None) -> set[str]:
+        found = _imported_files(shield_module(options), set(_PROJECT_PACKAGES))
+        return {str(path.relative_to(root)) for path in found}
+
+    # A velocity shield's results do not rest on the planner's code; the planner's check's do.
+    assert files(None) == files({}) == files({"check": "velocity"})
+    assert "planners/dovs/planner.py" not in files(None) and "planners/dovs/model.py" in files(None)
+    assert {"planners/plan_shield.py", "planners/dovs/planner.py", "planners/shield.py"} <= files({"check": "plan"})
 
 
 def test_the_shields_check_is_named_and_its_options_checked() -> None:
