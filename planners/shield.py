@@ -18,8 +18,10 @@ velocity the shield commands is the velocity the robot drives one period later, 
 
 `DOVSShield` wraps a policy (a planner, a trained agent: the stable-baselines3 ``predict`` signature) and
 `ShieldWrapper` an env (for training: the agent's actions are shielded inside the env, which reports
-``info["shield"]`` and, with a penalty, a ``shield`` reward part). Both hold a `Shield`, which does the work on one
-observation and action at a time, with its memory (the obstacle tracks) passed in and out.
+``info["shield"]`` and, with a penalty, a ``shield`` reward part). Both hold a `ShieldCheck` (`make_shield`): a
+`Shield`, which does the work above on one observation and action at a time, with its memory (the obstacle tracks)
+passed in and out, or with ``check="plan"`` a `planners.plan_shield.PlanShield`, whose check is the DOVS planner's
+(model predictive shielding).
 """
 
 from __future__ import annotations
@@ -226,7 +228,7 @@ class Shield:
 
 class ShieldCheck(Protocol):
     """What `DOVSShield` and `ShieldWrapper` hold: a shield's work on one observation and action (`Shield`,
-    `PlanShield`), with its memory (the shield's own kind) passed in and out."""
+    `planners.plan_shield.PlanShield`), with its memory (the shield's own kind) passed in and out."""
 
     def settings(self) -> dict[str, Any]:
         """Return the shield's settings."""

@@ -230,11 +230,12 @@ class Memory:
 
     def overridden(self, command: tuple[float, float]) -> Memory:
         """Return this memory (the one `DOVSPlanner.plan` returned) for a period in which ``command`` (v [m/s],
-        w [rad/s]) ran instead of the plan's (a shield let a policy's through): the robot's motion is the command's,
-        and the plan is forgotten, since the robot is no longer on it (the next period seeds afresh)."""
+        w [rad/s]) ran instead of the plan's (a shield let a policy's through): the robot's motion and the side it
+        turned to are the command's, and the plan is forgotten, since the robot is no longer on it (the next period
+        seeds afresh)."""
         if self.last is None:
             raise ValueError("Memory.overridden: the memory of a period planned (DOVSPlanner.plan) is needed")
-        return dataclasses.replace(self, warm=_WarmStart(), last=(self.last[0], command))
+        return dataclasses.replace(self, warm=_WarmStart(), turn=_turn_side(command[1]), last=(self.last[0], command))
 
 
 class DOVSPlanner(Planner):

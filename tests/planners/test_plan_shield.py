@@ -142,7 +142,7 @@ def test_a_period_on_agrees_with_the_env_on_lines() -> None:
 def test_a_free_command_passes_bit_for_bit_and_the_memory_records_it() -> None:
     shield = PlanShield(ROBOT, 0.2)
     seen = observation((0.3, 0.0), (6.0, 0.0), [(square((-3.0, 3.0)), (0.0, 0.0))])
-    action = np.array([0.1234567, 0.01], np.float32)
+    action = np.array([0.1234567, 0.1], np.float32)
     out, intervention, memory = shield.filter(seen, action)
     assert np.array_equal(out, action) and out is not action and out.dtype == np.float32
     assert not intervention.intervened and intervention.free and intervention.distance == 0.0
@@ -151,6 +151,9 @@ def test_a_free_command_passes_bit_for_bit_and_the_memory_records_it() -> None:
     assert memory.warm.target is None  # the backup's plan is forgotten: the robot is not on it
     _, planned = shield.backup.plan(seen)
     assert planned.warm.target is not None
+    assert memory.turn == 1 and planned.turn != 1  # the side the command turned to, not the backup's plan's
+    with pytest.raises(ValueError, match="planned"):
+        shield.new_memory().overridden(command)
 
 
 def test_a_command_into_an_obstacle_is_replaced_by_the_planners() -> None:
@@ -190,12 +193,12 @@ def test_clear_after_and_filter_leave_the_memory_as_it_was() -> None:
         out, _, after = shield.filter(seen, action, memory)
         if memory is not None:
             tracks = [np.copy(field) for field in memory.tracker._tracks]
-            warm = memory.warm
+            durations = np.copy(memory.warm.durations)
             assert shield.filter(seen, action, memory)[0].tolist() == out.tolist()  # the same memory, the same action
             assert all(
                 np.array_equal(a, b, equal_nan=True) for a, b in zip(tracks, memory.tracker._tracks, strict=True)
             )
-            assert memory.warm is warm
+            assert np.array_equal(memory.warm.durations, durations)
         seen, memory = env.step(out)[0], after
 
 
@@ -233,16 +236,18 @@ def test_the_wrapper_and_evaluate_take_the_plan_check(tmp_path: Path) -> None:
     assert isinstance(env.shield, PlanShield)
     env.reset(seed=1)
     info = env.step(np.array([1.0, 0.0], np.float32))[4]
-    assert info["shield"]["intervened"] in (True, False) and math.isnan(info["shield"]["time_to_collision"])
+    assert isinstance(info["shield"]["intervened"], bool) and math.isnan(info["shield"]["time_to_collision"])
+    assert info["shield"]["shielded"] == env.unwrapped.robot.action_to_command(info["shield"]["action"])
     out = tmp_path / "goal.json"
     argv = ["evaluate", "--policy", "goal", "--n-obstacles", "6", "--episodes", "1", "--quiet", "--json", str(out)]
     main([*argv, "--shield", "--shield-kwargs", '{"check": "plan", "gap": 0.1}'])
     document = json.loads(out.read_text())
+    crowds = env.shield.backup.predict_crowds  # True where the crowd extra (RVO2) is installed
     assert document["shield"] == {
         "kind": "dovs",
         "check": "plan",
         "gap": 0.1,
-        "planner": {"horizon": 5.0, "safety": 0.03, "reseed_every": 3, "predict_crowds": True},
+        "planner": {"horizon": 5.0, "safety": 0.03, "reseed_every": 3, "predict_crowds": crowds},
     }
     assert document["metrics"]["shield_rate"] > 0
     ran = run_suite(["goal"], tmp_path, 1, 0, 1, progress=False, entries=["crossing-6"], shield={"check": "plan"})
