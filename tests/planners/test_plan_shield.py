@@ -211,26 +211,6 @@ def test_the_plan_shield_keeps_a_go_to_goal_policy_from_collisions() -> None:
     assert 0 < shielded.interventions < shielded.decisions
 
 
-def test_batched_calls_equal_one_plan_shield_per_env() -> None:
-    envs = [gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6) for _ in range(2)]
-    observations = [env.reset(seed=20 + i)[0] for i, env in enumerate(envs)]
-    batched = DOVSShield.from_env(GoalSeeker.from_env(envs[0]), envs[0], check="plan")
-    singles = [DOVSShield.from_env(GoalSeeker.from_env(env), env, check="plan") for env in envs]
-    starts = np.ones(2, dtype=bool)
-    for _ in range(15):
-        batch = {key: np.stack([o[key] for o in observations]) for key in observations[0]}
-        actions, _ = batched.predict(batch, None, starts)
-        expected = [
-            shield.predict(o, None, starts[i : i + 1])[0]
-            for i, (shield, o) in enumerate(zip(singles, observations, strict=True))
-        ]
-        np.testing.assert_array_equal(actions, np.stack(expected))
-        for i, env in enumerate(envs):
-            observations[i], _, terminated, truncated, _ = env.step(actions[i])
-            starts[i] = terminated or truncated
-    assert batched.interventions == sum(shield.interventions for shield in singles)
-
-
 def test_the_wrapper_and_evaluate_take_the_plan_check(tmp_path: Path) -> None:
     env = ShieldWrapper(gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=6), penalty=0.5, check="plan")
     assert isinstance(env.shield, PlanShield)

@@ -112,13 +112,14 @@ def test_the_shield_keeps_a_go_to_goal_policy_from_collisions() -> None:
     assert 0 < shielded.interventions < shielded.decisions
 
 
-def test_batched_calls_equal_one_shield_per_env() -> None:
-    envs = [gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12) for _ in range(3)]
+@pytest.mark.parametrize(("check", "n_envs", "periods"), [("velocity", 3, 40), ("plan", 2, 15)])
+def test_batched_calls_equal_one_shield_per_env(check: str, n_envs: int, periods: int) -> None:
+    envs = [gym.make(dovs_gym.ENV_ID, scenario="crossing", n_obstacles=12) for _ in range(n_envs)]
     observations = [env.reset(seed=10 + i)[0] for i, env in enumerate(envs)]
-    batched = DOVSShield.from_env(GoalSeeker.from_env(envs[0]), envs[0])
-    singles = [DOVSShield.from_env(GoalSeeker.from_env(env), env) for env in envs]
-    starts = np.ones(3, dtype=bool)
-    for _ in range(40):
+    batched = DOVSShield.from_env(GoalSeeker.from_env(envs[0]), envs[0], check=check)
+    singles = [DOVSShield.from_env(GoalSeeker.from_env(env), env, check=check) for env in envs]
+    starts = np.ones(n_envs, dtype=bool)
+    for _ in range(periods):
         batch = {key: np.stack([o[key] for o in observations]) for key in observations[0]}
         actions, _ = batched.predict(batch, None, starts)
         expected = [
@@ -131,7 +132,7 @@ def test_batched_calls_equal_one_shield_per_env() -> None:
             starts[i] = terminated or truncated
             if starts[i]:
                 observations[i] = env.reset(seed=100 + i)[0]
-    assert batched.decisions == 120
+    assert batched.decisions == n_envs * periods
     assert batched.interventions == sum(shield.interventions for shield in singles) > 0
 
 
