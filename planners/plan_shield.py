@@ -76,7 +76,8 @@ class PlanShield:
         """Return the action to send for one observation and the policy's ``action``, what the shield did, and the
         memory for the next period (``memory`` is not changed; None: an episode's start).
 
-        The action is returned unchanged (the same values, as float32) where the check passes it. The
+        The action is returned unchanged (the same values, as float32) where the check passes it, or where it is
+        the backup's own (no intervention, though the check failed). The
         intervention's ``free`` says whether the command sent has a plan that keeps clear (the check's, or the
         backup's own where it fell back on none), and its ``time_to_collision`` is NaN: this shield holds no
         velocity.
@@ -92,6 +93,8 @@ class PlanShield:
             intervention = Intervention(False, 0.0, True, math.nan, command, command)
             return action, intervention, planned.overridden(command)
         shielded = self.robot.command_to_action(*plan.command)
+        if np.array_equal(shielded, action):  # the policy's action is the backup's own: nothing to replace
+            return action, Intervention(False, 0.0, plan.fallback is None, math.nan, command, command), planned
         sent = self.robot.action_to_command(shielded)
         distance = math.hypot((sent[0] - command[0]) / self.robot.v_max, (sent[1] - command[1]) / self.robot.w_max)
         intervention = Intervention(True, distance, plan.fallback is None, math.nan, command, sent)

@@ -168,6 +168,10 @@ def test_a_command_into_an_obstacle_is_replaced_by_the_planners() -> None:
     assert intervention.shielded == ROBOT.action_to_command(out) and intervention.command == (0.7, 0.0)
     assert memory.last == planned.last
     assert not shield.check.clear_after(seen, None, (0.7, 0.0))
+    # The backup's own action, sent by the policy, is not replaced: the check failed, but nothing changed.
+    same, unchanged, kept = shield.filter(seen, out)
+    assert np.array_equal(same, out) and not unchanged.intervened and unchanged.distance == 0.0
+    assert kept.last == planned.last and kept.warm.target is planned.warm.target
 
 
 def test_the_check_holds_the_period_itself_to_the_gap() -> None:
