@@ -28,15 +28,16 @@ class PlanShield:
     """Model predictive shielding with the DOVS planner as the backup: the policy's command where the planner still
     finds a clear plan from where it leads, else the planner's own command.
 
-    Every decision the backup planner plans as ever (`DOVSPlanner.plan`, its memory carried on), and the check, a
-    second planner whose plans keep ``gap`` to every obstacle, asks whether the period of the policy's command keeps
-    that gap and leads where a plan still keeps clear of the obstacles as this period predicts them
-    (`DOVSPlanner.clear_after`). Where it does, the action passes, bit for bit, and the backup forgets its plan
-    (the robot left it: `Memory.overridden`); where it does not, the backup's command is sent. The check's gap,
-    wider than the planner's own 3 cm, stands for what the prediction cannot know: a disc that turns back at a wall
-    leaves a plan that passes it 3 cm apart no way out (docs/shield.md measures the gaps on `arcs`-12).
+    Every decision the check, a second planner whose plans keep ``gap`` to every obstacle, asks whether the period
+    of the policy's command keeps that gap and leads where a plan still keeps clear of the obstacles as this period
+    predicts them (`DOVSPlanner.clear_after`). Where it does, the action passes, bit for bit, and the backup only
+    tracks the obstacles, keeping no plan, since the robot is on none (`DOVSPlanner.overridden`); where it does not,
+    the backup plans (`DOVSPlanner.plan`, its memory carried on) and its command is sent. The check's gap, wider
+    than the planner's own 3 cm, stands for what the prediction cannot know: a disc that turns back at a wall leaves
+    a plan that passes it 3 cm apart no way out (docs/shield.md measures the gaps on `arcs`-12).
 
-    It costs about two planner decisions a period (the backup's, and the check's, which always seeds).
+    It costs about one planner decision a period where the check passes (the check's, which always seeds), two
+    where it fails.
 
     Args:
         robot: the robot's specification.
@@ -87,11 +88,11 @@ class PlanShield:
         """
         observation = checked(observation)
         action = checked_action("PlanShield", action)
-        plan, planned = self.backup.plan(observation, memory)
         command = self.robot.action_to_command(action)
         if self.check.clear_after(observation, memory, command):
             intervention = Intervention(False, 0.0, True, math.nan, command, command)
-            return action, intervention, planned.overridden(command)
+            return action, intervention, self.backup.overridden(observation, memory, command)
+        plan, planned = self.backup.plan(observation, memory)
         shielded = self.robot.command_to_action(*plan.command)
         if np.array_equal(shielded, action):  # the policy's action is the backup's own: nothing to replace
             return action, Intervention(False, 0.0, plan.fallback is None, math.nan, command, command), planned

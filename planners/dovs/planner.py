@@ -228,15 +228,6 @@ class Memory:
     tracker: ObstacleTracker
     last: LastPeriod | None = None
 
-    def overridden(self, command: tuple[float, float]) -> Memory:
-        """Return this memory (the one `DOVSPlanner.plan` returned) for a period in which ``command`` (v [m/s],
-        w [rad/s]) ran instead of the plan's (a shield let a policy's through): the robot's motion and the side it
-        turned to are the command's, and the plan is forgotten, since the robot is no longer on it (the next period
-        seeds afresh)."""
-        if self.last is None:
-            raise ValueError("Memory.overridden: the memory of a period planned (DOVSPlanner.plan) is needed")
-        return dataclasses.replace(self, warm=_WarmStart(), turn=_turn_side(command[1]), last=(self.last[0], command))
-
 
 class DOVSPlanner(Planner):
     """The robocentric DOVS motion planner (Table I of the paper).
@@ -402,6 +393,22 @@ class DOVSPlanner(Planner):
         plan, warm, turn = self._table_one(perceived, spread, estimates, memory.warm, memory.turn)
         executed = self.robot.action_to_command(self.robot.command_to_action(*plan.command))
         return plan, Memory(warm, turn, route, tracker, (velocity, executed))
+
+    def overridden(self, observation: Observation, memory: Memory | None, command: tuple[float, float]) -> Memory:
+        """Return the memory for the next period after one in which ``command`` (v [m/s], w [rad/s]) ran instead of
+        a plan of this observation's (a shield let a policy's through): the obstacles tracked and the route
+        followed as `plan` does, the robot's motion and the side it turned to the command's, and no plan kept,
+        since the robot is on none (the next period seeds afresh). ``memory`` is not changed (None: an episode's
+        start).
+
+        Raises:
+            ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
+        """
+        observation = checked(observation)
+        memory = memory if memory is not None else self.new_memory()
+        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        _, _, _, route, tracker = self._perceived(observation, memory)
+        return Memory(_WarmStart(), _turn_side(command[1]), route, tracker, (velocity, command))
 
     def clear_after(self, observation: Observation, memory: Memory | None, command: tuple[float, float]) -> bool:
         """Return whether tracking ``command`` (v [m/s], w [rad/s]) for a period from this observation keeps

@@ -152,8 +152,12 @@ def test_a_free_command_passes_bit_for_bit_and_the_memory_records_it() -> None:
     _, planned = shield.backup.plan(seen)
     assert planned.warm.target is not None
     assert memory.turn == 1 and planned.turn != 1  # the side the command turned to, not the backup's plan's
-    with pytest.raises(ValueError, match="planned"):
-        shield.new_memory().overridden(command)
+    # What the backup remembers is what planning would have left, but its plan and the side it turned to.
+    assert memory.route == planned.route and memory.last == ((pytest.approx(0.3), 0.0), command)
+    assert all(
+        np.array_equal(a, b, equal_nan=True)
+        for a, b in zip(memory.tracker._tracks, planned.tracker._tracks, strict=True)
+    )
 
 
 def test_a_command_into_an_obstacle_is_replaced_by_the_planners() -> None:
