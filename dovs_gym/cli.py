@@ -344,7 +344,10 @@ def _backend_flags(command: argparse.ArgumentParser) -> None:
 def _shield_flags(command: argparse.ArgumentParser) -> None:
     command.add_argument("--shield", action="store_true", help="run the policy behind the DOVS safety shield")
     command.add_argument(
-        "--shield-kwargs", metavar="JSON", help="the shield's options, a JSON object (e.g. '{\"horizon\": 3.0}')"
+        "--shield-kwargs",
+        metavar="JSON",
+        help='the shield\'s options, a JSON object (e.g. \'{"horizon": 3.0}\'; \'{"check": "plan"}\': the DOVS '
+        "planner's check, model predictive shielding, docs/shield.md)",
     )
 
 
