@@ -36,8 +36,8 @@ class PlanShield:
     than the planner's own 3 cm, stands for what the prediction cannot know: a disc that turns back at a wall leaves
     a plan that passes it 3 cm apart no way out (docs/shield.md measures the gaps on `arcs`-12).
 
-    It costs about one planner decision a period where the check passes (the check's, which always seeds), two
-    where it fails.
+    It costs about one planner decision a period where the check passes (the check's, which always seeds) or the
+    period itself misses the gap, two where the plan from where it leads fails.
 
     Args:
         robot: the robot's specification.
