@@ -386,9 +386,7 @@ class DOVSPlanner(Planner):
         Raises:
             ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
         """
-        observation = checked(observation)
-        memory = memory if memory is not None else self.new_memory()
-        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        observation, memory, velocity = self._period_start(observation, memory)
         perceived, spread, estimates, route, tracker = self._perceived(observation, memory)
         plan, warm, turn = self._table_one(perceived, spread, estimates, memory.warm, memory.turn)
         executed = self.robot.action_to_command(self.robot.command_to_action(*plan.command))
@@ -404,9 +402,7 @@ class DOVSPlanner(Planner):
         Raises:
             ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
         """
-        observation = checked(observation)
-        memory = memory if memory is not None else self.new_memory()
-        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        observation, memory, velocity = self._period_start(observation, memory)
         _, _, _, route, tracker = self._perceived(observation, memory)
         return Memory(_WarmStart(), _turn_side(command[1]), route, tracker, (velocity, command))
 
@@ -423,8 +419,7 @@ class DOVSPlanner(Planner):
         Raises:
             ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
         """
-        observation = checked(observation)
-        memory = memory if memory is not None else self.new_memory()
+        observation, memory, _ = self._period_start(observation, memory)
         perceived, spread, estimates, _, _ = self._perceived(observation, memory)
         obstacles, _, _ = self._period_obstacles(perceived, spread, estimates)
         v0, w0 = max(float(perceived["velocity"][0]), 0.0), float(perceived["velocity"][1])
@@ -438,6 +433,15 @@ class DOVSPlanner(Planner):
         ahead, estimates = _period_on(perceived, estimates, self.robot, self.dt, command)
         plan, _, _ = self._table_one(ahead, spread, estimates, _WarmStart(), memory.turn)
         return plan.fallback is None
+
+    def _period_start(
+        self, observation: Observation, memory: Memory | None
+    ) -> tuple[Observation, Memory, tuple[float, float]]:
+        """Return the observation checked (`checked`), the memory (an episode's start for None) and the robot's
+        velocity (v [m/s], w [rad/s])."""
+        observation = checked(observation)
+        velocity = (float(observation["velocity"][0]), float(observation["velocity"][1]))
+        return observation, memory if memory is not None else self.new_memory(), velocity
 
     def _perceived(
         self, observation: Observation, memory: Memory
