@@ -170,7 +170,8 @@ def run_suite(
     if unknown:
         raise ValueError(f"unknown entries {unknown}; the {suite} suite has {', '.join(names)}")
     chosen = [entry for entry in cells if entries is None or entry.name in entries]
-    suffix = "" if shield is None else "+plan_shield" if shield.get("check") == "plan" else "+shield"
+    check = None if shield is None else shield.get("check", "velocity")
+    suffix = "" if check is None else "+shield" if check == "velocity" else f"+{check}_shield"
     labels = [_label(policy) + suffix for policy in policies]
     shared = sorted({label for label in labels if labels.count(label) > 1})
     if shared:

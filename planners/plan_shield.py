@@ -30,11 +30,12 @@ class PlanShield:
 
     Every decision the check, a second planner whose plans keep ``gap`` to every obstacle, asks whether the period
     of the policy's command keeps that gap and leads where a plan still keeps clear of the obstacles as this period
-    predicts them (`DOVSPlanner.clear_after`). Where it does, the action passes, bit for bit, and the backup only
-    tracks the obstacles, keeping no plan, since the robot is on none (`DOVSPlanner.overridden`); where it does not,
-    the backup plans (`DOVSPlanner.plan`, its memory carried on) and its command is sent. The check's gap, wider
-    than the planner's own 3 cm, stands for what the prediction cannot know: a disc that turns back at a wall leaves
-    a plan that passes it 3 cm apart no way out (docs/shield.md measures the gaps on `arcs`-12).
+    predicts them (`DOVSPlanner.clear_after`). Where it does, the action passes, bit for bit, and the memory is the
+    check's: the obstacles tracked (as the backup tracks them: the planners differ only in their gap), no plan kept,
+    since the robot is on none; where it does not, the backup plans (`DOVSPlanner.plan`, its memory carried on) and
+    its command is sent. The check's gap, wider than the planner's own 3 cm, stands for what the prediction cannot
+    know: a disc that turns back at a wall leaves a plan that passes it 3 cm apart no way out (docs/shield.md
+    measures the gaps on `arcs`-12).
 
     It costs about one planner decision a period where the check passes (the check's, which always seeds) or the
     period itself misses the gap, two where the plan from where it leads fails.
@@ -89,9 +90,9 @@ class PlanShield:
         observation = checked(observation)
         action = checked_action("PlanShield", action)
         command = self.robot.action_to_command(action)
-        if self.check.clear_after(observation, memory, command):
-            intervention = Intervention(False, 0.0, True, math.nan, command, command)
-            return action, intervention, self.backup.overridden(observation, memory, command)
+        passed = self.check.clear_after(observation, memory, command)
+        if passed is not None:
+            return action, Intervention(False, 0.0, True, math.nan, command, command), passed
         plan, planned = self.backup.plan(observation, memory)
         shielded = self.robot.command_to_action(*plan.command)
         if np.array_equal(shielded, action):  # the policy's action is the backup's own: nothing to replace

@@ -270,10 +270,10 @@ def shield_module(options: Mapping[str, Any]) -> str:
 def checked_action(owner: str, action: NDArray[Any]) -> NDArray[np.float32]:
     """Return a float32 copy of ``action`` (the caller's array is not the one returned), or raise ValueError where
     it is not 2 finite numbers."""
-    checked_action = np.array(action, dtype=np.float32)
-    if checked_action.shape != (2,) or not np.all(np.isfinite(checked_action)):
-        raise ValueError(f"{owner}: the action must be 2 finite numbers, got {checked_action.tolist()}")
-    return checked_action
+    copied = np.array(action, dtype=np.float32)
+    if copied.shape != (2,) or not np.all(np.isfinite(copied)):
+        raise ValueError(f"{owner}: the action must be 2 finite numbers, got {copied.tolist()}")
+    return copied
 
 
 def _possible(robot: DifferentialDriveRobot, velocity: tuple[float, float]) -> tuple[float, float]:

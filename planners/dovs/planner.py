@@ -392,35 +392,27 @@ class DOVSPlanner(Planner):
         executed = self.robot.action_to_command(self.robot.command_to_action(*plan.command))
         return plan, Memory(warm, turn, route, tracker, (velocity, executed))
 
-    def overridden(self, observation: Observation, memory: Memory | None, command: tuple[float, float]) -> Memory:
-        """Return the memory for the next period after one in which ``command`` (v [m/s], w [rad/s]) ran instead of
-        a plan of this observation's (a shield let a policy's through): the obstacles tracked and the route
-        followed as `plan` does, the robot's motion and the side it turned to the command's, and no plan kept,
-        since the robot is on none (the next period seeds afresh). ``memory`` is not changed (None: an episode's
-        start).
-
-        Raises:
-            ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
-        """
-        observation, memory, velocity = self._period_start(observation, memory)
-        _, _, _, route, tracker = self._perceived(observation, memory)
-        return Memory(_WarmStart(), _turn_side(command[1]), route, tracker, (velocity, command))
-
-    def clear_after(self, observation: Observation, memory: Memory | None, command: tuple[float, float]) -> bool:
-        """Return whether tracking ``command`` (v [m/s], w [rad/s]) for a period from this observation keeps
-        clear, and leads where Table I still finds a plan that keeps clear (no fallback), of the obstacles as this
-        period predicts them: the check of model predictive shielding (`planners.plan_shield.PlanShield`).
+    def clear_after(
+        self, observation: Observation, memory: Memory | None, command: tuple[float, float]
+    ) -> Memory | None:
+        """Return, where tracking ``command`` (v [m/s], w [rad/s]) for a period from this observation keeps clear
+        and leads where Table I still finds a plan that keeps clear (no fallback) of the obstacles as this period
+        predicts them, the memory for the next period; None where it does not: the check of model predictive
+        shielding (`planners.plan_shield.PlanShield`).
 
         The robot drives the period as its wheels track the command (`DifferentialDriveRobot.track`), its path
         checked every `_PERIOD_SAMPLE` against the gap ``safety``; the obstacles move as the planner predicts them
         (`_period_on`); the plan from there is sought afresh (no warm start), with this period's prediction errors.
+        The memory returned is that of a period in which the command ran instead of a plan (a shield let a policy's
+        through): the obstacles tracked and the route followed as `plan` does, the robot's motion and the side it
+        turned to the command's, and no plan kept, since the robot is on none (the next period seeds afresh).
         ``memory`` (this period's, before `plan`; None: an episode's start) is not changed.
 
         Raises:
             ValueError: a malformed observation, or one with a non-finite value in a real slot (`checked`).
         """
-        observation, memory, _ = self._period_start(observation, memory)
-        perceived, spread, estimates, _, _ = self._perceived(observation, memory)
+        observation, memory, velocity = self._period_start(observation, memory)
+        perceived, spread, estimates, route, tracker = self._perceived(observation, memory)
         obstacles, _, _ = self._period_obstacles(perceived, spread, estimates)
         v0, w0 = max(float(perceived["velocity"][0]), 0.0), float(perceived["velocity"][1])
         segments, _ = self.robot.track(v0, w0, *command, self.dt)
@@ -429,10 +421,12 @@ class DOVSPlanner(Planner):
         poses = poses_along((0.0, 0.0, 0.0, v0, w0), segments, times.tolist())
         points = np.array([pose[:2] for pose in poses])
         if rollout_gaps(points, times, obstacles, self.robot.radius, self.safety + 0.1).min() < self.safety:
-            return False
+            return None
         ahead, estimates = _period_on(perceived, estimates, self.robot, self.dt, command)
         plan, _, _ = self._table_one(ahead, spread, estimates, _WarmStart(), memory.turn)
-        return plan.fallback is None
+        if plan.fallback is not None:
+            return None
+        return Memory(_WarmStart(), _turn_side(command[1]), route, tracker, (velocity, command))
 
     def _period_start(
         self, observation: Observation, memory: Memory | None
